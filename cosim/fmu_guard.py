@@ -34,6 +34,7 @@ GUARD_SOURCE = r'''
 # --- appended by adrc-cosim's build (cosim/fmu_guard.py): no exception may reach the C++ layer
 import functools as _functools
 import math as _math
+import operator as _operator
 
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 
@@ -114,6 +115,7 @@ def _cosim_wrap(name, fn):
             result = fn(self, *args)
             if name == "exit_initialization_mode":
                 self.__dict__["_cosim_initialized"] = True
+                self.__dict__.pop("_cosim_rset", None)  # fixed parameters are no longer settable
             return result
         except Exception as exc:
             _cosim_fail(self, name, exc)
@@ -125,38 +127,126 @@ def _cosim_wrap(name, fn):
     return guarded
 
 
+def _cosim_register_variable(self, var, nested=True):
+    """pythonfmu's register_variable, noting the variables it gives its default accessors
+    (``getattr``/``setattr`` of the attribute of the same name on the slave itself)."""
+    own = not (nested and "." in var.name)
+    plain_get, plain_set = own and var.getter is None, own and var.setter is None
+    _cosim_base_register(self, var, nested)
+    d = self.__dict__
+    if plain_get:
+        d.setdefault("_cosim_plain_get", set()).add(var.value_reference)
+    if plain_set and var.setter is not None:
+        d.setdefault("_cosim_plain_set", set()).add(var.value_reference)
+
+
+def _cosim_instance_attribute(self, name):
+    """True if ``name`` is read and written as a plain instance attribute (no descriptor)."""
+    cls = type(self)
+    return (cls.__setattr__ is object.__setattr__ and cls.__getattribute__ is object.__getattribute__
+            and not hasattr(type(getattr(cls, name, None)), "__set__") and name in self.__dict__)
+
+
+def _cosim_real_getter(self, vrs):
+    """One callable returning the values of ``vrs`` as a list of floats (KeyError if any is
+    not a Real variable)."""
+    vars_ = self.vars
+    real = [vars_[vr] for vr in vrs]
+    if any(type(v).__name__ != "Real" for v in real):
+        raise KeyError(vrs)
+    plain = self.__dict__.get("_cosim_plain_get", ())
+    if real and all(vr in plain for vr in vrs):
+        get = _operator.attrgetter(*[v.local_name for v in real])
+        if len(real) == 1:
+            return lambda: [float(get(self))]
+        return lambda: list(map(float, get(self)))
+    getters = [v.getter for v in real]
+    return lambda: [float(g()) for g in getters]
+
+
 def _cosim_fast_get_real(self, vrs):
-    g = self.__dict__.get("_cosim_rget")
-    if g is None:
-        g = self.__dict__["_cosim_rget"] = {vr: v.getter for vr, v in self.vars.items()
-                                             if type(v).__name__ == "Real"}
+    """get_real with the accessors of each requested set of value references resolved once."""
     try:
-        return [float(g[vr]()) for vr in vrs]
-    except KeyError:
-        return _cosim_generic_get_real(self, vrs)
+        cache = self.__dict__.get("_cosim_rget")
+        if cache is None:
+            cache = self.__dict__["_cosim_rget"] = {}
+        key = tuple(vrs)
+        get = cache.get(key)
+        if get is None:
+            try:
+                get = cache[key] = _cosim_real_getter(self, vrs)
+            except KeyError:
+                return _cosim_generic_get_real(self, vrs)
+        return get()
+    except Exception as exc:
+        _cosim_fail(self, "get_real", exc)
+        return [_NAN_OF["get_real"]] * len(vrs)
+
+
+def _cosim_real_setter(self, vrs):
+    """One callable setting ``vrs`` from a sequence of values, for value references that may
+    be set now (KeyError otherwise: the checked path then names the problem)."""
+    always, fixed = _cosim_settable(self)
+    initialized = self.__dict__.get("_cosim_initialized", False)
+    real = []
+    for vr in vrs:
+        var = self.vars[vr]
+        if type(var).__name__ != "Real" or var.setter is None or not (
+                vr in always or (vr in fixed and not initialized)):
+            raise KeyError(vr)
+        real.append(var)
+    plain = self.__dict__.get("_cosim_plain_set", ())
+    names = [v.local_name for v in real]
+    if all(vr in plain for vr in vrs) and all(_cosim_instance_attribute(self, n) for n in names):
+        update = self.__dict__.update
+        return lambda values: update(zip(names, values))
+    setters = [v.setter for v in real]
+
+    def set_all(values):
+        for f, v in zip(setters, values):
+            f(v)
+    return set_all
 
 
 def _cosim_fast_set_real(self, vrs, values):
-    st = self.__dict__.get("_cosim_rset")
-    if st is None:
-        st = self.__dict__["_cosim_rset"] = {vr: v.setter for vr, v in self.vars.items()
-                                              if type(v).__name__ == "Real" and v.setter is not None}
+    """set_real: finite values for settable Real variables go straight to their attributes;
+    anything else takes the checked path, which refuses the whole call with a message."""
     try:
-        setters = [st[vr] for vr in vrs]
-    except KeyError:
-        return _cosim_generic_set_real(self, vrs, values)
-    for f, v in zip(setters, values):
-        f(v)
+        s = sum(values)
+        if s - s == 0.0:  # every value finite
+            cache = self.__dict__.get("_cosim_rset")
+            if cache is None:
+                cache = self.__dict__["_cosim_rset"] = {}
+            key = tuple(vrs)
+            put = cache.get(key)
+            if put is None:
+                try:
+                    put = cache[key] = _cosim_real_setter(self, vrs)
+                except KeyError:
+                    put = None
+            if put is not None:
+                put(values)
+                return
+        _cosim_check_set(self, vrs, values)
+        _cosim_generic_set_real(self, vrs, values)
+    except Exception as exc:
+        _cosim_fail(self, "set_real", exc)
 
 
 def _cosim_guard_class(cls):
-    global _cosim_generic_get_real, _cosim_generic_set_real
+    global _cosim_generic_get_real, _cosim_generic_set_real, _cosim_base_register
     base = next(c for c in cls.__mro__ if c.__name__ == "Fmi2Slave")
     _cosim_generic_get_real, _cosim_generic_set_real = base.get_real, base.set_real
-    if cls.get_real is base.get_real:  # not overridden by the slave: the fast path
+    if cls.register_variable is base.register_variable:
+        _cosim_base_register = base.register_variable
+        cls.register_variable = _cosim_register_variable
+    # not overridden by the slave: the fast paths, which are guarded themselves
+    if cls.get_real is base.get_real:
         cls.get_real = _cosim_fast_get_real
+        cls.get_real._cosim_guarded = True
     if cls.set_real is base.set_real:
         cls.set_real = _cosim_fast_set_real
+        cls.set_real._cosim_guarded = True
     for name in ("do_step",) + _GUARDED:
         fn = getattr(cls, name, None)
         if fn is not None and not getattr(fn, "_cosim_guarded", False):

@@ -142,6 +142,27 @@ def _release(inst, unzip_dir, healthy):
         pass
 
 
+def _exchange_functions(dll):
+    """``fmi2DoStep``, ``fmi2GetReal``, ``fmi2SetReal`` of a loaded FMU library, called
+    without releasing the GIL.
+
+    fmpy loads the library as a ``ctypes.CDLL``, whose calls release the GIL; a pythonfmu
+    FMU then takes it back at once (``PyGILState_Ensure``) and gives it up again on return,
+    two hand-overs per call and three calls per component and step. The same functions
+    bound through ``ctypes.PyDLL`` keep the GIL, which for a pythonfmu FMU is a nested
+    ``PyGILState_Ensure`` (no hand-over) and for a compiled FMU only means other Python
+    threads wait during the call (the master is single-threaded). Measured on the paper-B
+    run (4 FMUs): 69.4 -> 65.6 us per base step.
+    """
+    lib = ctypes.PyDLL(getattr(dll, "_name", "fmu"), handle=dll._handle)
+    out = []
+    for name in ("fmi2DoStep", "fmi2GetReal", "fmi2SetReal"):
+        fn, ref = getattr(lib, name), getattr(dll, name)
+        fn.argtypes, fn.restype = ref.argtypes, ref.restype
+        out.append(fn)
+    return out
+
+
 class _Instance:
     """One instantiated component and its preallocated exchange buffers."""
 
@@ -159,11 +180,8 @@ class _Instance:
         self.name = comp.name
         self.ratio = comp.ratio
         self.h = comp.step
-        dll = self.fmu.dll
         self.c = self.fmu.component
-        self.do_step = dll.fmi2DoStep
-        self.get_real = dll.fmi2GetReal
-        self.set_real = dll.fmi2SetReal
+        self.do_step, self.get_real, self.set_real = _exchange_functions(self.fmu.dll)
         self.out_names = []
         self.in_names = []
         self.in_src = []
