@@ -91,6 +91,8 @@ class ADRCController:
                 f"eso must have channels == 1 for ADRCController, got {eso.channels}")
         n = eso.order
         self._eso = eso
+        # a one-channel observer has a plain-float per-sample path (LinearESO.update_values)
+        self._float_path = eso.channels == 1 and eso._scalar
         self._n = n
         self._Ts = eso.Ts
 
@@ -165,7 +167,7 @@ class ADRCController:
             if self._pending_init:
                 eso.initialize(y)
                 self._pending_init = False
-            x = eso.update(y)[0].tolist()
+            x = eso.update_values(y) if self._float_path else eso.update(y)[0].tolist()
             f = x[n]
         else:
             x = self._off_x
@@ -188,7 +190,10 @@ class ADRCController:
         elif u < p - d:
             u = p - d
         if self._enabled:
-            self._eso.predict(u)
+            if self._float_path:
+                self._eso.predict_values(u)
+            else:
+                self._eso.predict(u)
         self._u_prev = u
         self._ubar = ubar
         self._u_unsat = v

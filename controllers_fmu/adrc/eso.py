@@ -27,6 +27,7 @@ continuous one by :class:`ContinuousLinearESO`.
 from __future__ import annotations
 
 import math
+from operator import mul as _mul
 
 import numpy as np
 from scipy.linalg import expm
@@ -307,6 +308,9 @@ class LinearESO:
     while the characteristic polynomial agrees to rounding.
     """
 
+    #: one channel runs in plain floats (a subclass that works on the arrays sets False)
+    _float_path = True
+
     def __init__(self, *, order, n_ext=1, b0, Ts, bandwidth=None, poles=None,
                  method="zoh_current", channels=1):
         n = _positive_int("order", order)
@@ -406,6 +410,19 @@ class LinearESO:
         self._xpred_ro = self._xpred.view()
         self._xpred_ro.flags.writeable = False
 
+        # one channel: the per-sample arithmetic in plain floats (numpy's per-call overhead
+        # dominates 3-vectors); the lists are the state, the arrays mirror them on request
+        self._scalar = self._float_path and ch == 1
+        if self._scalar:
+            self._rows = tuple(tuple(float(a) for a in row) for row in self._stepT.T)
+            self._lc_f = tuple(float(v) for v in self._Lc)
+            self._bd_f = tuple(float(v) for v in self._Bd[0])
+            self._tsl_f = tuple(float(v) for v in self._TsL)
+            self._xh = [0.0] * N
+            self._xp = [0.0] * N
+            self._y = 0.0
+            self._u = 0.0
+
     # ------------------------------------------------------------------ step
     def update(self, y):
         """Measurement step: return :math:`\\hat x_{k|k}` (or :math:`\\hat x_k` for forward Euler).
@@ -421,6 +438,9 @@ class LinearESO:
             Read-only *view* of the internal estimate, valid until the next
             call; copy it to keep it.
         """
+        if self._scalar:
+            self._xhat[0] = self.update_values(y)
+            return self._xhat_ro
         self._ybuf[...] = y
         if self._fe:
             self._xhat[...] = self._xpred
@@ -429,6 +449,42 @@ class LinearESO:
             np.multiply(self._innov_col, self._Lc, out=self._xhat)
             self._xhat += self._xpred
         return self._xhat_ro
+
+    def update_values(self, y):
+        """:meth:`update` of a one-channel observer in plain floats.
+
+        The same equations as :meth:`update` (:math:`\hat x_{k|k} = \hat x_{k|k-1} +
+        L_c (y_k - \hat x_{1,k|k-1})`; forward Euler: :math:`\hat x_k`), without numpy's
+        per-call overhead: this is the per-sample path of :class:`ADRCController`.
+
+        Parameters
+        ----------
+        y : float
+            Measured output :math:`y_k`.
+
+        Returns
+        -------
+        list of float, length N
+            The estimate; the observer's own list, valid until the next call (do not modify).
+
+        Raises
+        ------
+        ADRCParameterError
+            If the observer has more than one channel.
+        """
+        if not self._scalar:
+            raise ADRCParameterError(f"update_values needs a one-channel observer, this one has "
+                                     f"{self._ch} channels; use update()")
+        y = float(y)
+        self._y = y
+        xp = self._xp
+        if self._fe:
+            xh = xp[:]
+        else:
+            e = y - xp[0]
+            xh = [p + g * e for p, g in zip(xp, self._lc_f)]
+        self._xh = xh
+        return xh
 
     def predict(self, u):
         """Time step with the applied input :math:`u_k`.
@@ -446,6 +502,9 @@ class LinearESO:
         ndarray, shape (channels, N)
             Read-only view of the prediction :math:`\\hat x_{k+1|k}`.
         """
+        if self._scalar:
+            self._xpred[0] = self.predict_values(u)
+            return self._xpred_ro
         self._ubuf[...] = u
         np.matmul(self._xhat, self._stepT, out=self._xpred)
         np.multiply(self._ucol, self._Bd, out=self._tmp)
@@ -455,8 +514,41 @@ class LinearESO:
             self._xpred += self._tmp
         return self._xpred_ro
 
+    def predict_values(self, u):
+        """:meth:`predict` of a one-channel observer in plain floats.
+
+        :math:`\hat x_{k+1|k} = A_d \hat x_{k|k} + B_d u_k` (forward Euler:
+        :math:`F \hat x_k + T_s B u_k + T_s L y_k`), row by row.
+
+        Parameters
+        ----------
+        u : float
+            Applied input :math:`u_k`.
+
+        Returns
+        -------
+        list of float, length N
+            The prediction; the observer's own list, valid until the next call.
+        """
+        if not self._scalar:
+            raise ADRCParameterError(f"predict_values needs a one-channel observer, this one has "
+                                     f"{self._ch} channels; use predict()")
+        u = float(u)
+        self._u = u
+        xh = self._xh
+        xp = [sum(map(_mul, row, xh)) + b * u for row, b in zip(self._rows, self._bd_f)]
+        if self._fe:
+            y = self._y
+            xp = [p + g * y for p, g in zip(xp, self._tsl_f)]
+        self._xp = xp
+        return xp
+
     def reset(self):
         """Set every state, prediction and stored input/measurement to 0."""
+        if self._scalar:
+            self._xh = [0.0] * self._N
+            self._xp = [0.0] * self._N
+            self._y = self._u = 0.0
         self._xhat.fill(0.0)
         self._xpred.fill(0.0)
         self._ybuf.fill(0.0)
@@ -477,6 +569,9 @@ class LinearESO:
         self._ybuf[...] = y
         self._xhat[:, 0] = self._ybuf
         self._xpred[:, 0] = self._ybuf
+        if self._scalar:
+            self._y = float(self._ybuf[0])
+            self._xh[0] = self._xp[0] = self._y
 
     # ------------------------------------------------------------ analysis
     def error_poles(self):
@@ -582,16 +677,22 @@ class LinearESO:
     @property
     def x_hat(self):
         """Copy of the current estimate :math:`\\hat x_{k|k}`, shape (channels, N)."""
+        if self._scalar:
+            return np.array([self._xh])
         return self._xhat.copy()
 
     @property
     def x_pred(self):
         """Copy of the prediction :math:`\\hat x_{k+1|k}`, shape (channels, N)."""
+        if self._scalar:
+            return np.array([self._xp])
         return self._xpred.copy()
 
     @property
     def disturbance(self):
         """Disturbance estimate :math:`\\hat f = \\hat x_{n+1}`, shape (channels,)."""
+        if self._scalar:
+            return np.array([self._xh[self._n]])
         return self._xhat[:, self._n].copy()
 
     # ---------------------------------------------------------------- state
@@ -607,10 +708,10 @@ class LinearESO:
             "method": self._method,
             "n_states": self._N,
             "channels": self._ch,
-            "x_hat": self._xhat.tolist(),
-            "x_pred": self._xpred.tolist(),
-            "y": self._ybuf.tolist(),
-            "u": self._ubuf.tolist(),
+            "x_hat": [list(self._xh)] if self._scalar else self._xhat.tolist(),
+            "x_pred": [list(self._xp)] if self._scalar else self._xpred.tolist(),
+            "y": [self._y] if self._scalar else self._ybuf.tolist(),
+            "u": [self._u] if self._scalar else self._ubuf.tolist(),
         }
 
     def set_state(self, state):
@@ -644,6 +745,11 @@ class LinearESO:
         self._xpred[...] = new["x_pred"]
         self._ybuf[...] = new["y"]
         self._ubuf[...] = new["u"]
+        if self._scalar:
+            self._xh = new["x_hat"][0].tolist()
+            self._xp = new["x_pred"][0].tolist()
+            self._y = float(new["y"][0])
+            self._u = float(new["u"][0])
 
     def __repr__(self):
         spec = (f"bandwidth={self._bandwidth!r}" if self._bandwidth is not None

@@ -159,6 +159,8 @@ class _ScheduledESO(LinearESO):
     ``error_poles()`` describe the current (frozen-time) gain.
     """
 
+    _float_path = False  # works on LinearESO's arrays (its own per-sample arithmetic)
+
     def __init__(self, *, b0, Ts, poles):
         p = _poles3("poles", poles)
         try:

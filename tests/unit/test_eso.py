@@ -389,3 +389,41 @@ def test_continuous_eso_validation():
         ContinuousLinearESO(order=1, b0=1.0)
     with pytest.raises(ADRCParameterError, match="b0"):
         ContinuousLinearESO(order=1, b0=0.0, bandwidth=1.0)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("n,m", [(1, 1), (2, 1), (2, 2), (3, 1)])
+def test_one_channel_float_path_equals_the_array_path(method, n, m):
+    """A one-channel observer runs in plain floats (update_values/predict_values); the same
+    sequence through a 2-channel observer (numpy arrays) gives the same estimates."""
+    rng = np.random.default_rng(n * 10 + m)
+    kw = dict(order=n, n_ext=m, Ts=0.01, bandwidth=20.0, method=method)
+    one = LinearESO(b0=3.0, **kw)
+    two = LinearESO(b0=[3.0, 3.0], channels=2, **kw)
+    y0 = 0.3
+    one.initialize(y0)
+    two.initialize([y0, y0])
+    for k in range(200):
+        y, u = math.sin(0.05 * k) + 0.01 * rng.standard_normal(), float(rng.uniform(-1, 1))
+        a = list(one.update_values(y)) if k % 2 else one.update(y)[0].tolist()
+        b = two.update([y, y])
+        assert np.allclose(a, b[0], rtol=1e-12, atol=1e-12) and np.allclose(one.x_hat, b[:1])
+        p = list(one.predict_values(u)) if k % 3 else one.predict(u)[0].tolist()
+        q = two.predict([u, u])
+        assert np.allclose(p, q[0], rtol=1e-12, atol=1e-12) and np.allclose(one.x_pred, q[:1])
+    assert np.allclose(one.disturbance, two.disturbance[:1])
+    state = json.loads(json.dumps(one.get_state()))
+    x = one.update_values(0.7)[:]
+    one.predict_values(0.1)
+    one.set_state(state)
+    assert one.update_values(0.7) == x  # restored exactly
+    one.reset()
+    assert one.x_hat.tolist() == [[0.0] * (n + m)] and one.x_pred.tolist() == [[0.0] * (n + m)]
+
+
+def test_float_path_refused_for_several_channels():
+    eso = LinearESO(order=2, b0=[1.0, 2.0], Ts=0.01, bandwidth=10.0, channels=2)
+    with pytest.raises(ADRCParameterError, match="one-channel"):
+        eso.update_values(0.0)
+    with pytest.raises(ADRCParameterError, match="one-channel"):
+        eso.predict_values(0.0)
