@@ -21,9 +21,14 @@ It wraps every callback of the class:
   non-finite Real value.
 
 It also gives every slave the fast path of the per-step exchange: pythonfmu's generic
-``get_real``/``set_real`` look up and type-check every variable on every call; here the
-Real getters and setters are resolved once per instance (anything else falls back to the
-generic methods).
+``get_real``/``set_real`` look up and type-check every variable and call one lambda per
+value on every call. Here each set of value references a host exchanges is compiled once
+per instance into one function that reads or writes the values directly: a variable with
+pythonfmu's default accessors as the slave's attribute, a vector element that declares
+``var.cosim_item = (container, index)`` (our slaves' ``_vector`` helpers) as
+``container[index]``, anything else through its own getter or setter. A call with a value
+reference that is unknown, not Real or not settable, or with a non-finite value, takes the
+checked generic path, which refuses the whole call with a message.
 
 pythonfmu cannot return ``fmi2Error`` from a setter without raising, so a bad
 ``fmi2SetReal`` itself returns OK and the error surfaces at the next ``fmi2DoStep``.
@@ -33,8 +38,8 @@ GUARD_SOURCE = r'''
 
 # --- appended by adrc-cosim's build (cosim/fmu_guard.py): no exception may reach the C++ layer
 import functools as _functools
+import keyword as _keyword
 import math as _math
-import operator as _operator
 
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 
@@ -140,28 +145,47 @@ def _cosim_register_variable(self, var, nested=True):
         d.setdefault("_cosim_plain_set", set()).add(var.value_reference)
 
 
-def _cosim_instance_attribute(self, name):
-    """True if ``name`` is read and written as a plain instance attribute (no descriptor)."""
-    cls = type(self)
-    return (cls.__setattr__ is object.__setattr__ and cls.__getattribute__ is object.__getattribute__
-            and not hasattr(type(getattr(cls, name, None)), "__set__") and name in self.__dict__)
+def _cosim_compile(self, vrs, setting):
+    """Compile one function that gets (``setting`` False) or sets the Real variables ``vrs``.
 
-
-def _cosim_real_getter(self, vrs):
-    """One callable returning the values of ``vrs`` as a list of floats (KeyError if any is
-    not a Real variable)."""
+    Each variable is accessed the fastest way it allows: ``container[index]`` for one that
+    declares ``cosim_item = (container, index)`` (a vector element whose getter and setter
+    are that subscript), the attribute for one with pythonfmu's default accessors, else its
+    own getter/setter. Raises KeyError for a value reference that is unknown, not Real or
+    (setting) not settable now, so that the checked generic path names the problem.
+    """
     vars_ = self.vars
-    real = [vars_[vr] for vr in vrs]
-    if any(type(v).__name__ != "Real" for v in real):
-        raise KeyError(vrs)
-    plain = self.__dict__.get("_cosim_plain_get", ())
-    if real and all(vr in plain for vr in vrs):
-        get = _operator.attrgetter(*[v.local_name for v in real])
-        if len(real) == 1:
-            return lambda: [float(get(self))]
-        return lambda: list(map(float, get(self)))
-    getters = [v.getter for v in real]
-    return lambda: [float(g()) for g in getters]
+    plain = self.__dict__.get("_cosim_plain_set" if setting else "_cosim_plain_get", ())
+    if setting:
+        always, fixed = _cosim_settable(self)
+        initialized = self.__dict__.get("_cosim_initialized", False)
+    ns = {"_s": self, "_float": float}
+    exprs = []
+    for k, vr in enumerate(vrs):
+        var = vars_[vr]
+        if type(var).__name__ != "Real":
+            raise KeyError(vr)
+        if setting and (var.setter is None or not (vr in always or (vr in fixed and not initialized))):
+            raise KeyError(vr)
+        item = getattr(var, "cosim_item", None)
+        name = var.local_name
+        if item is not None:
+            ns[f"_c{k}"] = item[0]
+            exprs.append(f"_c{k}[{int(item[1])}]")
+        elif vr in plain and name.isidentifier() and not _keyword.iskeyword(name):
+            exprs.append(f"_s.{name}")
+        elif setting:
+            ns[f"_f{k}"] = var.setter
+            exprs.append(f"_f{k}")
+        else:
+            ns[f"_f{k}"] = var.getter
+            exprs.append(f"_f{k}()")
+    if not setting:
+        body = ", ".join(f"_float({e})" for e in exprs)
+        return eval(f"lambda: [{body}]", ns)
+    lines = [f"    {e}(_v[{k}])" if e.startswith("_f") else f"    {e} = _v[{k}]" for k, e in enumerate(exprs)]
+    exec("def _put(_v):\n" + ("\n".join(lines) or "    pass"), ns)
+    return ns["_put"]
 
 
 def _cosim_fast_get_real(self, vrs):
@@ -174,38 +198,13 @@ def _cosim_fast_get_real(self, vrs):
         get = cache.get(key)
         if get is None:
             try:
-                get = cache[key] = _cosim_real_getter(self, vrs)
+                get = cache[key] = _cosim_compile(self, vrs, False)
             except KeyError:
                 return _cosim_generic_get_real(self, vrs)
         return get()
     except Exception as exc:
         _cosim_fail(self, "get_real", exc)
         return [_NAN_OF["get_real"]] * len(vrs)
-
-
-def _cosim_real_setter(self, vrs):
-    """One callable setting ``vrs`` from a sequence of values, for value references that may
-    be set now (KeyError otherwise: the checked path then names the problem)."""
-    always, fixed = _cosim_settable(self)
-    initialized = self.__dict__.get("_cosim_initialized", False)
-    real = []
-    for vr in vrs:
-        var = self.vars[vr]
-        if type(var).__name__ != "Real" or var.setter is None or not (
-                vr in always or (vr in fixed and not initialized)):
-            raise KeyError(vr)
-        real.append(var)
-    plain = self.__dict__.get("_cosim_plain_set", ())
-    names = [v.local_name for v in real]
-    if all(vr in plain for vr in vrs) and all(_cosim_instance_attribute(self, n) for n in names):
-        update = self.__dict__.update
-        return lambda values: update(zip(names, values))
-    setters = [v.setter for v in real]
-
-    def set_all(values):
-        for f, v in zip(setters, values):
-            f(v)
-    return set_all
 
 
 def _cosim_fast_set_real(self, vrs, values):
@@ -221,7 +220,7 @@ def _cosim_fast_set_real(self, vrs, values):
             put = cache.get(key)
             if put is None:
                 try:
-                    put = cache[key] = _cosim_real_setter(self, vrs)
+                    put = cache[key] = _cosim_compile(self, vrs, True)
                 except KeyError:
                     put = None
             if put is not None:

@@ -97,8 +97,10 @@ class AgvSteeringADRC(Fmi2Slave):
 
     def _elem(self, name, i, description, kind):
         values = getattr(self, name)
-        self.register_variable(Real(f"{name}[{i + 1}]", description=description,
-                                    getter=lambda: values[i], setter=lambda v: values.__setitem__(i, v), **kind))
+        var = Real(f"{name}[{i + 1}]", description=description,
+                   getter=lambda: values[i], setter=lambda v: values.__setitem__(i, v), **kind)
+        var.cosim_item = (values, i)  # the build's fast exchange reads/writes values[i] directly
+        self.register_variable(var)
 
     def _vector(self, name, description, kind):
         for i in range(3):

@@ -102,10 +102,10 @@ class AuvAttitudeController(Fmi2Slave):
     def _vector(self, name, description, kind):
         values = getattr(self, name)
         for i, axis in enumerate(AXES):
-            self.register_variable(Real(
-                f"{name}[{i + 1}]", description=description.format(a=axis),
-                getter=lambda i=i: values[i],
-                setter=lambda v, i=i: values.__setitem__(i, v), **kind))
+            var = Real(f"{name}[{i + 1}]", description=description.format(a=axis),
+                       getter=lambda i=i: values[i], setter=lambda v, i=i: values.__setitem__(i, v), **kind)
+            var.cosim_item = (values, i)  # the build's fast exchange reads/writes values[i] directly
+            self.register_variable(var)
 
     def exit_initialization_mode(self):
         # No exception may leave a pythonfmu callback (its C++ error path corrupts the

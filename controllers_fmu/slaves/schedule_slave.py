@@ -57,8 +57,10 @@ class Schedule(Fmi2Slave):
         self._t0 = 0.0
 
     def _reg(self, kind, name, store, i, description, attrs):
-        self.register_variable(kind(name, description=description, getter=lambda: store[i],
-                                    setter=lambda v: store.__setitem__(i, v), **attrs))
+        var = kind(name, description=description, getter=lambda: store[i],
+                   setter=lambda v: store.__setitem__(i, v), **attrs)
+        var.cosim_item = (store, i)  # the build's fast exchange reads/writes store[i] directly
+        self.register_variable(var)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._t0 = start_time

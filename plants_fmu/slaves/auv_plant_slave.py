@@ -107,9 +107,10 @@ class AuvPlant(Fmi2Slave):
 
     def _vector(self, name, values, description, kind):
         for i, axis in enumerate(AXES):
-            self.register_variable(Real(
-                f"{name}[{i + 1}]", description=description.format(a=axis),
-                getter=lambda i=i: values[i], setter=lambda v, i=i: values.__setitem__(i, v), **kind))
+            var = Real(f"{name}[{i + 1}]", description=description.format(a=axis),
+                       getter=lambda i=i: values[i], setter=lambda v, i=i: values.__setitem__(i, v), **kind)
+            var.cosim_item = (values, i)  # the build's fast exchange reads/writes values[i] directly
+            self.register_variable(var)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._t0 = start_time

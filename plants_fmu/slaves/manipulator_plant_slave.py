@@ -106,9 +106,10 @@ class ManipulatorPlant(Fmi2Slave):
 
     def _vector(self, name, values, description, kind):
         for i, joint in enumerate(JOINTS):
-            self.register_variable(Real(
-                f"{name}[{i + 1}]", description=description.format(j=joint),
-                getter=lambda i=i: values[i], setter=lambda v, i=i: values.__setitem__(i, v), **kind))
+            var = Real(f"{name}[{i + 1}]", description=description.format(j=joint),
+                       getter=lambda i=i: values[i], setter=lambda v, i=i: values.__setitem__(i, v), **kind)
+            var.cosim_item = (values, i)  # the build's fast exchange reads/writes values[i] directly
+            self.register_variable(var)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._t0 = start_time
