@@ -143,24 +143,32 @@ def _release(inst, unzip_dir, healthy):
 
 
 def _exchange_functions(dll):
-    """``fmi2DoStep``, ``fmi2GetReal``, ``fmi2SetReal`` of a loaded FMU library, called
-    without releasing the GIL.
+    """``fmi2DoStep``, ``fmi2GetReal``, ``fmi2SetReal`` of a loaded FMU library, bound for
+    the per-step exchange.
 
-    fmpy loads the library as a ``ctypes.CDLL``, whose calls release the GIL; a pythonfmu
-    FMU then takes it back at once (``PyGILState_Ensure``) and gives it up again on return,
-    two hand-overs per call and three calls per component and step. The same functions
-    bound through ``ctypes.PyDLL`` keep the GIL, which for a pythonfmu FMU is a nested
-    ``PyGILState_Ensure`` (no hand-over) and for a compiled FMU only means other Python
-    threads wait during the call (the master is single-threaded). Measured on the paper-B
-    run (4 FMUs): 69.4 -> 65.6 us per base step.
+    * Through ``ctypes.PyDLL``, so the GIL is kept: fmpy loads the library as a
+      ``ctypes.CDLL``, whose calls release the GIL, and a pythonfmu FMU then takes it back
+      at once (``PyGILState_Ensure``) and gives it up on return, two hand-overs per call
+      and three calls per component and step. For a compiled FMU keeping the GIL only
+      means other Python threads wait during the call (the master is single-threaded).
+    * Without ``argtypes``: the master passes only ctypes objects it made for exactly
+      these parameters (``c_void_p`` instance, ``c_uint``/``c_double`` arrays,
+      ``c_size_t`` counts, ``c_double`` times, ``c_int`` flag), so no per-call argument
+      conversion is needed.
+
+    Measured: 1.34 -> 0.95 us per fmi2GetReal call; the paper-B run (4 FMUs) 69.4 ->
+    65.6 us per base step from the GIL alone.
     """
     lib = ctypes.PyDLL(getattr(dll, "_name", "fmu"), handle=dll._handle)
     out = []
     for name in ("fmi2DoStep", "fmi2GetReal", "fmi2SetReal"):
-        fn, ref = getattr(lib, name), getattr(dll, name)
-        fn.argtypes, fn.restype = ref.argtypes, ref.restype
+        fn = getattr(lib, name)
+        fn.restype = ctypes.c_int
         out.append(fn)
     return out
+
+
+_TRUE = ctypes.c_int(1)  # noSetFMUStatePriorToCurrentCommunicationPoint
 
 
 class _Instance:
@@ -180,26 +188,38 @@ class _Instance:
         self.name = comp.name
         self.ratio = comp.ratio
         self.h = comp.step
-        self.c = self.fmu.component
+        self.c = ctypes.c_void_p(self.fmu.component)
+        self.h_arg = ctypes.c_double(self.h)
         self.do_step, self.get_real, self.set_real = _exchange_functions(self.fmu.dll)
         self.out_names = []
         self.in_names = []
-        self.in_src = []
+        self.n_in = self.n_out = 0
+        self.in_copies = ()
 
-    def set_outputs(self, names):
+    def set_outputs(self, names, buf, offset):
+        """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``."""
         self.out_names = list(names)
         n = len(names)
         self.n_out = n
+        self.out_off = offset
+        self.n_out_arg = ctypes.c_size_t(n)
         self.out_vrs = (ctypes.c_uint * n)(*[self.comp.variables[v].value_reference for v in names])
-        self.out_vals = (ctypes.c_double * n)()
+        self.out_vals = (ctypes.c_double * n).from_buffer(buf, offset * 8)
 
-    def set_inputs(self, names, sources):
+    def set_inputs(self, names, slots, buf):
+        """Set ``names`` with one fmi2SetReal from ``buf[slots]``: straight from the buffer
+        when the slots are one contiguous run (no copy), else through a private array."""
         self.in_names = list(names)
         n = len(names)
         self.n_in = n
+        self.n_in_arg = ctypes.c_size_t(n)
         self.in_vrs = (ctypes.c_uint * n)(*[self.comp.variables[v].value_reference for v in names])
-        self.in_vals = (ctypes.c_double * n)()
-        self.in_src = list(sources)
+        if n and list(slots) == list(range(slots[0], slots[0] + n)):
+            self.in_vals = (ctypes.c_double * n).from_buffer(buf, slots[0] * 8)
+            self.in_copies = ()
+        else:
+            self.in_vals = (ctypes.c_double * n)()
+            self.in_copies = tuple(enumerate(slots))
 
     def set_value(self, var, value):
         """Set a parameter or input of any type (initialisation and events)."""
@@ -409,21 +429,13 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
             instances.append(_acquire(comp, unzipped[comp.name]))
         by_name = {i.name: i for i in instances}
 
-        # which outputs are read by anybody, and where each input comes from
-        needed = {i.name: [] for i in instances}
-        for c, v in scenario.record:
-            if v not in needed[c]:
-                needed[c].append(v)
-        for con in scenario.connections:
-            if con.src_var not in needed[con.src]:
-                needed[con.src].append(con.src_var)
-        for inst in instances:
-            inst.set_outputs(needed[inst.name])
-        for inst in instances:
-            cons = [con for con in scenario.connections if con.dst == inst.name]
-            inst.set_inputs([con.dst_var for con in cons],
-                            [(by_name[con.src], needed[con.src].index(con.src_var)) for con in cons])
-        rec = [(by_name[c], needed[c].index(v)) for c, v in scenario.record]
+        buf, rec_cols = _wire(instances, scenario)
+        width = len(buf)
+        rows = np.empty((rows.shape[0], width))
+        row_bytes = 8 * width
+        rows_addr = rows.ctypes.data
+        buf_addr = ctypes.addressof(buf)
+        memmove = ctypes.memmove
 
         for inst in instances:
             f = inst.fmu
@@ -440,55 +452,82 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         events = scenario.events
         n_ev = len(events)
         ev_i = 0
+        next_ev = events[0].step if n_ev else -1
         t0 = scenario.start
         base = scenario.base_step
         dec = scenario.decimation
         n_steps = scenario.n_steps
         jacobi = coupling == "jacobi"
         bar = _Progress(n_steps, progress)
+        show = bar.enabled
         block = rows.shape[0]
         r = 0
         stop = _STOP
+        # per component: everything one step needs, bound once
+        t_arg = ctypes.c_double(t0)
+        plan = [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in, i.n_in_arg if i.n_in else None,
+                 i.in_vals if i.n_in else None, i.in_copies, i.do_step, i.h, i.h_arg, i.get_real,
+                 i.out_vrs if i.n_out else None, i.n_out, i.n_out_arg if i.n_out else None,
+                 i.out_vals if i.n_out else None) for i in instances]
         for j in range(n_steps + 1):
             if stop:
                 raise KeyboardInterrupt
             t = t0 + j * base
-            while ev_i < n_ev and events[ev_i].step <= j:
+            t_arg.value = t
+            while j == next_ev:
                 ev = events[ev_i]
                 inst = by_name[ev.component]
                 _guard(inst, f"event set {ev.variable}",
                        lambda: inst.set_value(inst.comp.variables[ev.variable], ev.value), t, logger,
                        variable=ev.variable, step=j)
                 ev_i += 1
+                next_ev = events[ev_i].step if ev_i < n_ev else -1
             if j % dec == 0 or j == n_steps:
-                row = rows[r]
-                row[0] = t
-                for k, (src, idx) in enumerate(rec, 1):
-                    row[k] = src.out_vals[idx]
+                buf[0] = t
+                memmove(rows_addr + r * row_bytes, buf_addr, row_bytes)
                 r += 1
                 n_rows += 1
                 if r == block:
-                    kept.append(rows.copy())
+                    kept.append(rows[:, rec_cols])
                     if writer:
-                        writer.write(rows)
+                        writer.write(kept[-1])
                     r = 0
             if j == n_steps:
                 break
             if jacobi:
-                due = [i for i in instances if j % i.ratio == 0]
-                for inst in due:
-                    if inst.n_in:
-                        _set_inputs(inst, t, j, logger)
-                for inst in due:
-                    _step(inst, t, j, logger)
+                due = [e for e in plan if j % e[0] == 0]
+                for e in due:
+                    if e[5]:
+                        for k, i in e[8]:
+                            e[7][k] = buf[i]
+                        st = e[3](e[2], e[4], e[6], e[7])
+                        if st > 1:
+                            raise RunFault(e[1].name, None, t, j, _fault_detail(e[1], "fmi2SetReal", st, logger))
+                steps = due
             else:
-                for inst in instances:
-                    if j % inst.ratio:
-                        continue
-                    if inst.n_in:
-                        _set_inputs(inst, t, j, logger)
-                    _step(inst, t, j, logger)
-            bar.update(j)
+                steps = plan
+            for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, copies, do_step, h, h_arg, get_real, \
+                    out_vrs, n_out, n_out_arg, out_vals in steps:
+                if ratio != 1 and j % ratio:
+                    continue
+                if n_in and not jacobi:
+                    for k, i in copies:
+                        in_vals[k] = buf[i]
+                    st = set_real(c, in_vrs, n_in_arg, in_vals)
+                    if st > 1:
+                        raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
+                st = do_step(c, t_arg, h_arg, _TRUE)
+                if st > 1:
+                    raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2DoStep", st, logger))
+                if n_out:
+                    st = get_real(c, out_vrs, n_out_arg, out_vals)
+                    if st > 1:
+                        raise RunFault(inst.name, None, t + h, j, _fault_detail(inst, "fmi2GetReal", st, logger))
+                    s = sum(out_vals)
+                    if s - s != 0.0:
+                        _check_finite(inst, t + h, j)
+            if show:
+                bar.update(j)
         bar.close()
         j = n_steps
     except RunFault as exc:
@@ -501,9 +540,9 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     finally:
         stop_guard.__exit__(None, None, None)
         if r:
-            kept.append(rows[:r].copy())
+            kept.append(rows[:r][:, rec_cols])
             if writer:
-                writer.write(rows[:r])
+                writer.write(kept[-1])
         if writer:
             writer.close()
         for inst in instances:
@@ -548,30 +587,65 @@ def _guard(inst, call, fn, t, logger, *, variable=None, step=0):
     return res
 
 
-def _set_inputs(inst, t, j, logger):
-    vals = inst.in_vals
-    for k, (src, idx) in enumerate(inst.in_src):
-        vals[k] = src.out_vals[idx]
-    st = inst.set_real(inst.c, inst.in_vrs, inst.n_in, vals)
-    if st > 1:
-        raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
+def _wire(instances, scenario):
+    """Lay out one exchange buffer and connect every instance to it.
+
+    ``buf[0]`` is the time; then each instance's outputs that anybody reads, in one block
+    per instance (its fmi2GetReal writes there). A destination whose inputs all come from
+    one source gets them as a contiguous run in that source's block, so its fmi2SetReal
+    reads straight from the buffer; other inputs are copied slot by slot. Returns the
+    buffer and the buffer columns of the recorded signals (time first).
+    """
+    by_name = {i.name: i for i in instances}
+    needed = {i.name: [] for i in instances}
+    runs = {}  # destination -> (source, start index in the source's list)
+    for inst in instances:
+        cons = [con for con in scenario.connections if con.dst == inst.name]
+        srcs = {con.src for con in cons}
+        if len(srcs) == 1:
+            src = srcs.pop()
+            want = [con.src_var for con in cons]
+            have = needed[src]
+            start = next((k for k in range(len(have) - len(want) + 1) if have[k:k + len(want)] == want), None)
+            if start is None:
+                start = len(have)
+                have.extend(want)  # a variable may then be read twice: FMI allows it
+            runs[inst.name] = (src, start)
+    for con in scenario.connections:
+        if con.src_var not in needed[con.src]:
+            needed[con.src].append(con.src_var)
+    for c, v in scenario.record:
+        if v not in needed[c]:
+            needed[c].append(v)
+    buf = (ctypes.c_double * (1 + sum(len(v) for v in needed.values())))()
+    offset = 1
+    for inst in instances:
+        inst.set_outputs(needed[inst.name], buf, offset)
+        offset += inst.n_out
+    for inst in instances:
+        cons = [con for con in scenario.connections if con.dst == inst.name]
+        if inst.name in runs:
+            src, start = runs[inst.name]
+            slots = [by_name[src].out_off + start + k for k in range(len(cons))]
+        else:
+            slots = [by_name[con.src].out_off + needed[con.src].index(con.src_var) for con in cons]
+        inst.set_inputs([con.dst_var for con in cons], slots, buf)
+    rec_cols = [0] + [by_name[c].out_off + needed[c].index(v) for c, v in scenario.record]
+    return buf, rec_cols
 
 
-def _step(inst, t, j, logger):
-    st = inst.do_step(inst.c, t, inst.h, 1)
-    if st > 1:
-        raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2DoStep", st, logger))
-    if inst.n_out:
-        _get_outputs(inst, t + inst.h, j, logger)
+def _check_finite(inst, t, j):
+    """Raise the RunFault naming the first non-finite output of ``inst``."""
+    for name, v in zip(inst.out_names, inst.out_vals):
+        if v - v != 0.0:
+            raise RunFault(inst.name, name, t, j, f"non-finite value {v!r}")
 
 
 def _get_outputs(inst, t, j, logger):
     vals = inst.out_vals
-    st = inst.get_real(inst.c, inst.out_vrs, inst.n_out, vals)
+    st = inst.get_real(inst.c, inst.out_vrs, inst.n_out_arg, vals)
     if st > 1:
         raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2GetReal", st, logger))
     s = sum(vals)
     if s - s != 0.0:
-        for name, v in zip(inst.out_names, vals):
-            if v - v != 0.0:
-                raise RunFault(inst.name, name, t, j, f"non-finite value {v!r}")
+        _check_finite(inst, t, j)

@@ -453,8 +453,8 @@ class LinearESO:
     def update_values(self, y):
         """:meth:`update` of a one-channel observer in plain floats.
 
-        The same equations as :meth:`update` (:math:`\hat x_{k|k} = \hat x_{k|k-1} +
-        L_c (y_k - \hat x_{1,k|k-1})`; forward Euler: :math:`\hat x_k`), without numpy's
+        The same equations as :meth:`update` (:math:`\\hat x_{k|k} = \\hat x_{k|k-1} +
+        L_c (y_k - \\hat x_{1,k|k-1})`; forward Euler: :math:`\\hat x_k`), without numpy's
         per-call overhead: this is the per-sample path of :class:`ADRCController`.
 
         Parameters
@@ -517,8 +517,8 @@ class LinearESO:
     def predict_values(self, u):
         """:meth:`predict` of a one-channel observer in plain floats.
 
-        :math:`\hat x_{k+1|k} = A_d \hat x_{k|k} + B_d u_k` (forward Euler:
-        :math:`F \hat x_k + T_s B u_k + T_s L y_k`), row by row.
+        :math:`\\hat x_{k+1|k} = A_d \\hat x_{k|k} + B_d u_k` (forward Euler:
+        :math:`F \\hat x_k + T_s B u_k + T_s L y_k`), row by row.
 
         Parameters
         ----------
