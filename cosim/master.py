@@ -171,6 +171,12 @@ def _exchange_functions(dll):
 _TRUE = ctypes.c_int(1)  # noSetFMUStatePriorToCurrentCommunicationPoint
 
 
+def _doubles(arr):
+    """A flat memoryview of doubles on a ctypes array: iterating and indexing it is several
+    times faster than the ctypes array itself (``sum`` of 15 values: 0.27 against 1.7 us)."""
+    return memoryview(arr).cast("B").cast("d")
+
+
 class _Instance:
     """One instantiated component and its preallocated exchange buffers."""
 
@@ -205,6 +211,7 @@ class _Instance:
         self.n_out_arg = ctypes.c_size_t(n)
         self.out_vrs = (ctypes.c_uint * n)(*[self.comp.variables[v].value_reference for v in names])
         self.out_vals = (ctypes.c_double * n).from_buffer(buf, offset * 8)
+        self.out_view = _doubles(self.out_vals)
 
     def set_inputs(self, names, slots, buf):
         """Set ``names`` with one fmi2SetReal from ``buf[slots]``: straight from the buffer
@@ -220,6 +227,7 @@ class _Instance:
         else:
             self.in_vals = (ctypes.c_double * n)()
             self.in_copies = tuple(enumerate(slots))
+        self.in_view = _doubles(self.in_vals)
 
     def set_value(self, var, value):
         """Set a parameter or input of any type (initialisation and events)."""
@@ -465,10 +473,11 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         stop = _STOP
         # per component: everything one step needs, bound once
         t_arg = ctypes.c_double(t0)
+        view = _doubles(buf)
         plan = [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in, i.n_in_arg if i.n_in else None,
-                 i.in_vals if i.n_in else None, i.in_copies, i.do_step, i.h, i.h_arg, i.get_real,
+                 i.in_vals if i.n_in else None, i.in_view, i.in_copies, i.do_step, i.h, i.h_arg, i.get_real,
                  i.out_vrs if i.n_out else None, i.n_out, i.n_out_arg if i.n_out else None,
-                 i.out_vals if i.n_out else None) for i in instances]
+                 i.out_vals if i.n_out else None, i.out_view) for i in instances]
         for j in range(n_steps + 1):
             if stop:
                 raise KeyboardInterrupt
@@ -483,7 +492,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                 ev_i += 1
                 next_ev = events[ev_i].step if ev_i < n_ev else -1
             if j % dec == 0 or j == n_steps:
-                buf[0] = t
+                view[0] = t
                 memmove(rows_addr + r * row_bytes, buf_addr, row_bytes)
                 r += 1
                 n_rows += 1
@@ -498,21 +507,22 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                 due = [e for e in plan if j % e[0] == 0]
                 for e in due:
                     if e[5]:
-                        for k, i in e[8]:
-                            e[7][k] = buf[i]
+                        in_view = e[8]
+                        for k, i in e[9]:
+                            in_view[k] = view[i]
                         st = e[3](e[2], e[4], e[6], e[7])
                         if st > 1:
                             raise RunFault(e[1].name, None, t, j, _fault_detail(e[1], "fmi2SetReal", st, logger))
                 steps = due
             else:
                 steps = plan
-            for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, copies, do_step, h, h_arg, get_real, \
-                    out_vrs, n_out, n_out_arg, out_vals in steps:
+            for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
+                    get_real, out_vrs, n_out, n_out_arg, out_vals, out_view in steps:
                 if ratio != 1 and j % ratio:
                     continue
                 if n_in and not jacobi:
                     for k, i in copies:
-                        in_vals[k] = buf[i]
+                        in_view[k] = view[i]
                     st = set_real(c, in_vrs, n_in_arg, in_vals)
                     if st > 1:
                         raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
@@ -523,7 +533,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                     st = get_real(c, out_vrs, n_out_arg, out_vals)
                     if st > 1:
                         raise RunFault(inst.name, None, t + h, j, _fault_detail(inst, "fmi2GetReal", st, logger))
-                    s = sum(out_vals)
+                    s = sum(out_view)
                     if s - s != 0.0:
                         _check_finite(inst, t + h, j)
             if show:
@@ -646,6 +656,6 @@ def _get_outputs(inst, t, j, logger):
     st = inst.get_real(inst.c, inst.out_vrs, inst.n_out_arg, vals)
     if st > 1:
         raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2GetReal", st, logger))
-    s = sum(vals)
+    s = sum(inst.out_view)
     if s - s != 0.0:
         _check_finite(inst, t, j)

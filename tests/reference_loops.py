@@ -47,7 +47,8 @@ def component_values(comp):
 def auv_loop(scenario, coupling="gauss-seidel"):
     """The AUV controller + plant of ``scenario`` stepped in a plain loop.
 
-    Returns a dict with ``time``, ``xi_true``, ``tau``, ``d_e`` (rows at every base step,
+    Returns a dict with ``time``, ``xi_true``, ``xi``, ``omega_true``, ``d``, ``tau``, ``d_e``
+    (the signals the AUV scenarios record; rows at every base step,
     as the master records them).
     """
     c = component_values(scenario.component("controller"))
@@ -68,25 +69,24 @@ def auv_loop(scenario, coupling="gauss-seidel"):
     base = scenario.base_step
     rc = scenario.component("controller").ratio
     rp = scenario.component("plant").ratio
-    rows = np.empty((n + 1, 10))
-    xi_m, om_m = plant.measure()
+    # the signals the AUV scenarios record: time, xi_true, xi, omega_true, d, tau, d_e
+    rows = np.empty((n + 1, 19))
+    xi_m, om_m, xi_true, om_true, d = plant.outputs()[:5]  # what the plant FMU publishes
     tau = [0.0, 0.0, 0.0]
     d_e = [0.0, 0.0, 0.0]
     for j in range(n + 1):
         t = scenario.start + j * base
         leso = events.get(j, leso)
-        rows[j, 0] = t
-        rows[j, 1:4] = plant.xi
-        rows[j, 4:7] = tau
-        rows[j, 7:10] = d_e
+        rows[j] = (t, *xi_true, *xi_m, *om_true, *d, *tau, *d_e)
         if j == n:
             break
         tau_at_t = list(tau)  # what a Jacobi master hands to the plant at t
         if j % rc == 0:
             xi_d, omega_d, omega_dot_d = ref.evaluate(t)
-            tau = list(ctrl.step(xi_m.tolist(), om_m.tolist(), xi_d, omega_d, omega_dot_d, leso))
+            tau = list(ctrl.step(xi_m, om_m, xi_d, omega_d, omega_dot_d, leso))
             d_e = list(ctrl.d_e)
         if j % rp == 0:
             plant.step(t, rp * base, tau if coupling == "gauss-seidel" else tau_at_t, d_ext)
-            xi_m, om_m = plant.measure()
-    return {"time": rows[:, 0], "xi_true": rows[:, 1:4], "tau": rows[:, 4:7], "d_e": rows[:, 7:10]}
+            xi_m, om_m, xi_true, om_true, d = plant.outputs()[:5]
+    return {"time": rows[:, 0], "xi_true": rows[:, 1:4], "xi": rows[:, 4:7], "omega_true": rows[:, 7:10],
+            "d": rows[:, 10:13], "tau": rows[:, 13:16], "d_e": rows[:, 16:19]}

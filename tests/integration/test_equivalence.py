@@ -27,8 +27,13 @@ def test_orchestrated_equals_monolithic(name, coupling, fmu_dir):
     ref = auv_loop(scn, coupling)
     assert res.signals.shape[0] == ref["time"].shape[0]
     assert np.array_equal(res["time"], ref["time"])
+    fields = [(f, k) for f, k in (("plant.xi_true", "xi_true"), ("controller.tau", "tau"),
+                                  ("controller.d_e", "d_e"), ("plant.xi", "xi"),
+                                  ("plant.omega_true", "omega_true"), ("plant.d", "d"))
+              if f"{f}[1]" in res.signals.dtype.names]
+    assert len(fields) >= 3 + 3 * (name == "hover")  # hover records all six
     for i in range(3):
-        for field, key in (("plant.xi_true", "xi_true"), ("controller.tau", "tau"), ("controller.d_e", "d_e")):
+        for field, key in fields:
             np.testing.assert_allclose(res[f"{field}[{i + 1}]"], ref[key][:, i], rtol=0, atol=1e-9)
     # the LESO switch shows in the record, so the comparison covers both phases
     assert np.max(np.abs(ref["d_e"])) > 1e-3
