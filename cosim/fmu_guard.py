@@ -39,7 +39,6 @@ GUARD_SOURCE = r'''
 # --- appended by adrc-cosim's build (cosim/fmu_guard.py): no exception may reach the C++ layer
 import functools as _functools
 import keyword as _keyword
-import math as _math
 
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 
@@ -102,7 +101,7 @@ def _cosim_wrap(name, fn):
                 if errors:
                     self.log(f"doStep refused after an earlier error: {errors[-1]}", Fmi2Status.error)
                     return False
-                if not (_math.isfinite(current_time) and _math.isfinite(step_size) and step_size > 0):
+                if not (0.0 < step_size < _INF and -_INF < current_time < _INF):  # NaN fails too
                     self.log(f"doStep: expected a finite time and a positive finite step, got "
                              f"t = {current_time!r}, h = {step_size!r}", Fmi2Status.error)
                     return False
@@ -121,6 +120,7 @@ def _cosim_wrap(name, fn):
             if name == "exit_initialization_mode":
                 self.__dict__["_cosim_initialized"] = True
                 self.__dict__.pop("_cosim_rset", None)  # fixed parameters are no longer settable
+                self.__dict__.pop("_cosim_rset_last", None)
             return result
         except Exception as exc:
             _cosim_fail(self, name, exc)
@@ -189,11 +189,16 @@ def _cosim_compile(self, vrs, setting):
 
 
 def _cosim_fast_get_real(self, vrs):
-    """get_real with the accessors of each requested set of value references resolved once."""
+    """get_real with the accessors of each requested set of value references resolved once
+    (a host normally asks for the same set every step: that one is compared, not hashed)."""
     try:
-        cache = self.__dict__.get("_cosim_rget")
+        d = self.__dict__
+        last = d.get("_cosim_rget_last")
+        if last is not None and last[0] == vrs:
+            return last[1]()
+        cache = d.get("_cosim_rget")
         if cache is None:
-            cache = self.__dict__["_cosim_rget"] = {}
+            cache = d["_cosim_rget"] = {}
         key = tuple(vrs)
         get = cache.get(key)
         if get is None:
@@ -201,6 +206,7 @@ def _cosim_fast_get_real(self, vrs):
                 get = cache[key] = _cosim_compile(self, vrs, False)
             except KeyError:
                 return _cosim_generic_get_real(self, vrs)
+        d["_cosim_rget_last"] = (list(vrs), get)
         return get()
     except Exception as exc:
         _cosim_fail(self, "get_real", exc)
@@ -213,9 +219,14 @@ def _cosim_fast_set_real(self, vrs, values):
     try:
         s = sum(values)
         if s - s == 0.0:  # every value finite
-            cache = self.__dict__.get("_cosim_rset")
+            d = self.__dict__
+            last = d.get("_cosim_rset_last")
+            if last is not None and last[0] == vrs:
+                last[1](values)
+                return
+            cache = d.get("_cosim_rset")
             if cache is None:
-                cache = self.__dict__["_cosim_rset"] = {}
+                cache = d["_cosim_rset"] = {}
             key = tuple(vrs)
             put = cache.get(key)
             if put is None:
@@ -224,6 +235,7 @@ def _cosim_fast_set_real(self, vrs, values):
                 except KeyError:
                     put = None
             if put is not None:
+                d["_cosim_rset_last"] = (list(vrs), put)
                 put(values)
                 return
         _cosim_check_set(self, vrs, values)
