@@ -99,15 +99,22 @@ def read_signals(path):
     return structured(names, rows.reshape(-1, len(names)))
 
 
+_VERSIONS = None
+
+
 def versions():
-    """Versions of the tools a result depends on."""
-    out = {"python": platform.python_version()}
-    for dist in ("adrc-cosim", "numpy", "scipy", "fmpy", "pythonfmu"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
+    """Versions of the tools a result depends on (read once per process: the package
+    metadata lookup costs milliseconds, as much as a whole short run)."""
+    global _VERSIONS
+    if _VERSIONS is None:
+        out = {"python": platform.python_version()}
+        for dist in ("adrc-cosim", "numpy", "scipy", "fmpy", "pythonfmu"):
+            try:
+                out[dist] = metadata.version(dist)
+            except metadata.PackageNotFoundError:
+                out[dist] = None
+        _VERSIONS = out
+    return dict(_VERSIONS)
 
 
 def write_json(path, obj):
