@@ -20,8 +20,13 @@ At each ``t_j`` the master, in this order,
 
 Fast path: value references are resolved once into ctypes arrays; per component and
 step there is one ``fmi2SetReal`` (connected inputs), one ``fmi2DoStep`` and one
-``fmi2GetReal`` (the outputs anybody reads), called directly on the FMU's shared library;
-recorded rows go into a preallocated numpy block that is flushed to ``signals.csv``.
+``fmi2GetReal`` (the outputs anybody reads), called directly on the FMU's shared library.
+All outputs live in one exchange buffer that ``fmi2GetReal`` writes in place and that
+inputs are set from (without a copy when they are one contiguous run); a recorded row is
+one ``memmove`` of the buffer into a preallocated numpy block that is flushed to
+``signals.csv``. The calls of one base step are made by a small compiled helper
+(:mod:`cosim.native`) when a C compiler is available, else by the Python loop; both give
+the same bits.
 
 Faults: a status worse than ``fmi2Warning`` or a non-finite output stops the run with a
 :class:`~cosim.errors.RunFault` naming component, variable, time and step; the rows
@@ -41,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics as _metrics
+from . import native as _native
 from .errors import CosimError, RunFault
 from .results import RESULT_FILES, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from .scenario import COUPLINGS, load_scenario
@@ -88,6 +94,8 @@ class _Logger:
 
 #: reuse instances across runs in one process (fmi2Reset) instead of instantiating anew
 REUSE_INSTANCES = os.environ.get("COSIM_REUSE_INSTANCES", "1") != "0"
+#: step with the compiled helper of :mod:`cosim.native` when it is available (else Python)
+NATIVE = True
 _LOGGER = None
 _POOL = {}  # (fmu content key, instance name) -> [free instances, reset and ready]
 
@@ -478,6 +486,13 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                  i.in_vals if i.n_in else None, i.in_view, i.in_copies, i.do_step, i.h, i.h_arg, i.get_real,
                  i.out_vrs if i.n_out else None, i.n_out, i.n_out_arg if i.n_out else None,
                  i.out_vals if i.n_out else None, i.out_view) for i in instances]
+        native = _native.step_function() if NATIVE else None
+        if native:
+            comps, keep = _native_plan(instances)
+            n_comps, j_arg, jac_arg = ctypes.c_size_t(len(instances)), ctypes.c_long(0), ctypes.c_int(jacobi)
+            status = ctypes.c_int(0)
+            status_ref = ctypes.byref(status)
+        run_info["native_step"] = bool(native)
         for j in range(n_steps + 1):
             if stop:
                 raise KeyboardInterrupt
@@ -503,6 +518,14 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                     r = 0
             if j == n_steps:
                 break
+            if native:
+                j_arg.value = j
+                code = native(comps, n_comps, t_arg, j_arg, jac_arg, buf, status_ref)
+                if code:
+                    _native_fault(code, status.value, instances, t, j, logger)
+                if show:
+                    bar.update(j)
+                continue
             if jacobi:
                 due = [e for e in plan if j % e[0] == 0]
                 for e in due:
@@ -642,6 +665,40 @@ def _wire(instances, scenario):
         inst.set_inputs([con.dst_var for con in cons], slots, buf)
     rec_cols = [0] + [by_name[c].out_off + needed[c].index(v) for c, v in scenario.record]
     return buf, rec_cols
+
+
+def _native_plan(instances):
+    """The components as :class:`~cosim.native.NativeComp` records for ``cosim_step``
+    (and the arrays they point into, which must live as long as the records)."""
+    comps = (_native.NativeComp * len(instances))()
+    keep = []
+    addr = ctypes.addressof
+    for rec, i in zip(comps, instances):
+        rec.c = i.c.value
+        rec.do_step = _native.function_address(i.do_step)
+        rec.get_real = _native.function_address(i.get_real)
+        rec.set_real = _native.function_address(i.set_real)
+        rec.n_in, rec.n_out, rec.h, rec.ratio = i.n_in, i.n_out, i.h, i.ratio
+        if i.n_in:
+            rec.in_vrs, rec.in_vals = addr(i.in_vrs), addr(i.in_vals)
+        if i.in_copies:
+            src = (ctypes.c_size_t * len(i.in_copies))(*[s for _, s in i.in_copies])
+            dst = (ctypes.c_size_t * len(i.in_copies))(*[k for k, _ in i.in_copies])
+            keep += [src, dst]
+            rec.copy_src, rec.copy_dst, rec.n_copies = addr(src), addr(dst), len(i.in_copies)
+        if i.n_out:
+            rec.out_vrs, rec.out_vals = addr(i.out_vrs), addr(i.out_vals)
+    return comps, keep
+
+
+def _native_fault(code, status, instances, t, j, logger):
+    """Raise the RunFault for a nonzero ``cosim_step`` code, as the Python loop would."""
+    inst = instances[code // 4 - 1]
+    kind = code % 4
+    if kind == 0:
+        _check_finite(inst, t + inst.h, j)
+    call = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}.get(kind, "cosim_step")
+    raise RunFault(inst.name, None, t + inst.h if kind == 3 else t, j, _fault_detail(inst, call, status, logger))
 
 
 def _check_finite(inst, t, j):

@@ -33,6 +33,18 @@ def write_scenario(tmp_path):
     return _write
 
 
+@pytest.fixture(params=["native", "python"])
+def stepping(request, monkeypatch):
+    """Run the test with the master's compiled per-step helper and with its Python loop."""
+    import cosim.master
+    import cosim.native
+
+    if request.param == "native" and cosim.native.step_function() is None:
+        pytest.skip("no C compiler: the master steps in Python only")
+    monkeypatch.setattr(cosim.master, "NATIVE", request.param == "native")
+    return request.param
+
+
 def pytest_sessionfinish(session, exitstatus):
     session.config._cosim_exitstatus = int(exitstatus)
 

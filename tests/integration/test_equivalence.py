@@ -17,7 +17,7 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios" / "auv"
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("name", ["hover", "transition_leso_on", "tracking"])
-def test_orchestrated_equals_monolithic(name, coupling, fmu_dir):
+def test_orchestrated_equals_monolithic(name, coupling, fmu_dir, stepping):
     scn = cosim.load_scenario(SCENARIOS / f"{name}.toml", fmu_dir=fmu_dir)
     if name == "tracking":  # 0-60 s covers the LESO switch at 55 s
         import dataclasses
@@ -40,7 +40,7 @@ def test_orchestrated_equals_monolithic(name, coupling, fmu_dir):
 
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
-def test_multirate_orchestrated_equals_monolithic(coupling, fmu_dir, write_scenario):
+def test_multirate_orchestrated_equals_monolithic(coupling, fmu_dir, write_scenario, stepping):
     """Plant at 5 ms under a 10 ms controller: the plant steps twice per controller sample."""
     text = (SCENARIOS / "transition_leso_on.toml").read_text()
     text = text.replace("base_step = 0.01", "base_step = 0.005")
@@ -61,3 +61,29 @@ def test_couplings_differ(fmu_dir):
     a = cosim.run(scn, coupling="gauss-seidel")
     b = cosim.run(scn, coupling="jacobi")
     assert np.max(np.abs(a["plant.xi_true[2]"] - b["plant.xi_true[2]"])) > 1e-6
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_native_and_python_stepping_are_bit_identical(coupling, fmu_dir, write_scenario, monkeypatch):
+    """The compiled per-step helper and the Python loop give the same bits, also multi-rate
+    and with inputs gathered from several sources (the manipulator's joints)."""
+    import cosim.master
+    import cosim.native
+
+    if cosim.native.step_function() is None:
+        pytest.skip("no C compiler: the master steps in Python only")
+    text = (SCENARIOS / "transition_leso_on.toml").read_text()
+    text = text.replace("base_step = 0.01", "base_step = 0.005")
+    text = text.replace('fmu = "AuvPlant"\nstep = 0.01', 'fmu = "AuvPlant"\nstep = 0.005')
+    manip = cosim.load_scenario(SCENARIOS.parent / "manipulator" / "e2_adrc.toml", fmu_dir=fmu_dir)
+    import dataclasses
+
+    manip = dataclasses.replace(manip, stop=manip.start + 500 * manip.base_step, n_steps=500, metrics=())
+    for scn in (cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir), manip):
+        runs = {}
+        for native in (True, False):
+            monkeypatch.setattr(cosim.master, "NATIVE", native)
+            runs[native] = cosim.run(scn, coupling=coupling).signals
+        assert runs[True].dtype == runs[False].dtype
+        for name in runs[True].dtype.names:
+            assert np.array_equal(runs[True][name], runs[False][name]), name

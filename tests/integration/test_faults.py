@@ -56,7 +56,8 @@ def injector(tmp_path_factory):
 # leaves the embedded interpreter in a state that crashes a later garbage collection in
 # the same process, so our slaves never let an exception escape (tested in tests/slaves).
 @pytest.mark.parametrize("mode, detail", [(0, "non-finite"), (1, "Discard")])
-def test_fault_stops_run_and_keeps_results(mode, detail, injector, fmu_dir, write_scenario, tmp_path):
+def test_fault_stops_run_and_keeps_results(mode, detail, injector, fmu_dir, write_scenario, tmp_path,
+                                           stepping):
     path = write_scenario(SCENARIO.format(fmu=str(injector), mode=mode))
     out = tmp_path / "out"
     with pytest.raises(cosim.RunFault) as info:
@@ -69,6 +70,7 @@ def test_fault_stops_run_and_keeps_results(mode, detail, injector, fmu_dir, writ
     assert fault.time == pytest.approx(0.5, abs=0.011)
     run = json.loads((out / "run.json").read_text())
     assert run["completed"] is False and "probe" in run["error"]
+    assert run["native_step"] is (stepping == "native")
     data = read_signals(out / "signals.csv")
     assert len(data) == fault.result.signals.shape[0] >= 50
     assert data["time"][-1] == pytest.approx(0.5, abs=0.011)
@@ -98,7 +100,7 @@ signals = ["plant.xi_true"]
 """
 
 
-def test_rodrigues_singularity_stops_the_run(fmu_dir, write_scenario, tmp_path):
+def test_rodrigues_singularity_stops_the_run(fmu_dir, write_scenario, tmp_path, stepping):
     """A constant yaw torque spins the free yaw axis towards a rotation of pi."""
     with pytest.raises(cosim.RunFault) as info:
         cosim.run(write_scenario(PLANT_ONLY), out_dir=tmp_path / "o", fmu_dir=fmu_dir)

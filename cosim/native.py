@@ -1,0 +1,99 @@
+"""The master's per-step exchange in C: one ctypes call per base step.
+
+Each base step the master makes, per component, an ``fmi2SetReal``, an ``fmi2DoStep`` and
+an ``fmi2GetReal``; from Python every one is a ctypes call (about 0.25 us each, even
+without argument conversion) plus the loop glue between them. ``native_step.c`` (next to
+this module) does the same sequence for all components in one call, with exactly the
+semantics of the Python loop in :mod:`cosim.master` (Gauss–Seidel or Jacobi, multi-rate,
+status and finite checks), and the Python loop keeps the events, the recording, the stop
+request and the fault reports.
+
+The C file is compiled on first use with the system C compiler (``cc``, or ``$CC``) into
+a per-user cache (``$XDG_CACHE_HOME/adrc-cosim``, else ``~/.cache/adrc-cosim``), keyed by
+the source's hash, and written atomically, so parallel workers may race safely. Without a
+compiler, or with ``COSIM_NATIVE=0`` in the environment, the master uses its Python loop:
+the results are bit-identical either way (tested).
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from pathlib import Path
+
+_SOURCE = Path(__file__).with_name("native_step.c")
+_LIB = None  # the loaded library, False once it proved unavailable
+
+
+class NativeComp(ctypes.Structure):
+    """One component as ``cosim_step`` sees it (``cosim_comp`` in native_step.c)."""
+
+    _fields_ = [("c", ctypes.c_void_p), ("do_step", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
+                ("set_real", ctypes.c_void_p), ("in_vrs", ctypes.c_void_p), ("n_in", ctypes.c_size_t),
+                ("in_vals", ctypes.c_void_p), ("copy_src", ctypes.c_void_p), ("copy_dst", ctypes.c_void_p),
+                ("n_copies", ctypes.c_size_t), ("out_vrs", ctypes.c_void_p), ("n_out", ctypes.c_size_t),
+                ("out_vals", ctypes.c_void_p), ("h", ctypes.c_double), ("ratio", ctypes.c_long)]
+
+
+def _cache_dir():
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(root) / "adrc-cosim"
+
+
+def _compile(target):
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        return False
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=target.stem + ".", suffix=".so", dir=target.parent)
+    os.close(fd)
+    try:
+        # no -ffast-math: the finite checks must see NaN and infinity
+        done = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", tmp, str(_SOURCE)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+        if done.returncode != 0:
+            return False
+        os.replace(tmp, target)
+        return True
+    except (OSError, subprocess.SubprocessError):
+        return False
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def step_function():
+    """``cosim_step`` of the compiled helper, or None when it is unavailable or disabled.
+
+    Signature: ``cosim_step(comps, n, t, j, jacobi, buf, status) -> code`` (see
+    native_step.c); pass ctypes objects of exactly those C types (``NativeComp`` array,
+    ``c_size_t``, ``c_double``, ``c_long``, ``c_int``, the buffer, ``byref(c_int)``).
+    Called through ``ctypes.PyDLL``: the GIL stays held, as pythonfmu FMUs need it anyway.
+    """
+    global _LIB
+    if os.environ.get("COSIM_NATIVE", "1") == "0":
+        return None
+    if _LIB is None:
+        _LIB = False
+        try:
+            digest = hashlib.sha256(_SOURCE.read_bytes()).hexdigest()[:16]
+            plat = sysconfig.get_platform().replace("-", "_").replace(".", "_")
+            target = _cache_dir() / f"native_step-{digest}-{plat}-{sys.implementation.cache_tag}.so"
+            if target.exists() or _compile(target):
+                lib = ctypes.PyDLL(str(target))
+                fn = lib.cosim_step
+                fn.restype = ctypes.c_long  # no argtypes: the master passes ready ctypes objects
+                _LIB = fn
+        except OSError:
+            _LIB = False
+    return _LIB or None
+
+
+def function_address(fn):
+    """The C address of a ctypes function object."""
+    return ctypes.cast(fn, ctypes.c_void_p).value
