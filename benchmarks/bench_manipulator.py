@@ -23,16 +23,20 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cosim  # noqa: E402
+import cosim.native  # noqa: E402
 from cosim.build import build_all  # noqa: E402
 from reference_loops_manipulator import manipulator_loop  # noqa: E402
 
 
-def best_of(fn, repeat):
-    best = float("inf")
+def best_of_interleaved(fns, repeat):
+    """Best wall time of each of ``fns`` over ``repeat`` rounds in which each runs once (so
+    that a change in the machine's load hits all alike)."""
+    best = [float("inf")] * len(fns)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
     return best
 
 
@@ -49,13 +53,14 @@ def main(argv=None):
         scn = dataclasses.replace(scn, metrics=(), figures=())
         n, sim = scn.n_steps, scn.stop - scn.start
         cosim.run(dataclasses.replace(scn, stop=scn.start + 100 * scn.base_step, n_steps=100))  # warm-up
-        t_master = best_of(lambda: cosim.run(scn), args.repeat)
-        t_mono = best_of(lambda: manipulator_loop(scn), args.repeat)
+        t_master, t_mono = best_of_interleaved([lambda: cosim.run(scn), lambda: manipulator_loop(scn)],
+                                               args.repeat)
         us = lambda t: 1e6 * t / n  # noqa: E731
         print(f"{name}: {sim:g} s simulated, {n} steps of {scn.base_step * 1e3:g} ms, "
               f"{len(scn.components)} FMUs, {len(scn.record)} recorded signals, best of {args.repeat}")
         print(f"  cosim master      {t_master:7.3f} s  {us(t_master):6.1f} us/step   RTF {sim / t_master:6.1f}"
-              f"   (target >= 20)")
+              f"   (target >= 20; per-step calls by the "
+              f"{'compiled helper' if cosim.native.step_function() else 'Python loop'})")
         print(f"  monolithic loop   {t_mono:7.3f} s  {us(t_mono):6.1f} us/step   RTF {sim / t_mono:6.1f}")
         print(f"  master / monolithic = {t_master / t_mono:.2f}   (FMI-boundary overhead)")
 

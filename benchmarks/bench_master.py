@@ -28,6 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cosim  # noqa: E402
+import cosim.master  # noqa: E402
+import cosim.native  # noqa: E402
 from cosim.build import build_all  # noqa: E402
 from reference_loops import auv_loop  # noqa: E402
 
@@ -85,12 +87,14 @@ def bare_fmpy_loop(scn):
     return rows
 
 
-def best_of(fn, repeat):
-    best = float("inf")
+def best_of_interleaved(fns, repeat):
+    """Best wall time of each of ``fns`` over ``repeat`` rounds in which each runs once."""
+    best = [float("inf")] * len(fns)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
     return best
 
 
@@ -104,12 +108,24 @@ def main(argv=None):
     scn = cosim.load_scenario(ROOT / "scenarios" / "auv" / "hover.toml", fmu_dir=fmu_dir)
     n = scn.n_steps
     cosim.run(scn)  # warm-up: extraction, library load, imports
-    t_master = best_of(lambda: cosim.run(scn), args.repeat)
-    t_bare = best_of(lambda: bare_fmpy_loop(scn), args.repeat)
-    t_mono = best_of(lambda: auv_loop(scn), args.repeat)
+    native = cosim.native.step_function() is not None
+
+    def master_python_loop():
+        cosim.master.NATIVE = False
+        try:
+            cosim.run(scn)
+        finally:
+            cosim.master.NATIVE = True
+
+    # the candidates take turns, so that a change in the machine's load hits all alike
+    t_master, t_python, t_bare, t_mono = best_of_interleaved(
+        [lambda: cosim.run(scn), master_python_loop, lambda: bare_fmpy_loop(scn), lambda: auv_loop(scn)],
+        args.repeat)
     us = lambda t: 1e6 * t / n  # noqa: E731
     print(f"AUV hover, {n} steps, 2 FMUs, 18 recorded signals, best of {args.repeat}")
-    print(f"  cosim master       {us(t_master):8.1f} us/step   ({t_master:.3f} s)")
+    print(f"  cosim master       {us(t_master):8.1f} us/step   ({t_master:.3f} s)"
+          f"   per-step calls by the {'compiled helper' if native else 'Python loop (no C compiler)'}")
+    print(f"  ... Python loop    {us(t_python):8.1f} us/step   ({t_python:.3f} s)   (COSIM_NATIVE=0)")
     print(f"  bare fmpy loop     {us(t_bare):8.1f} us/step   ({t_bare:.3f} s)")
     print(f"  monolithic loop    {us(t_mono):8.1f} us/step   ({t_mono:.3f} s)")
     t_lc, t_ec = other_tools(scn, fmu_dir)

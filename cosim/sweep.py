@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CosimError, ScenarioError
+from .errors import CosimError
 from .results import clean_json, write_json
 
 _SWEEP_KEYS = {"name", "description", "metrics", "mode", "series"}

@@ -26,7 +26,6 @@ continuous one by :class:`ContinuousLinearESO`.
 
 from __future__ import annotations
 
-import math
 from operator import mul as _mul
 
 import numpy as np
