@@ -11,7 +11,8 @@ the ratios the project targets:
 * libcosim / master, ecos / master (same FMUs, from the SSP export; target >= 5)
 
 and, with ``--all``, the wall time of ``cosim reproduce`` (target <= 30 s on 2 cores) and
-of a 16-run sweep with 1 and with 2 workers (target speed-up >= 1.8).
+of a 16-run sweep with 1 and with 2 workers, best of ``--sweep-repeat`` interleaved rounds
+(target speed-up >= 1.8).
 
 Run: ``python benchmarks/bench_master.py [--repeat N] [--all]``. Not a test: it prints, it
 does not assert.
@@ -102,6 +103,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--all", action="store_true", help="also time reproduce and a sweep")
+    ap.add_argument("--sweep-repeat", type=int, default=3, help="rounds of the 1- and 2-worker sweeps")
     args = ap.parse_args(argv)
     fmu_dir = ROOT / "build" / "fmus"
     build_all(fmu_dir)
@@ -136,7 +138,7 @@ def main(argv=None):
     print(f"  libcosim / master   = {t_lc / t_master:.2f}    (target >= 5)")
     print(f"  ecos / master       = {t_ec / t_master:.2f}    (target >= 5)")
     if args.all:
-        reproduce_and_sweep(fmu_dir)
+        reproduce_and_sweep(fmu_dir, args.sweep_repeat)
 
 
 def other_tools(scn, fmu_dir):
@@ -177,7 +179,7 @@ else:
     return out
 
 
-def reproduce_and_sweep(fmu_dir):
+def reproduce_and_sweep(fmu_dir, repeat=3):
     import subprocess
 
     t0 = time.perf_counter()
@@ -185,13 +187,16 @@ def reproduce_and_sweep(fmu_dir):
                     "--fmu-dir", str(fmu_dir)], check=True, capture_output=True)
     print(f"  cosim reproduce      {time.perf_counter() - t0:6.1f} s wall (target <= 30 s)")
     sweep = ROOT / "benchmarks" / "sweep16.toml"
-    walls = {}
+    walls = {1: float("inf"), 2: float("inf")}
+    for _ in range(repeat):  # 1 and 2 workers take turns; best of each
+        for w in (1, 2):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "cosim", "sweep", str(sweep), "--workers", str(w),
+                            "--out", tempfile.mkdtemp(), "--fmu-dir", str(fmu_dir)], check=True,
+                           capture_output=True)
+            walls[w] = min(walls[w], time.perf_counter() - t0)
     for w in (1, 2):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "cosim", "sweep", str(sweep), "--workers", str(w),
-                        "--out", tempfile.mkdtemp(), "--fmu-dir", str(fmu_dir)], check=True, capture_output=True)
-        walls[w] = time.perf_counter() - t0
-        print(f"  16-run sweep, {w} worker(s) {walls[w]:6.1f} s wall")
+        print(f"  16-run sweep, {w} worker(s) {walls[w]:6.1f} s wall (best of {repeat})")
     print(f"  sweep speed-up 2 vs 1 workers = {walls[1] / walls[2]:.2f} (target >= 1.8)")
 
 

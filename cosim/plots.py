@@ -13,6 +13,8 @@ A scenario's ``[[figures]]`` table::
 """
 from __future__ import annotations
 
+import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +27,18 @@ def _mpl():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+_PRELOAD = []
+
+
+def preload_in_background():
+    """Import matplotlib in a daemon thread, for a caller that will plot after a long wait
+    (a sweep's main process idles while its workers run; the import costs 0.7 s)."""
+    if not _PRELOAD and "matplotlib.pyplot" not in sys.modules:
+        thread = threading.Thread(target=_mpl, name="cosim-matplotlib-import", daemon=True)
+        thread.start()
+        _PRELOAD.append(thread)
 
 
 def _expand(signal, fields):

@@ -44,6 +44,7 @@ import itertools
 import json
 import os
 import sys
+import threading
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -306,9 +307,13 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
     bar = _Progress(len(runs), progress)
     for _ in records:
         bar.tick()
+    closer = None
     if todo:
         from dask.distributed import Client, LocalCluster, as_completed
 
+        from .plots import preload_in_background
+
+        preload_in_background()  # the summary plots need it; the main process waits anyway
         cluster = None
         try:
             if scheduler:
@@ -319,6 +324,7 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
                 client = Client(cluster)
         except (OSError, TimeoutError) as exc:
             raise CosimError(f"--scheduler: cannot connect to {scheduler}: {exc}") from None
+        collected = False
         try:
             futures = {client.submit(run_one, str(r.scenario), r.values, str(out_dir / "runs" / r.run_id),
                                      fmu_dir, key=f"run-{r.run_id}", pure=False): r for r in todo}
@@ -330,6 +336,7 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
                     records[r.run_id] = {"status": "failed", "metrics": {}, "wall_s": None,
                                          "error": f"{type(exc).__name__}: {exc}"}
                 bar.tick()
+            collected = True
         except KeyboardInterrupt:
             # SIGINT/SIGTERM: what is done is on disk (one folder per finished run); the summary
             # says which runs are missing, and a rerun does only those
@@ -342,13 +349,24 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
             _write_summary(sweep, out_dir, _summary_rows(sweep, runs, records), completed=False)
             raise
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close(timeout=2)
+            # shut the cluster down while the summary is written (or first, when leaving
+            # with an exception)
+            closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
+            closer.start()
+            if not collected:
+                closer.join()
     bar.close()
     rows = _summary_rows(sweep, runs, records)
     _write_summary(sweep, out_dir, rows)
+    if closer is not None:
+        closer.join()
     return rows
+
+
+def _close_cluster(client, cluster):
+    client.close()
+    if cluster is not None:
+        cluster.close(timeout=2)
 
 
 def _summary_rows(sweep, runs, records):
