@@ -45,6 +45,13 @@ def _cache_dir():
     return Path(root) / "adrc-cosim"
 
 
+def library_path():
+    """Where the compiled helper for this source, platform and Python is cached."""
+    digest = hashlib.sha256(_SOURCE.read_bytes()).hexdigest()[:16]
+    plat = sysconfig.get_platform().replace("-", "_").replace(".", "_")
+    return _cache_dir() / f"native_step-{digest}-{plat}-{sys.implementation.cache_tag}.so"
+
+
 def _compile(target):
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not cc:
@@ -81,15 +88,20 @@ def step_function():
     if _LIB is None:
         _LIB = False
         try:
-            digest = hashlib.sha256(_SOURCE.read_bytes()).hexdigest()[:16]
-            plat = sysconfig.get_platform().replace("-", "_").replace(".", "_")
-            target = _cache_dir() / f"native_step-{digest}-{plat}-{sys.implementation.cache_tag}.so"
-            if target.exists() or _compile(target):
+            target = library_path()
+            lib = None
+            if target.exists():
+                try:
+                    lib = ctypes.PyDLL(str(target))
+                except OSError:  # a damaged cache entry: build it again
+                    lib = None
+            if lib is None and _compile(target):
                 lib = ctypes.PyDLL(str(target))
+            if lib is not None:
                 fn = lib.cosim_step
                 fn.restype = ctypes.c_long  # no argtypes: the master passes ready ctypes objects
                 _LIB = fn
-        except OSError:
+        except (OSError, AttributeError):
             _LIB = False
     return _LIB or None
 
