@@ -188,26 +188,36 @@ def _cosim_compile(self, vrs, setting):
     return ns["_put"]
 
 
+def _cosim_exchange_function(self, vrs, setting):
+    """The compiled get (``setting`` False) or set function of ``vrs``, or None when that set
+    cannot take the fast path. Memoised per instance: a host normally exchanges the same
+    set every step, so the last one is compared before any other is hashed. (The set
+    functions are forgotten when initialisation ends: fixed parameters stop being settable.)"""
+    d = self.__dict__
+    slot = "_cosim_rset" if setting else "_cosim_rget"
+    last = d.get(slot + "_last")
+    if last is not None and last[0] == vrs:
+        return last[1]
+    cache = d.get(slot)
+    if cache is None:
+        cache = d[slot] = {}
+    key = tuple(vrs)
+    if key not in cache:
+        try:
+            cache[key] = _cosim_compile(self, vrs, setting)
+        except KeyError:
+            cache[key] = None
+    fn = cache[key]
+    if fn is not None:
+        d[slot + "_last"] = (list(vrs), fn)
+    return fn
+
+
 def _cosim_fast_get_real(self, vrs):
-    """get_real with the accessors of each requested set of value references resolved once
-    (a host normally asks for the same set every step: that one is compared, not hashed)."""
+    """get_real through the compiled function of the requested set (generic otherwise)."""
     try:
-        d = self.__dict__
-        last = d.get("_cosim_rget_last")
-        if last is not None and last[0] == vrs:
-            return last[1]()
-        cache = d.get("_cosim_rget")
-        if cache is None:
-            cache = d["_cosim_rget"] = {}
-        key = tuple(vrs)
-        get = cache.get(key)
-        if get is None:
-            try:
-                get = cache[key] = _cosim_compile(self, vrs, False)
-            except KeyError:
-                return _cosim_generic_get_real(self, vrs)
-        d["_cosim_rget_last"] = (list(vrs), get)
-        return get()
+        get = _cosim_exchange_function(self, vrs, False)
+        return get() if get is not None else _cosim_generic_get_real(self, vrs)
     except Exception as exc:
         _cosim_fail(self, "get_real", exc)
         return [_NAN_OF["get_real"]] * len(vrs)
@@ -219,23 +229,8 @@ def _cosim_fast_set_real(self, vrs, values):
     try:
         s = sum(values)
         if s - s == 0.0:  # every value finite
-            d = self.__dict__
-            last = d.get("_cosim_rset_last")
-            if last is not None and last[0] == vrs:
-                last[1](values)
-                return
-            cache = d.get("_cosim_rset")
-            if cache is None:
-                cache = d["_cosim_rset"] = {}
-            key = tuple(vrs)
-            put = cache.get(key)
-            if put is None:
-                try:
-                    put = cache[key] = _cosim_compile(self, vrs, True)
-                except KeyError:
-                    put = None
+            put = _cosim_exchange_function(self, vrs, True)
             if put is not None:
-                d["_cosim_rset_last"] = (list(vrs), put)
                 put(values)
                 return
         _cosim_check_set(self, vrs, values)

@@ -479,19 +479,20 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         block = rows.shape[0]
         r = 0
         stop = _STOP
-        # per component: everything one step needs, bound once
         t_arg = ctypes.c_double(t0)
         view = _doubles(buf)
-        plan = [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in, i.n_in_arg if i.n_in else None,
-                 i.in_vals if i.n_in else None, i.in_view, i.in_copies, i.do_step, i.h, i.h_arg, i.get_real,
-                 i.out_vrs if i.n_out else None, i.n_out, i.n_out_arg if i.n_out else None,
-                 i.out_vals if i.n_out else None, i.out_view) for i in instances]
         native = _native.step_function() if NATIVE else None
         if native:
             comps, keep = _native_plan(instances)
             n_comps, j_arg, jac_arg = ctypes.c_size_t(len(instances)), ctypes.c_long(0), ctypes.c_int(jacobi)
             status = ctypes.c_int(0)
             status_ref = ctypes.byref(status)
+        else:  # per component: everything one step needs, bound once
+            plan = [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in,
+                     i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
+                     i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
+                     i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view)
+                    for i in instances]
         run_info["native_step"] = bool(native)
         for j in range(n_steps + 1):
             if stop:
