@@ -499,7 +499,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                 raise KeyboardInterrupt
             t = t0 + j * base
             t_arg.value = t
-            while j == next_ev:
+            while 0 <= next_ev <= j:
                 ev = events[ev_i]
                 inst = by_name[ev.component]
                 _guard(inst, f"event set {ev.variable}",
