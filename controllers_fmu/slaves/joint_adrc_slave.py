@@ -32,7 +32,7 @@ from pythonfmu.enums import Fmi2Status
 
 from controllers_fmu.adrc.controller import ADRCController
 from controllers_fmu.adrc.eso import LinearESO
-from controllers_fmu.adrc.sampling import samples_in
+from controllers_fmu.adrc.sampling import run_samples
 from controllers_fmu.adrc.feedback import PD
 
 METHODS = ("zoh_current", "forward_euler", "backward_euler")
@@ -139,11 +139,7 @@ class JointADRC(Fmi2Slave):
             self.log(f"doStep: expected a positive finite step size, got {step_size!r}", status=Fmi2Status.error)
             return False
         try:
-            if step_size == self.Ts:
-                self._sample()  # any interval of length Ts holds exactly one sample time
-            else:
-                for _ in range(samples_in(current_time, step_size, getattr(self, "_t0", 0.0), self.Ts)):
-                    self._sample()
+            run_samples(self._sample, current_time, step_size, getattr(self, "_t0", 0.0), self.Ts)
         except (ValueError, ArithmeticError) as exc:
             self.log(f"t = {current_time}: {exc}", status=Fmi2Status.error)
             return False
