@@ -139,8 +139,10 @@ def discover_slaves():
 
 
 def default_fmu_dir():
-    """``build/fmus`` below the current directory, or ``$COSIM_FMU_DIR``."""
-    return Path(os.environ.get("COSIM_FMU_DIR", "build/fmus"))
+    """Where the FMUs are built: see :mod:`cosim.locations`."""
+    from .locations import default_fmu_dir as _default
+
+    return _default()
 
 
 def _pythonfmu_version():

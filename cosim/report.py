@@ -15,7 +15,10 @@ from types import SimpleNamespace
 from .errors import CosimError
 from .results import clean_json, write_json
 
-SCENARIO_ROOT = Path(__file__).resolve().parent.parent / "scenarios"
+from .locations import scenario_root
+
+#: the shipped scenarios (a source checkout's ``scenarios/`` or the installed package data)
+SCENARIO_ROOT = scenario_root()
 
 
 PAPERS = ("auv", "agv", "manipulator")

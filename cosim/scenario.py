@@ -47,7 +47,9 @@ Format (all tables except ``experiment`` and ``components`` optional)::
 from __future__ import annotations
 
 import math
+import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,6 +68,10 @@ _RECORDING_KEYS = {"signals", "decimation"}
 _FIGURE_KEYS = {"name", "title", "panels", "marks", "xlabel", "kind"}
 _PANEL_KEYS = {"signals", "ylabel", "labels", "title", "x", "scale"}
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+#: a name that becomes a file or folder name: no separators, no leading dot, no NUL
+_PATH_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}$")
+#: largest scenario or sweep file read (a TOML file of a few kB; refuses /dev/zero and the like)
+MAX_INPUT_BYTES = 1 << 20
 _INDEX_RE = re.compile(r"^(.*)\[(\d+)\]$")
 
 
@@ -150,6 +156,25 @@ class Scenario:
         return self.start + step * self.base_step
 
 
+def read_input_file(path, chk, what="scenario"):
+    """The bytes of a scenario or sweep file: a regular file of at most
+    :data:`MAX_INPUT_BYTES`, else a :class:`ScenarioError` naming it."""
+    try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            chk.fail("", f"expected a {what} file, this is not a regular file")
+        if st.st_size > MAX_INPUT_BYTES:
+            chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes, "
+                         f"this one has {st.st_size}")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_INPUT_BYTES + 1)
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        chk.fail("", f"cannot read the {what} file ({getattr(exc, 'strerror', None) or exc})")
+    if len(raw) > MAX_INPUT_BYTES:
+        chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes")
+    return raw
+
+
 class _Checker:
     """Small helpers that raise ScenarioError naming the file and key."""
 
@@ -195,6 +220,15 @@ class _Checker:
             self.fail(key, f"expected an integer, got {type(value).__name__} {value!r}")
         if minimum is not None and value < minimum:
             self.fail(key, f"expected an integer >= {minimum}, got {value}")
+        return value
+
+    def path_name(self, value, key):
+        """A string that the run turns into a file or folder name inside its output folder:
+        letters, digits, ``_ . + -``, not starting with a dot, at most 100 characters."""
+        self.string(value, key)
+        if not _PATH_NAME_RE.match(value) or ".." in value:
+            self.fail(key, f"expected a file name of letters, digits and '_.+-' (not starting "
+                           f"with '.', at most 100 characters), got {value!r}")
         return value
 
     def string_list(self, value, key):
@@ -314,10 +348,7 @@ def load_scenario(path, *, fmu_dir=None):
     path = Path(path)
     chk = _Checker(path)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        chk.fail("", f"cannot read the scenario file ({exc.strerror})")
+    raw = read_input_file(path, chk)
     try:
         doc = tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

@@ -142,14 +142,13 @@ def load_sweep(path, *, fmu_dir=None):
     ScenarioError
         On the first problem, naming the file and the key.
     """
-    from .scenario import _Checker, load_scenario, with_values
+    from .scenario import _Checker, load_scenario, read_input_file, with_values
 
     path = Path(path)
     chk = _Checker(path)
+    raw = read_input_file(path, chk, "sweep")
     try:
-        doc = tomllib.loads(path.read_text())
-    except OSError as exc:
-        chk.fail("", f"cannot read the sweep file ({exc.strerror})")
+        doc = tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         chk.fail("", f"malformed TOML: {exc}")
     chk.keys(doc, {"sweep", "parameters"}, "", required=("sweep", "parameters"))
