@@ -1,6 +1,13 @@
-"""Shared fixtures: the FMUs are built once per test session into a temporary folder."""
+"""Shared fixtures: the FMUs are built once per test session into a temporary folder.
+
+Skips: a test that needs something the README's install command cannot provide (a system
+library, a C compiler, a shared libpython) skips with a reason that says how to get it.
+With ``COSIM_NO_SKIP=1`` (set by ``.ci/run``) every skip is reported as a failure instead,
+so CI runs everything or fails.
+"""
 from __future__ import annotations
 
+import ctypes
 import os
 from pathlib import Path
 
@@ -8,6 +15,30 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
+
+#: shared libraries that cross-run tools need and pip cannot install: soname -> how to get it
+SYSTEM_LIBRARIES = {
+    "libtbb.so.12": "Debian's libtbb12 (ecospy loads libtbb.so.12): apt-get install -y libtbb12",
+}
+
+
+def require_system_library(soname):
+    """Skip the calling test unless the shared library ``soname`` loads."""
+    try:
+        ctypes.CDLL(soname)
+    except OSError:
+        pytest.skip(f"needs {SYSTEM_LIBRARIES[soname]}")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With ``COSIM_NO_SKIP=1``, a skipped test is a failed test (CI must run everything)."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.skipped and os.environ.get("COSIM_NO_SKIP") == "1" and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"skipped, and COSIM_NO_SKIP=1 forbids skips: {reason}"
 
 
 @pytest.fixture(scope="session")

@@ -80,6 +80,9 @@ def test_libcosim_agrees(exported):
 
 
 def test_ecos_agrees(exported):
+    from conftest import require_system_library
+
+    require_system_library("libtbb.so.12")
     scn, ssp, ref, signals = exported
     _compare(run_ecos(ssp, scn, signals), ref, signals, 1e-9)
 

@@ -23,7 +23,9 @@ def _sample(path, t):
 
 def test_paper_rectangle_and_corners():
     path = RectangleLSPBPath()
-    assert path.corners == pytest.approx([(0.175, -0.25), (0.325, -0.25), (0.325, 0.25), (0.175, 0.25)])
+    # pytest >= 9.2 refuses nested data in approx: compare the corners as one array
+    assert np.asarray(path.corners) == pytest.approx(
+        np.array([(0.175, -0.25), (0.325, -0.25), (0.325, 0.25), (0.175, 0.25)]))
     assert path.blend_time == pytest.approx(0.25) and path.section_time == pytest.approx(1.5)
     for k, t in enumerate((0.0, 1.5, 3.0, 4.5, 6.0)):
         assert path.evaluate(t)[:2] == pytest.approx(path.corners[k % 4])
