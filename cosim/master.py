@@ -48,6 +48,7 @@ import numpy as np
 from . import metrics as _metrics
 from . import native as _native
 from .errors import CosimError, RunFault
+from .outdir import OutputError, OutputFolder, describe_os_error
 from .results import RESULT_FILES, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from .scenario import COUPLINGS, load_scenario
 
@@ -277,16 +278,6 @@ def _extract(fmu_path):
     return _EXTRACTED[key]
 
 
-def _prepare_out_dir(out_dir):
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name in RESULT_FILES:
-        (out_dir / name).unlink(missing_ok=True)
-    for png in out_dir.glob("*.png"):
-        png.unlink()
-    return out_dir
-
-
 class _Progress:
     """A one-line progress bar on a terminal; silent otherwise."""
 
@@ -368,7 +359,8 @@ class _StopOnSignal:
         return False
 
 
-def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, fmu_dir=None):
+def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, fmu_dir=None,
+        keep_signals=True, size_check=True):
     """Run a scenario.
 
     Parameters
@@ -377,13 +369,23 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         A scenario from :func:`cosim.load_scenario`, or the path of a scenario file.
     out_dir : path, optional
         Where ``signals.csv``, ``metrics.json``, ``run.json`` and the figures go; nothing
-        is written when omitted.
+        is written when omitted. The folder is the user's: it is locked for the run, the
+        files are written into a staging folder inside it and moved into place when the
+        run ends (also after a fault), and only files an earlier cosim run wrote there are
+        ever replaced (see :mod:`cosim.outdir`).
     coupling : {"gauss-seidel", "jacobi"}, optional
         Overrides the scenario's coupling.
     progress : bool
         Show a progress bar when stderr is a terminal.
     figures : bool
         Write the scenario's figures (needs ``out_dir``).
+    keep_signals : bool
+        Keep every recorded signal in memory for :attr:`RunResult.signals`. When false,
+        only the time and the signals the metrics and figures use are kept (the rest are
+        in ``signals.csv``).
+    size_check : bool
+        Refuse a run whose recording would not fit in the free memory or, with
+        ``out_dir``, on the free disk (:func:`check_size`).
 
     Returns
     -------
@@ -393,22 +395,128 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     ------
     RunFault
         On a fault; its ``result`` attribute holds the partial :class:`RunResult`.
+    SizeError
+        When the recording would exceed the free disk or memory.
     """
     if not hasattr(scenario, "components"):
         scenario = load_scenario(scenario, fmu_dir=fmu_dir)
     coupling = coupling or scenario.coupling
     if coupling not in COUPLINGS:
         raise CosimError(f"--coupling: expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
-    writer = None
+    kept_names = None if keep_signals else signals_used(scenario)
     unzipped = {c.name: _extract(c.fmu_path) for c in scenario.components}  # before any output
+    if out_dir is None:
+        if size_check:
+            check_size(scenario, None, kept_names)
+        return _run(scenario, coupling, unzipped, None, progress, figures, kept_names)
+    expected = list(RESULT_FILES) + ([f"{f['name']}.png" for f in scenario.figures] if figures else [])
+    with OutputFolder(out_dir, expected=expected) as folder:
+        if size_check:
+            check_size(scenario, folder.path, kept_names)
+        result = None
+        try:
+            result = _run(scenario, coupling, unzipped, folder.staging, progress, figures, kept_names)
+        except RunFault as exc:
+            result = exc.result
+            raise
+        finally:
+            if result is not None:
+                result.out_dir = folder.path
+    return result
+
+
+def signals_used(scenario):
+    """The recorded signals the scenario's metrics and figures name (vectors expanded)."""
+    recorded = [f"{c}.{v}" for c, v in scenario.record]
+    names = set()
+
+    def visit(value):
+        if isinstance(value, str):
+            names.update(r for r in recorded if r == value or r.startswith(value + "["))
+        elif isinstance(value, dict):
+            for v in value.values():
+                visit(v)
+        elif isinstance(value, (list, tuple)):
+            for v in value:
+                visit(v)
+
+    visit(list(scenario.metrics))
+    visit(list(scenario.figures))
+    return [r for r in recorded if r in names]
+
+
+#: bytes per value of ``signals.csv`` (``repr`` of a double: up to 24 characters and a comma)
+CSV_BYTES_PER_VALUE = 25
+
+
+class SizeError(CosimError, ValueError):
+    """A run's recording would not fit in the free disk or memory."""
+
+    exit_code = 2
+
+
+def _free_memory():
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        return None
+
+
+def check_size(scenario, out_dir, kept_names=None):
+    """Refuse a run whose recording exceeds the free disk (``signals.csv`` in ``out_dir``)
+    or the free memory (the rows kept for the result).
+
+    The recording has ``rows = n_steps // decimation + 2`` rows of ``1 + len(record)``
+    values; ``signals.csv`` takes about :data:`CSV_BYTES_PER_VALUE` bytes a value, the rows
+    kept in memory 8 bytes a value (``kept_names``: the kept signals, ``None`` for all).
+
+    Raises
+    ------
+    SizeError
+        Naming the numbers and how to override (``--no-size-check``, ``size_check=False``).
+    """
+    rows = scenario.n_steps // scenario.decimation + 2
+    cols = 1 + len(scenario.record)
+    kept = cols if kept_names is None else 1 + len(kept_names)
+    hint = ("record less (recording.decimation, recording.signals) or a shorter run, "
+            "or override with --no-size-check")
     if out_dir is not None:
-        out_dir = _prepare_out_dir(out_dir)
+        free = shutil.disk_usage(out_dir).free
+        need = rows * cols * CSV_BYTES_PER_VALUE
+        if need > free:
+            raise SizeError(scenario.path, "experiment",
+                            f"the run records {rows:.4g} rows x {cols} signals, about {need / 1e9:.4g} GB "
+                            f"of signals.csv, more than the {free / 1e9:.4g} GB free in {out_dir}; {hint}")
+    free = _free_memory()
+    need = rows * kept * 8
+    if free is not None and need > free:
+        raise SizeError(scenario.path, "experiment",
+                        f"the run keeps {rows:.4g} rows x {kept} signals in memory, about "
+                        f"{need / 1e9:.4g} GB, more than the {free / 1e9:.4g} GB of free memory; {hint}")
+
+
+#: ``run.json`` of a run that has not ended (stays so if the process is killed or the disk fills)
+_NOT_ENDED = "the run did not end (the process was killed, or run.json could not be rewritten)"
+
+
+def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
+    """Run ``scenario`` (its FMUs extracted in ``unzipped``) writing into ``out_dir`` (a
+    staging folder, or ``None``)."""
+    writer = None
     logger = _logger()
     for c in scenario.components:
         logger.messages.pop(c.name, None)
     instances = []
     wall0 = _time.perf_counter()
     names = ["time"] + [f"{c}.{v}" for c, v in scenario.record]
+    mem_names = names if kept_names is None else ["time", *kept_names]
     units = {"time": "s"}
     for c, v in scenario.record:
         units[f"{c}.{v}"] = scenario.component(c).variables[v].unit or ""
@@ -426,16 +534,21 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         "completed": False,
         "steps_done": 0,
         "wall_time_s": None,
-        "error": None,
+        "error": _NOT_ENDED,
     }
     if out_dir is not None:
-        write_json(out_dir / "run.json", run_info)
-        writer = SignalWriter(out_dir / "signals.csv", names, units)
+        try:
+            write_json(out_dir / "run.json", run_info)
+            writer = SignalWriter(out_dir / "signals.csv", names, units)
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc)) from None
 
     stop_guard = _StopOnSignal().__enter__()
     n_rec_total = scenario.n_steps // scenario.decimation + 2
     rows = np.empty((min(_BLOCK, n_rec_total), len(names)))
-    kept = []  # flushed blocks, kept in memory for the returned result
+    kept = []  # flushed blocks (the kept columns), in memory for the returned result
+    rec_cols = mem_cols = None
+    r = 0  # rows of the current block (read in ``finally``, also after an early fault)
     n_rows = 0
     j = 0
     error = None
@@ -446,6 +559,8 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         by_name = {i.name: i for i in instances}
 
         buf, rec_cols = _wire(instances, scenario)
+        mem_cols = rec_cols if kept_names is None else \
+            [rec_cols[0]] + [rec_cols[names.index(n)] for n in kept_names]
         width = len(buf)
         rows = np.empty((rows.shape[0], width))
         row_bytes = 8 * width
@@ -513,9 +628,9 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
                 r += 1
                 n_rows += 1
                 if r == block:
-                    kept.append(rows[:, rec_cols])
+                    kept.append(rows[:, mem_cols])
                     if writer:
-                        writer.write(kept[-1])
+                        writer.write(rows[:, rec_cols])
                     r = 0
             if j == n_steps:
                 break
@@ -567,43 +682,70 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     except RunFault as exc:
         fault = exc
         error = str(exc)
+    except OSError as exc:  # signals.csv: disk full, file system gone
+        error = describe_os_error(exc)
+        fault = OutputError(error)
     except KeyboardInterrupt:
         _STOP.clear()  # consumed: the interruption propagates from here
         error = "interrupted"
         fault = KeyboardInterrupt()
     finally:
         stop_guard.__exit__(None, None, None)
-        if r:
-            kept.append(rows[:r][:, rec_cols])
-            if writer:
-                writer.write(kept[-1])
-        if writer:
-            writer.close()
         for inst in instances:
             _release(inst, unzipped[inst.name], healthy=fault is None)
+        if r:
+            kept.append(rows[:r][:, mem_cols])
+        try:
+            if writer:
+                if r:
+                    writer.write(rows[:r][:, rec_cols])
+                writer.close()
+        except OSError as exc:
+            if fault is None or isinstance(fault, KeyboardInterrupt):
+                error = describe_os_error(exc)
+                fault = OutputError(error)
 
-    data = np.concatenate(kept) if kept else np.empty((0, len(names)))
-    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(names, data),
-                       units=units, completed=fault is None, steps_done=j,
+    data = np.concatenate(kept) if kept else np.empty((0, len(mem_names)))
+    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data),
+                       units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
                        wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
     if fault is None:
         result.metrics = {m["name"]: _metrics.compute(m, result.signals) for m in scenario.metrics}
     run_info.update(completed=result.completed, steps_done=result.steps_done,
                     wall_time_s=round(result.wall_time, 4), error=error)
     if out_dir is not None:
-        if fault is None:
-            write_json(out_dir / "metrics.json", clean_json(result.metrics))
-            if figures and scenario.figures:
-                from .plots import scenario_figures
-
-                scenario_figures(result, out_dir)
-        write_json(out_dir / "run.json", run_info)
+        fault = _write_results(result, run_info, out_dir, figures, fault)
     if isinstance(fault, RunFault):
         fault.result = result
+        raise fault
+    if isinstance(fault, OutputError):
         raise fault
     if isinstance(fault, KeyboardInterrupt):
         raise KeyboardInterrupt
     return result
+
+
+def _write_results(result, run_info, out_dir, figures, fault):
+    """``metrics.json``, the figures and the final ``run.json``; returns the fault (an
+    :class:`OutputError` when writing fails, recorded in ``run.json`` if it can be)."""
+    try:
+        if fault is None:
+            write_json(out_dir / "metrics.json", clean_json(result.metrics))
+            if figures and result.scenario.figures:
+                from .plots import scenario_figures
+
+                scenario_figures(result, out_dir)
+        write_json(out_dir / "run.json", run_info)
+    except OSError as exc:
+        error = describe_os_error(exc)
+        result.completed, result.error = False, error
+        run_info.update(completed=False, error=error)
+        try:
+            write_json(out_dir / "run.json", run_info)
+        except OSError:
+            pass  # run.json keeps its "did not end" error
+        return OutputError(error)
+    return fault
 
 
 def _fault_detail(inst, call, status, logger):

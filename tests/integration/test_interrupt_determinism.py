@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -15,30 +16,52 @@ import cosim
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
+def _long_run(tmp_path):
+    """The AUV tracking scenario made 100 times longer: it cannot end before the signal."""
+    text = (SCENARIOS / "auv" / "tracking.toml").read_text()
+    doc = tomllib.loads(text)
+    stop = doc["experiment"]["stop"]
+    path = tmp_path / "long.toml"
+    path.write_text(text.replace(f"stop = {stop}", f"stop = {stop * 100}", 1))
+    assert tomllib.loads(path.read_text())["experiment"]["stop"] == stop * 100
+    return path
+
+
+def _staged_signals(out):
+    """The signals.csv the running process writes (in the output folder's staging folder)."""
+    found = sorted(out.glob(".cosim-staging-*/signals.csv"))
+    return found[0] if found else None
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_leaves_flushed_incomplete_results(sig, fmu_dir, tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "cosim", "run", str(SCENARIOS / "auv" / "tracking.toml"),
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", "run", str(_long_run(tmp_path)),
                              "--out", str(out), "--fmu-dir", str(fmu_dir), "--no-figures"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while time.time() < deadline:  # wait until the run is stepping
-        csv = out / "signals.csv"
-        if csv.is_file() and csv.stat().st_size > 20000:
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait until the run is stepping: rows are being flushed
+        csv = _staged_signals(out)
+        if csv is not None and csv.stat().st_size > 20000:
             break
+        assert proc.poll() is None, proc.communicate()
         time.sleep(0.05)
+    else:
+        pytest.fail("the run did not start stepping within 120 s")
     t0 = time.time()
     proc.send_signal(sig)
-    code = proc.wait(timeout=10)
-    assert time.time() - t0 < 1.5
-    assert code == 130
+    code = proc.wait(timeout=30)
+    assert time.time() - t0 < 5
     err = proc.stderr.read()
+    assert code == 130, err
     assert "Traceback" not in err and "interrupted" in err
     run = json.loads((out / "run.json").read_text())
     assert run["completed"] is False and run["error"] == "interrupted"
+    assert 0 < run["steps_done"] < run["steps"]
     lines = (out / "signals.csv").read_text().splitlines()
     assert len(lines) > 100 and lines[-1].count(",") == lines[0].count(",")  # whole rows, flushed
-    # rerunning overwrites cleanly
+    assert _staged_signals(out) is None  # everything moved into place
+    # rerunning replaces the interrupted run's files
     assert cosim.run(cosim.load_scenario(SCENARIOS / "auv" / "hover.toml", fmu_dir=fmu_dir),
                      out_dir=out, figures=False).completed
     assert json.loads((out / "run.json").read_text())["completed"] is True

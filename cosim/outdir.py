@@ -1,0 +1,225 @@
+"""Output folders that belong to the user: locked, staged, published whole.
+
+Every verb that writes results (``run``, ``reproduce``, ``sweep``) writes through an
+:class:`OutputFolder`:
+
+* **Lock.** The folder is locked (``flock`` on the folder itself) for the whole run; a
+  second run into the same folder stops at once with :class:`OutputBusy` (exit code 2),
+  so two runs never mix their files.
+* **Staging.** The run writes into a hidden ``.cosim-staging-<pid>-<n>/`` inside the
+  folder, where its results are flushed as it goes.
+* **Publishing.** When the run ends (completed, stopped by a fault or interrupted: what
+  was computed is kept), the files of the previous cosim run in that folder are removed,
+  the staged files are moved into place with ``os.replace`` (``run.json`` last), and the
+  list of files the folder's cosim results consist of is written to ``.cosim-owned.json``.
+* **Ownership.** Only files listed in ``.cosim-owned.json`` (written by an earlier cosim
+  run) are ever replaced or removed. A file of the user's with a name the run would
+  write stops the run before it starts (:class:`OutputConflict`, exit code 2); every
+  other file in the folder is left alone.
+* **File-system errors** (not a folder, no permission, disk full, a NUL byte in a name)
+  are :class:`OutputError` with one line naming the path (exit code 1).
+"""
+from __future__ import annotations
+
+import errno
+import itertools
+import json
+import os
+import shutil
+from pathlib import Path
+
+from .errors import CosimError
+
+try:  # POSIX
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no locking
+    fcntl = None
+
+OWNED = ".cosim-owned.json"
+STAGING_PREFIX = ".cosim-staging-"
+#: files published last (a reader that sees the new run.json sees the whole new run)
+_LAST = ("run.json", "sweep_run.json")
+_COUNTER = itertools.count()
+
+
+class OutputError(CosimError, OSError):
+    """A file-system error on an output path: one line naming the path."""
+
+    exit_code = 1
+
+
+class OutputBusy(CosimError, RuntimeError):
+    """Another run holds the output folder."""
+
+    exit_code = 2
+
+
+class OutputConflict(CosimError, FileExistsError):
+    """A file the run would write exists and was not written by cosim."""
+
+    exit_code = 2
+
+
+def describe_os_error(exc, path=None):
+    """``PATH: reason`` for an ``OSError`` (or the ``ValueError`` of a NUL byte)."""
+    where = getattr(exc, "filename", None) or path
+    reason = getattr(exc, "strerror", None) or str(exc)
+    if isinstance(exc, ValueError) and "null" in str(exc):
+        reason = "expected a path without NUL bytes"
+    return f"{where}: {reason}" if where else reason
+
+
+def check_path(path, what):
+    """Refuse a path argument with a NUL byte (``what`` names the argument)."""
+    if "\x00" in os.fspath(path):
+        raise OutputError(f"{what}: expected a path without NUL bytes, got {os.fspath(path)!r}")
+    return Path(path)
+
+
+def _owned(folder):
+    try:
+        names = json.loads((folder / OWNED).read_text())
+    except (OSError, ValueError):
+        return set()
+    return {n for n in names if isinstance(n, str)} if isinstance(names, list) else set()
+
+
+def _files_below(root):
+    """Relative POSIX paths of every file below ``root``."""
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file() or p.is_symlink())
+
+
+class OutputFolder:
+    """A locked output folder that a run writes into through a staging folder.
+
+    Parameters
+    ----------
+    path : path
+        The output folder (created when missing).
+    expected : iterable of str
+        Relative paths the run will write, checked against the user's files before the run.
+
+    Use as a context manager; write into :attr:`staging`. On leaving (also on an exception)
+    the staged files are published and the lock is released.
+    """
+
+    def __init__(self, path, *, expected=()):
+        self.path = check_path(path, "--out")
+        self.expected = tuple(expected)
+        self.staging = None
+        self._fd = None
+        self._created = False
+
+    # -- entering -------------------------------------------------------------------
+    def __enter__(self):
+        try:
+            self._open()
+        except BaseException:
+            self._unlock()
+            raise
+        return self
+
+    def _open(self):
+        path = self.path
+        if path.exists() and not path.is_dir():
+            raise OutputError(f"{path}: expected a folder for the results, this is an existing file")
+        try:
+            self._created = not path.exists()
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc, path)) from None
+        self._lock()
+        owned = _owned(path)
+        for name in self.expected:
+            if (path / name).exists() and name not in owned:
+                raise OutputConflict(
+                    f"{path / name}: exists and was not written by cosim; choose another --out "
+                    "or move the file away (cosim never overwrites a file it did not write)")
+        for stale in path.glob(STAGING_PREFIX + "*"):  # left by a killed run: ours, locked
+            shutil.rmtree(stale, ignore_errors=True)
+        self.staging = path / f"{STAGING_PREFIX}{os.getpid()}-{next(_COUNTER)}"
+        try:
+            self.staging.mkdir()
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc, path)) from None
+
+    def _lock(self):
+        if fcntl is None:  # pragma: no cover
+            return
+        try:
+            self._fd = os.open(self.path, os.O_RDONLY)
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputBusy(f"{self.path}: another cosim run is writing into this folder; "
+                             "wait for it or choose another --out") from None
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc, self.path)) from None
+
+    def _unlock(self):
+        if self._fd is not None:
+            os.close(self._fd)  # releases the flock
+            self._fd = None
+
+    # -- leaving --------------------------------------------------------------------
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            if self.staging is not None:
+                self.publish()
+        finally:
+            self._unlock()
+        return False
+
+    def publish(self):
+        """Replace the previous cosim results in the folder by the staged files."""
+        path, staging = self.path, self.staging
+        if staging is None or not staging.is_dir():
+            return
+        try:
+            new = _files_below(staging)
+            if not new:  # the run wrote nothing (refused before it began): keep what is there
+                shutil.rmtree(staging, ignore_errors=True)
+                if self._created:
+                    path.rmdir()
+                return
+            old = _owned(path)
+            kept_conflicts = [n for n in new if n not in old and (path / n).exists()]
+            new = [n for n in new if n not in kept_conflicts]
+            self._write_owned(sorted(old | set(new)))  # a crash from here on loses nothing
+            for name in sorted(old - set(new)):
+                self._remove(name)
+            for name in sorted(new, key=lambda n: (Path(n).name in _LAST, n)):
+                dest = path / name
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(staging / name, dest)
+            self._write_owned(new)
+            if not kept_conflicts:
+                shutil.rmtree(staging, ignore_errors=True)
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc, path)) from None
+        finally:
+            self.staging = None
+        if kept_conflicts:
+            raise OutputConflict(
+                f"{path / kept_conflicts[0]}: exists and was not written by cosim; this run's "
+                f"file is kept in {staging}")
+
+    def _write_owned(self, names):
+        tmp = self.path / (OWNED + ".tmp")
+        tmp.write_text(json.dumps(sorted(names), indent=0) + "\n")
+        os.replace(tmp, self.path / OWNED)
+
+    def _remove(self, name):
+        target = self.path / name
+        try:
+            target.unlink()
+        except FileNotFoundError:
+            return
+        parent = target.parent
+        while parent != self.path:  # folders emptied by removing our files
+            try:
+                parent.rmdir()
+            except OSError as exc:
+                if exc.errno in (errno.ENOTEMPTY, errno.EEXIST, errno.ENOENT):
+                    break
+                raise
+            parent = parent.parent
