@@ -41,10 +41,13 @@ def _parser():
                        description="Run a TOML scenario; writes signals.csv, metrics.json, run.json "
                                    "and the scenario's figures into --out.")
     r.add_argument("scenario", type=Path, help="the scenario TOML file")
-    r.add_argument("--out", type=Path, default=None, help="output directory (default results/<name>)")
+    r.add_argument("--out", type=Path, default=None,
+                   help="output directory (default <results>/<name>: see cosim.locations)")
     r.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
                    help="coupling scheme (default: the scenario's, else gauss-seidel)")
     r.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    r.add_argument("--no-size-check", action="store_true",
+                   help="run even if the recording looks larger than the free disk or memory")
     fmu_dir(r)
 
     e = sub.add_parser("export-ssp", help="export a scenario as an SSP 1.0 archive",
@@ -68,7 +71,8 @@ def _parser():
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
                         description="Run the paper scenarios, measure each claim of CLAIMS.md and write "
                                     "reproduction.json, report.md and the figures into --out.")
-    rp.add_argument("--out", type=Path, default=Path("results/reproduction"), help="output directory")
+    rp.add_argument("--out", type=Path, default=None,
+                    help="output directory (default <results>/reproduction: see cosim.locations)")
     rp.add_argument("--only", choices=PAPERS, action="append", default=None,
                     help="only this paper's claims (repeatable)")
     rp.add_argument("--sweeps", action="store_true",
@@ -85,19 +89,41 @@ def _build(fmu_dir):
     build_all(fmu_dir, log=lambda m: print(m, file=sys.stderr))
 
 
+def _fmu_dir_built(args):
+    """Build what is missing or stale into ``--fmu-dir`` (or the default); return it."""
+    from .build import default_fmu_dir
+
+    fmu_dir = args.fmu_dir or default_fmu_dir()
+    _build(fmu_dir)
+    return fmu_dir
+
+
 def _main(args):
     if args.verb == "build":
-        from .build import build_all
+        from .build import BuildInterrupted, build_all
 
-        for name, path, rebuilt in build_all(args.fmu_dir, force=args.force):
+        try:
+            results = build_all(args.fmu_dir, force=args.force, log=lambda m: print(m, file=sys.stderr))
+        except BuildInterrupted as exc:  # what is kept: every FMU finished, recorded
+            print(f"cosim: {exc}", file=sys.stderr)
+            return 130
+        for name, path, rebuilt in results:
             print(f"{'built' if rebuilt else 'up to date'}: {path}")
         return 0
     if args.verb == "validate":
-        from .build import validate_all
+        from .build import BuildInterrupted, build_all, validate_all
 
-        _build(args.fmu_dir)
+        try:
+            build_all(args.fmu_dir, log=lambda m: print(m, file=sys.stderr))
+            report = validate_all(args.fmu_dir)
+        except BuildInterrupted as exc:
+            print(f"cosim: {exc}", file=sys.stderr)
+            return 130
+        except KeyboardInterrupt:
+            print("cosim: validation interrupted; no FMU was changed", file=sys.stderr)
+            return 130
         bad = 0
-        for path, problems in validate_all(args.fmu_dir).items():
+        for path, problems in report.items():
             print(f"{path}: {'OK' if not problems else f'{len(problems)} problem(s)'}")
             for pr in problems:
                 print(f"  - {pr}")
@@ -107,11 +133,13 @@ def _main(args):
         from .master import run
         from .scenario import load_scenario
 
-        _build(args.fmu_dir)
-        scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir)
-        out = args.out or Path("results") / scenario.name
+        from .locations import default_results_dir
+
+        scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
+        out = args.out or default_results_dir() / scenario.name
         result = run(scenario, out_dir=out, coupling=args.coupling, progress=True,
-                     figures=not args.no_figures)
+                     figures=not args.no_figures, keep_signals=False,
+                     size_check=not args.no_size_check)
         print(f"{scenario.name}: {result.steps_done} steps in {result.wall_time:.2f} s -> {out}")
         for k, v in result.metrics.items():
             print(f"  {k} = {v}")
@@ -120,8 +148,7 @@ def _main(args):
         from .scenario import load_scenario
         from .ssp import export_ssp
 
-        _build(args.fmu_dir)
-        scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir)
+        scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
         print(export_ssp(scenario, args.out, fmu_dir=args.fmu_dir))
         return 0
     if args.verb == "sweep":
@@ -138,11 +165,13 @@ def _main(args):
     if args.verb == "reproduce":
         from .report import reproduce
 
-        _build(args.fmu_dir)
-        claims = reproduce(args.out, only=args.only, fmu_dir=args.fmu_dir, progress=True,
+        from .locations import default_results_dir
+
+        out = args.out or default_results_dir() / "reproduction"
+        claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=True,
                            sweeps=args.sweeps, workers=args.workers)
         held = sum(1 for c in claims if c["holds"])
-        print(f"{held} of {len(claims)} claims hold -> {args.out / 'report.md'}")
+        print(f"{held} of {len(claims)} claims hold -> {out / 'report.md'}")
         return 0
     raise AssertionError(args.verb)  # pragma: no cover
 
@@ -169,17 +198,50 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, handler)
 
 
+#: what an interruption keeps, by verb
+_INTERRUPTED = {
+    "build": "cosim: build interrupted; the FMUs built so far are kept, the rest are built next time",
+    "validate": "cosim: validation interrupted",
+    "export-ssp": "cosim: export interrupted; nothing was written",
+}
+
+
+def _check_path_arguments(args):
+    """Path arguments with a NUL byte are bad input (exit code 2), refused before any work."""
+    from .outdir import check_path
+
+    for name in ("scenario", "sweep", "out", "fmu_dir"):
+        value = getattr(args, name, None)
+        if value is not None:
+            check_path(value, "--" + name.replace("_", "-") if name in ("out", "fmu_dir") else name.upper())
+
+
 def main(argv=None):
-    """Entry point of the ``cosim`` console script."""
+    """Entry point of the ``cosim`` console script; returns the exit code.
+
+    0 success; 1 a fault in a run or a file-system error; 2 bad input (a file, key or
+    argument); 130 interrupted. Every error is one line on stderr, never a traceback.
+    """
+    from .outdir import OutputError, describe_os_error
+
     args = _parser().parse_args(argv)
     _sigterm_as_interrupt()
     try:
+        try:
+            _check_path_arguments(args)
+        except OutputError as exc:  # a NUL byte in an argument: bad input
+            print(f"cosim: error: {exc}", file=sys.stderr)
+            return 2
         return _main(args)
     except CosimError as exc:
         print(f"cosim: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # a file system error no layer below named more precisely
+        print(f"cosim: error: {describe_os_error(exc)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
-        print("cosim: interrupted; the results so far are on disk, marked incomplete", file=sys.stderr)
+        print(_INTERRUPTED.get(args.verb, "cosim: interrupted; the results so far are on disk, marked incomplete"),
+              file=sys.stderr)
         return 130
 
 

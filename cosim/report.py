@@ -46,6 +46,7 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
         The rows of ``reproduction.json``.
     """
     from .master import run
+    from .outdir import OutputFolder
     from .scenario import load_scenario
 
     out_dir = Path(out_dir)
@@ -58,26 +59,29 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
         if c.scenario not in scenarios:
             scenarios.append(c.scenario)
     loaded = [load_scenario(SCENARIO_ROOT / s, fmu_dir=fmu_dir) for s in scenarios]
-    out_dir.mkdir(parents=True, exist_ok=True)
-    metrics, results = {}, {}
-    for rel, scn in zip(scenarios, loaded):
-        key = rel.removesuffix(".toml")
-        res = run(scn, out_dir=out_dir / key, progress=progress)
-        metrics[key] = res.metrics
-        results[key] = res
-    rows, measured = [], {}
-    for c in claims:
-        value = clean_json(c.measure(metrics))
-        ok = bool(c.holds(value, SimpleNamespace(claims=measured, metrics=metrics)))
-        measured[c.id] = value
-        note = c.method
-        if not ok:
-            note += " Does not hold: " + (c.why_not or f"measured {value} against the rule {c.rule}.")
-        rows.append({"id": c.id, "paper": c.paper, "measured": value, "unit": c.unit,
-                     "holds": ok, "scenario": f"scenarios/{c.scenario}", "note": note})
-    write_json(out_dir / "reproduction.json", rows)
-    extra = _sweep_sections(out_dir, papers, fmu_dir, workers, progress) if sweeps else []
-    _write_report(out_dir, rows, claims, papers, results, metrics, extra)
+    # the runs, figures and report are staged and published together (cosim.outdir); the
+    # sweeps go straight to OUT/sweeps/<name>, where a rerun skips their finished runs
+    with OutputFolder(out_dir, expected=("reproduction.json", "report.md")) as folder:
+        stage = folder.staging
+        metrics, results = {}, {}
+        for rel, scn in zip(scenarios, loaded):
+            key = rel.removesuffix(".toml")
+            res = run(scn, out_dir=stage / key, progress=progress)
+            metrics[key] = res.metrics
+            results[key] = res
+        rows, measured = [], {}
+        for c in claims:
+            value = clean_json(c.measure(metrics))
+            ok = bool(c.holds(value, SimpleNamespace(claims=measured, metrics=metrics)))
+            measured[c.id] = value
+            note = c.method
+            if not ok:
+                note += " Does not hold: " + (c.why_not or f"measured {value} against the rule {c.rule}.")
+            rows.append({"id": c.id, "paper": c.paper, "measured": value, "unit": c.unit,
+                         "holds": ok, "scenario": f"scenarios/{c.scenario}", "note": note})
+        write_json(stage / "reproduction.json", rows)
+        extra = _sweep_sections(folder.path, papers, fmu_dir, workers, progress) if sweeps else []
+        _write_report(stage, rows, claims, papers, results, metrics, extra)
     return rows
 
 

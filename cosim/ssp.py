@@ -134,7 +134,8 @@ def build_ssd(scenario, schedule_fmu=None):
     sched_params, sched_conns = schedule_plan(scenario)
     if len({c.step for c in scenario.components}) > 1:
         raise CosimError(f"{scenario.path}: multi-rate scenarios cannot be exported to SSP 1.0 yet")
-    root = ET.Element(_q("ssd", "SystemStructureDescription"), {"version": "1.0", "name": scenario.name})
+    root = ET.Element(_q("ssd", "SystemStructureDescription"),
+                      {"version": "1.0", "name": scenario.name, "generationTool": GENERATION_TOOL})
     system = ET.SubElement(root, _q("ssd", "System"), {"name": scenario.name})
     elements = ET.SubElement(system, _q("ssd", "Elements"))
     sources = {}
@@ -209,14 +210,52 @@ def validate_ssd(path_or_bytes):
     return [f"line {e.line}: {e.message}" for e in schema.error_log]
 
 
+#: ``generationTool`` of the exported ``.ssd``: marks an archive cosim may replace
+GENERATION_TOOL = "adrc-cosim"
+
+
+def _written_by_cosim(path):
+    """True when ``path`` is an SSP archive that :func:`export_ssp` wrote."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            head = z.read("SystemStructure.ssd")[:2000]
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return False
+    return f'generationTool="{GENERATION_TOOL}"'.encode() in head
+
+
+def _check_ssp_target(out):
+    from .outdir import OutputConflict, OutputError, check_path
+
+    out = check_path(out, "--out")
+    if out.is_dir():
+        raise OutputError(f"{out}: expected the path of an .ssp file, this is a folder")
+    if out.exists() and not _written_by_cosim(out):
+        raise OutputConflict(f"{out}: exists and was not written by cosim export-ssp; choose another "
+                             "--out or move the file away (cosim never overwrites a file it did not write)")
+    return out
+
+
 def export_ssp(scenario, out, *, fmu_dir=None):
     """Write ``scenario`` as an SSP 1.0 archive at ``out`` (written atomically).
+
+    An existing ``out`` is replaced only when it is an archive this function wrote.
 
     Returns
     -------
     Path
+
+    Raises
+    ------
+    OutputConflict
+        ``out`` is a file cosim did not write.
+    OutputError
+        ``out`` is a folder, or it cannot be written (one line naming the path).
     """
     from .build import default_fmu_dir
+    from .outdir import OutputError, describe_os_error
+
+    out = _check_ssp_target(out)
 
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     root, sources = build_ssd(scenario, fmu_dir / f"{SCHEDULE_CLASS}.fmu")
@@ -225,18 +264,20 @@ def export_ssp(scenario, out, *, fmu_dir=None):
     problems = validate_ssd(xml)
     if problems:
         raise CosimError(f"{scenario.path}: the exported SystemStructure.ssd is not schema-valid: {problems[0]}")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".ssp.tmp")
-    os.close(fd)
+    tmp = None
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+        os.close(fd)
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", xml)
             for name, path in sorted(sources.items()):
                 z.write(path, f"resources/{name}")
         os.replace(tmp, out)
+    except OSError as exc:
+        raise OutputError(describe_os_error(exc, out)) from None
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
     return out
 
