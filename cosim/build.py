@@ -14,13 +14,30 @@ After pythonfmu has written the archive, two things are added to it:
 * the exception guard of :mod:`cosim.fmu_guard`, appended to the slave script inside the
   FMU and applied to its class (no Python exception may reach pythonfmu's C++ layer).
 
-A build is skipped when a hash over the slave, the bundled package, the pythonfmu
-version and this module's format number equals the one recorded in
-``build/fmus/manifest.json``.
+``manifest.json`` in the FMU folder records, per FMU, a hash over the slave, the bundled
+package, the pythonfmu version and this module's format number (``digest``), and the
+``sha256`` and ``size`` of the ``.fmu`` file written. An FMU is rebuilt when its file is
+missing, its sources changed, its size or hash differs from the record, or it is not a
+readable zip with a ``modelDescription.xml``. The file is hashed on every check: 12 FMUs of
+~800 kB take ~7 ms (warm cache), against ~20 ms for the source digests themselves.
+
+What the build writes, and in what order (so that an interrupt or a full disk at any point
+leaves a consistent folder):
+
+1. ``<Class>.fmu.tmp``, the new archive, checked to be a readable FMU;
+2. ``manifest.json`` with the new record (through ``manifest.json.tmp`` and ``os.replace``);
+3. ``os.replace`` of ``<Class>.fmu.tmp`` onto ``<Class>.fmu``.
+
+Stopped between 2 and 3, the old file no longer matches its record and is rebuilt next
+time. A temporary file is removed when a step fails. Nothing else in the folder is ever
+written or deleted, and a ``<Class>.fmu`` the build did not write (not in the manifest and
+not recognisably built by it) is not overwritten without ``force``. One build at a time
+works on a folder (``flock`` on the folder where the file system has it).
 """
 from __future__ import annotations
 
 import ast
+import errno
 import hashlib
 import html
 import importlib.util
@@ -32,13 +49,21 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+import zlib
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import BuildError
+from .errors import BuildError, CosimError
 
 #: bump when the post-processing of the archive changes
 BUILD_FORMAT = 4
+
+#: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
+MANIFEST_FORMAT = 2
+
+#: the build's record of what it wrote, in the FMU folder
+MANIFEST_NAME = "manifest.json"
 
 #: packages holding slaves; the pure part of each is bundled into its FMUs
 SLAVE_PACKAGES = ("controllers_fmu", "plants_fmu")
@@ -74,6 +99,41 @@ _BASE_UNITS = {
 }
 
 _UNIT_RE = re.compile(r"\[([^\[\]]+)\]\s*$")
+
+#: what reading a damaged or foreign archive can raise
+_ZIP_ERRORS = (zipfile.BadZipFile, OSError, EOFError, ValueError, RuntimeError, NotImplementedError,
+               zlib.error, KeyError, ET.ParseError)
+
+
+class BuildIOError(CosimError):
+    """The file system refused the build (disk full, no permission, ...): exit code 1.
+
+    The message names the file and the system's reason; the ``OSError`` is the cause.
+    """
+
+    exit_code = 1
+
+
+class BuildInterrupted(KeyboardInterrupt):
+    """:func:`build_all` was stopped by Ctrl-C.
+
+    Every FMU in :attr:`built` is complete and recorded in the manifest; no temporary file
+    is left. It is a ``KeyboardInterrupt``, so code that does not know it still stops.
+
+    Attributes
+    ----------
+    fmu_dir : Path
+        The FMU folder.
+    built : list of str
+        Class names of the FMUs built before the interrupt.
+    """
+
+    def __init__(self, fmu_dir, built):
+        self.fmu_dir = Path(fmu_dir)
+        self.built = list(built)
+        n = len(self.built)
+        super().__init__(f"build interrupted; {n} FMU{'' if n == 1 else 's'} built, "
+                         "the rest will be built next time")
 
 
 @dataclass(frozen=True)
@@ -113,8 +173,15 @@ def _package_dir(name):
     return Path(list(spec.submodule_search_locations)[0])
 
 
+def _parse(script):
+    try:
+        return ast.parse(script.read_text(), filename=str(script))
+    except SyntaxError as exc:
+        raise BuildError(f"{script}: line {exc.lineno}: {exc.msg}") from None
+
+
 def _slave_class_name(script):
-    tree = ast.parse(script.read_text(), filename=str(script))
+    tree = _parse(script)
     names = [
         node.name
         for node in tree.body
@@ -151,71 +218,385 @@ def _pythonfmu_version():
     return __version__
 
 
-def _read_manifest(fmu_dir):
+def fmu_folder(fmu_dir=None, *, create=False):
+    """The FMU folder as a :class:`~pathlib.Path`, checked (and made, with ``create``).
+
+    Parameters
+    ----------
+    fmu_dir : str or Path, optional
+        The folder (default :func:`default_fmu_dir`).
+    create : bool
+        Make the folder and its parents if missing.
+
+    Raises
+    ------
+    BuildError
+        The path contains a NUL byte, exists and is not a folder, or has a parent that is
+        not a folder (a bad argument: exit code 2).
+    BuildIOError
+        The file system refused to make or inspect the folder (exit code 1).
+    """
+    folder = Path(fmu_dir or default_fmu_dir())
+    if "\0" in str(folder):
+        raise BuildError(f"FMU folder {str(folder)!r}: the path contains a NUL byte")
     try:
-        return json.loads((fmu_dir / "manifest.json").read_text())
-    except (OSError, ValueError):
-        return {}
+        if os.path.lexists(folder) and not folder.is_dir():
+            raise BuildError(f"FMU folder {folder}: exists and is not a folder")
+        if create:
+            folder.mkdir(parents=True, exist_ok=True)
+    except (NotADirectoryError, FileExistsError):
+        raise BuildError(f"FMU folder {folder}: a part of the path is not a folder") from None
+    except OSError as exc:
+        raise _io_error("cannot make the FMU folder", folder, exc) from exc
+    return folder
+
+
+def _io_error(action, path, exc):
+    """A one-line :class:`BuildIOError` for ``exc`` met while doing ``action`` on ``path``."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    other = f" ({exc.filename})" if exc.filename and str(exc.filename) != str(path) else ""
+    return BuildIOError(f"{action} {path}: {reason}{other}")
+
+
+def _read_manifest(fmu_dir):
+    """The manifest's records, and a note when it could not be used as it is.
+
+    Returns
+    -------
+    entries : dict
+        Class name -> record (``digest``, ``sha256``, ``size``). A class listed with an
+        empty or malformed record (e.g. from the old format, class -> digest) is still
+        the build's own FMU, but stale.
+    note : str or None
+        Why the manifest was ignored or is stale as a whole (``None`` if fine or absent).
+    """
+    path = Path(fmu_dir) / MANIFEST_NAME
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        return {}, None
+    except OSError as exc:
+        return {}, f"unreadable ({exc.strerror or exc})"
+    try:
+        doc = json.loads(raw)
+    except (ValueError, RecursionError):
+        return {}, "not valid JSON"
+    if not isinstance(doc, dict):
+        return {}, "not a JSON object"
+    if doc.get("manifest_format") == MANIFEST_FORMAT and isinstance(doc.get("fmus"), dict):
+        return {str(k): v if isinstance(v, dict) else {} for k, v in doc["fmus"].items()}, None
+    if doc and all(isinstance(v, str) for v in doc.values()):
+        return {k: {} for k in doc}, "an older format"
+    return {}, "of an unknown layout"
+
+
+def _write_manifest(fmu_dir, entries):
+    """Write the manifest atomically: ``manifest.json.tmp``, then ``os.replace``."""
+    path = Path(fmu_dir) / MANIFEST_NAME
+    tmp = path.with_name(path.name + ".tmp")
+    text = json.dumps({"manifest_format": MANIFEST_FORMAT, "fmus": entries}, indent=1, sort_keys=True)
+    try:
+        tmp.write_text(text + "\n")
+        os.replace(tmp, path)
+    except BaseException as exc:
+        _remove_quietly(tmp)
+        if isinstance(exc, OSError):
+            raise _io_error("cannot write", path, exc) from exc
+        raise
+
+
+def _remove_quietly(path):
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _temp_path(target):
+    return target.with_name(target.name + ".tmp")
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _file_record(path):
+    """The ``sha256`` and ``size`` of a file, as stored in the manifest."""
+    return {"sha256": _sha256(path), "size": os.stat(path).st_size}
+
+
+def fmu_problem(path, *, deep=False):
+    """Why ``path`` is not a readable FMU archive, or ``None``.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.fmu`` file.
+    deep : bool
+        Also read every member and check its CRC (~0.7 ms per FMU of 800 kB).
+
+    Returns
+    -------
+    str or None
+        One line, e.g. ``File is not a zip file``; ``None`` for a readable zip that holds a
+        ``modelDescription.xml``.
+    """
+    try:
+        with zipfile.ZipFile(path) as z:
+            if "modelDescription.xml" not in z.namelist():
+                return "no modelDescription.xml in the archive"
+            bad = z.testzip() if deep else None
+    except _ZIP_ERRORS as exc:
+        return _one_line(exc)
+    return f"damaged member {bad}" if bad else None
+
+
+def _one_line(exc):
+    text = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+    return " ".join(text.split()) or type(exc).__name__
+
+
+def _stale_reason(slave, digest, record, target):
+    """Why ``target`` must be (re)built, or ``None`` when it is up to date."""
+    if not target.is_file():
+        return "missing" if not os.path.lexists(target) else "not a regular file"
+    if not record:
+        return "no record of the built file in the manifest"
+    if record.get("digest") != digest:
+        return "sources changed"
+    try:
+        size = os.stat(target).st_size
+        if record.get("size") != size:
+            return f"size {size} B differs from the {record.get('size')} B built"
+        if record.get("sha256") != _sha256(target):
+            return "content differs from what was built"
+    except OSError as exc:
+        return f"unreadable ({_one_line(exc)})"
+    problem = fmu_problem(target)
+    return f"not a readable FMU ({problem})" if problem else None
+
+
+def _built_here(target, slave):
+    """Whether ``target`` is recognisably this build's FMU of ``slave`` (for a lost manifest).
+
+    True for a readable FMU with the slave's model name whose copy of the slave script ends
+    with the guard the build appends to it.
+    """
+    from .fmu_guard import guard_source
+
+    try:
+        with zipfile.ZipFile(target) as z:
+            md = ET.fromstring(z.read("modelDescription.xml"))
+            script = z.read(f"resources/{slave.script.name}")
+    except _ZIP_ERRORS:
+        return False
+    return md.get("modelName") == slave.class_name and script.endswith(
+        guard_source(slave.class_name).encode())
+
+
+def _check_overwrite(slave, target, entries, force):
+    """Raise :class:`BuildError` unless the build may write ``target``.
+
+    The build writes a ``<Class>.fmu`` that is absent, listed in the manifest, or
+    recognisably its own (:func:`_built_here`); any other file only with ``force``. It never
+    replaces a folder or a symbolic link without ``force``, nor a folder with it.
+    """
+    if not os.path.lexists(target):
+        return
+    if target.is_dir() and not target.is_symlink():
+        raise BuildError(f"{target}: is a folder, not an FMU file; the build does not replace "
+                         "folders: move it away")
+    if force:
+        return
+    if target.is_symlink() or not target.is_file():
+        kind = "a symbolic link" if target.is_symlink() else "not a regular file"
+        raise BuildError(f"{target}: is {kind}, which the build did not make; not replacing it: "
+                         "move it away or build with --force")
+    if slave.class_name in entries or _built_here(target, slave):
+        return
+    raise BuildError(f"{target}: exists but was not built here (not in {MANIFEST_NAME}); not "
+                     "overwriting it: move it away or build with --force")
+
+
+@contextmanager
+def _build_lock(folder, log):
+    """Hold an exclusive ``flock`` on the folder while building (no-op where unsupported)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        fcntl = None
+    fd = None
+    if fcntl is not None:
+        try:
+            fd = os.open(folder, os.O_RDONLY)
+        except OSError:
+            fd = None
+    try:
+        if fd is not None:
+            _acquire(fcntl, fd, folder, log)
+        yield
+    finally:
+        if fd is not None:
+            os.close(fd)
+
+
+def _acquire(fcntl, fd, folder, log):
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        log(f"waiting for another build in {folder} to finish")
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError as exc:
+            if exc.errno == errno.EINTR:  # pragma: no cover - retried by Python (PEP 475)
+                raise
+    except OSError:  # a file system without flock: build unlocked
+        pass
+
+
+def _remove_leftover_temps(folder, slaves):
+    """Remove the build's own temporary files that a killed build left (exact names only)."""
+    names = [f"{s.class_name}.fmu.tmp" for s in slaves] + [f"{MANIFEST_NAME}.tmp"]
+    for name in names:
+        path = folder / name
+        if path.is_file() and not path.is_symlink():
+            _remove_quietly(path)
 
 
 def stale_slaves(fmu_dir=None):
-    """The slaves whose FMU is missing or older than its sources."""
-    fmu_dir = Path(fmu_dir or default_fmu_dir())
-    manifest = _read_manifest(fmu_dir)
+    """The slaves whose FMU is missing, stale or damaged (see the module docstring)."""
+    folder = fmu_folder(fmu_dir)
+    entries, _ = _read_manifest(folder)
     version = _pythonfmu_version()
     return [
         s
         for s in discover_slaves()
-        if not (fmu_dir / f"{s.class_name}.fmu").is_file()
-        or manifest.get(s.class_name) != s.digest(version)
+        if _stale_reason(s, s.digest(version), entries.get(s.class_name), folder / f"{s.class_name}.fmu")
     ]
 
 
 def build_all(fmu_dir=None, *, force=False, log=None):
-    """Build every slave whose FMU is missing or stale.
+    """Build every slave whose FMU is missing, stale or damaged.
+
+    Parameters
+    ----------
+    fmu_dir : str or Path, optional
+        The FMU folder (default :func:`default_fmu_dir`); made if missing.
+    force : bool
+        Rebuild every FMU, and overwrite a ``<Class>.fmu`` the build did not write.
+    log : callable, optional
+        Called with one line per FMU built (and why) and per notice.
 
     Returns
     -------
     list of (class_name, path, rebuilt)
+
+    Raises
+    ------
+    BuildError
+        A bad folder argument, a slave that cannot be built, or a ``<Class>.fmu`` that the
+        build did not write (checked before anything is built).
+    BuildIOError
+        The file system refused a write (disk full, no permission); no partial FMU is left.
+    BuildInterrupted
+        Ctrl-C; the FMUs finished so far are kept and recorded.
     """
-    fmu_dir = Path(fmu_dir or default_fmu_dir())
-    fmu_dir.mkdir(parents=True, exist_ok=True)
-    manifest = _read_manifest(fmu_dir)
+    log = log or (lambda message: None)
+    folder = fmu_folder(fmu_dir, create=True)
+    built = []
+    try:
+        with _build_lock(folder, log):
+            return _build_locked(folder, force, log, built)
+    except KeyboardInterrupt:
+        raise BuildInterrupted(folder, built) from None
+
+
+def _build_locked(folder, force, log, built):
+    """:func:`build_all` once the folder is locked; appends each class built to ``built``."""
+    slaves = discover_slaves()
+    _remove_leftover_temps(folder, slaves)
+    entries, note = _read_manifest(folder)
+    if note:
+        log(f"{folder / MANIFEST_NAME} is {note}: its FMUs are rebuilt")
     version = _pythonfmu_version()
-    out = []
-    for slave in discover_slaves():
-        target = fmu_dir / f"{slave.class_name}.fmu"
+    plan = []
+    for slave in slaves:
+        target = folder / f"{slave.class_name}.fmu"
         digest = slave.digest(version)
-        if not force and target.is_file() and manifest.get(slave.class_name) == digest:
-            out.append((slave.class_name, target, False))
-            continue
-        if log:
-            log(f"building {target}")
-        build_one(slave, target)
-        manifest[slave.class_name] = digest
-        (fmu_dir / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
-        out.append((slave.class_name, target, True))
+        reason = "forced" if force else _stale_reason(slave, digest, entries.get(slave.class_name), target)
+        plan.append((slave, target, digest, reason))
+    for slave, target, _, reason in plan:
+        if reason:
+            _check_overwrite(slave, target, entries, force)
+    out = []
+    for slave, target, digest, reason in plan:
+        if reason:
+            log(f"building {target} ({reason})")
+            _build_and_record(slave, target, digest, entries, folder)
+            built.append(slave.class_name)
+        out.append((slave.class_name, target, bool(reason)))
     return out
 
 
+def _build_and_record(slave, target, digest, entries, folder):
+    """Build ``slave`` into ``<target>.tmp``, record it in the manifest, then install it."""
+    tmp = _temp_path(target)
+    try:
+        _build_to(slave, tmp)
+        entries[slave.class_name] = {"digest": digest, **_file_record(tmp)}
+        _write_manifest(folder, entries)
+        os.replace(tmp, target)
+    except BaseException as exc:
+        _remove_quietly(tmp)
+        if isinstance(exc, OSError):
+            raise _io_error("cannot write", target, exc) from exc
+        raise
+
+
 def build_one(slave, target):
-    """Build one slave into ``target`` (written atomically)."""
+    """Build one slave into ``target`` (written atomically; no manifest entry).
+
+    Raises
+    ------
+    BuildError, BuildIOError
+        As :func:`build_all`; no ``<target>.tmp`` is left.
+    """
+    target = Path(target)
+    tmp = _temp_path(target)
+    try:
+        _build_to(slave, tmp)
+        os.replace(tmp, target)
+    except BaseException as exc:
+        _remove_quietly(tmp)
+        if isinstance(exc, OSError):
+            raise _io_error("cannot write", target, exc) from exc
+        raise
+    return target
+
+
+def _build_to(slave, dest):
+    """Build ``slave`` with pythonfmu and write the post-processed FMU to ``dest``."""
     from pythonfmu.builder import FmuBuilder
 
-    target = Path(target)
     with tempfile.TemporaryDirectory(prefix="cosim_build_") as tmp:
         tmp = Path(tmp)
         stage = tmp / slave.package_dir.name
         for f in slave.source_files()[1:]:
-            dest = stage / f.relative_to(slave.package_dir)
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(f, dest)
+            dest_file = stage / f.relative_to(slave.package_dir)
+            dest_file.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(f, dest_file)
         options = _build_options(slave.script)
         path_before = list(sys.path)
         try:
             built = FmuBuilder.build_FMU(
                 slave.script, dest=tmp / "out", project_files=[stage], **options
             )
+        except OSError as exc:
+            raise _io_error(f"{slave.script}: pythonfmu build failed in", tmp, exc) from exc
         except Exception as exc:  # pythonfmu raises bare exceptions
             raise BuildError(f"{slave.script}: pythonfmu build failed: {exc}") from exc
         finally:
@@ -225,26 +606,30 @@ def build_one(slave, target):
             # same-name trap), without the guard the build adds to that copy
             sys.modules.pop(slave.script.stem, None)
             sys.path[:] = path_before
-        doc = _module_docstring(slave.script)
-        tmp_target = target.with_suffix(".fmu.tmp")
-        _postprocess(Path(built), tmp_target, doc, slave)
-        os.replace(tmp_target, target)
-    return target
+        _postprocess(Path(built), dest, _module_docstring(slave.script), slave)
+    problem = fmu_problem(dest, deep=True)
+    if problem:
+        raise BuildError(f"{slave.script}: the FMU built is not readable: {problem}")
 
 
 def _build_options(script):
     """pythonfmu model options a slave asks for with a module-level ``FMU_OPTIONS`` dict."""
-    tree = ast.parse(script.read_text())
-    for node in tree.body:
+    for node in _parse(script).body:
         if isinstance(node, ast.Assign) and any(
             getattr(t, "id", None) == "FMU_OPTIONS" for t in node.targets
         ):
-            return ast.literal_eval(node.value)
+            try:
+                options = ast.literal_eval(node.value)
+            except ValueError:
+                options = None
+            if not isinstance(options, dict):
+                raise BuildError(f"{script}: line {node.lineno}: FMU_OPTIONS must be a literal dict")
+            return options
     return {}
 
 
 def _module_docstring(script):
-    return ast.get_docstring(ast.parse(script.read_text())) or ""
+    return ast.get_docstring(_parse(script)) or ""
 
 
 def _unit_of(description):
@@ -316,14 +701,38 @@ def _doc_html(name, doc, rows):
 
 
 def validate_all(fmu_dir=None):
-    """Run ``fmpy.validation.validate_fmu`` on every built FMU.
+    """Check every ``*.fmu`` in the folder: readable, then ``fmpy.validation.validate_fmu``.
+
+    A file that is not a readable FMU archive (damaged, foreign, not a zip) gives the one
+    problem ``not a readable FMU: <reason>``; nothing raises for a bad file.
 
     Returns
     -------
     dict
         FMU path -> list of problems (empty when valid).
+
+    Raises
+    ------
+    BuildError
+        The folder argument is bad or the folder does not exist.
     """
+    folder = fmu_folder(fmu_dir)
+    if not folder.is_dir():
+        raise BuildError(f"FMU folder {folder}: no such folder (build it with: cosim build)")
+    return {str(p): validate_one(p) for p in sorted(folder.glob("*.fmu"))}
+
+
+def validate_one(path):
+    """The problems of one FMU (a file, or a folder holding an extracted FMU); see :func:`validate_all`."""
     from fmpy.validation import validate_fmu
 
-    fmu_dir = Path(fmu_dir or default_fmu_dir())
-    return {str(p): list(validate_fmu(str(p))) for p in sorted(fmu_dir.glob("*.fmu"))}
+    path = Path(path)
+    if not path.is_dir():
+        problem = "not a regular file" if os.path.exists(path) and not path.is_file() else None
+        problem = problem or fmu_problem(path, deep=True)
+        if problem:
+            return [f"not a readable FMU: {problem}"]
+    try:
+        return [str(p) for p in validate_fmu(str(path))]
+    except Exception as exc:  # fmpy on a foreign file: any error is a problem of that file
+        return [f"not a readable FMU: {_one_line(exc)}"]
