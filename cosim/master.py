@@ -209,7 +209,7 @@ class _Instance:
         self.out_names = []
         self.in_names = []
         self.n_in = self.n_out = 0
-        self.in_copies = ()
+        self.in_copies = self.in_scaled = ()
 
     def set_outputs(self, names, buf, offset):
         """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``."""
@@ -222,20 +222,28 @@ class _Instance:
         self.out_vals = (ctypes.c_double * n).from_buffer(buf, offset * 8)
         self.out_view = _doubles(self.out_vals)
 
-    def set_inputs(self, names, slots, buf):
+    def set_inputs(self, names, slots, buf, conversions=None):
         """Set ``names`` with one fmi2SetReal from ``buf[slots]``: straight from the buffer
-        when the slots are one contiguous run (no copy), else through a private array."""
+        when the slots are one contiguous run (no copy), else through a private array.
+
+        ``conversions`` (one ``(scale, offset)`` per input, or ``None``): a connection's
+        declared unit conversion, ``input = scale * output + offset``.
+        """
         self.in_names = list(names)
         n = len(names)
         self.n_in = n
         self.n_in_arg = ctypes.c_size_t(n)
         self.in_vrs = (ctypes.c_uint * n)(*[self.comp.variables[v].value_reference for v in names])
-        if n and list(slots) == list(range(slots[0], slots[0] + n)):
+        conversions = conversions or [(1.0, 0.0)] * n
+        self.in_scaled = tuple((k, s, a, b) for k, (s, (a, b)) in enumerate(zip(slots, conversions))
+                               if (a, b) != (1.0, 0.0))
+        if n and not self.in_scaled and list(slots) == list(range(slots[0], slots[0] + n)):
             self.in_vals = (ctypes.c_double * n).from_buffer(buf, slots[0] * 8)
             self.in_copies = ()
         else:
             self.in_vals = (ctypes.c_double * n)()
-            self.in_copies = tuple(enumerate(slots))
+            scaled = {k for k, *_ in self.in_scaled}
+            self.in_copies = tuple((k, s) for k, s in enumerate(slots) if k not in scaled)
         self.in_view = _doubles(self.in_vals)
 
     def set_value(self, var, value):
@@ -606,7 +614,8 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
             plan = [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in,
                      i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
                      i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
-                     i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view)
+                     i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view,
+                     i.in_scaled)
                     for i in instances]
         run_info["native_step"] = bool(native)
         for j in range(n_steps + 1):
@@ -649,6 +658,8 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                         in_view = e[8]
                         for k, i in e[9]:
                             in_view[k] = view[i]
+                        for k, i, a, b in e[19]:
+                            in_view[k] = a * view[i] + b
                         st = e[3](e[2], e[4], e[6], e[7])
                         if st > 1:
                             raise RunFault(e[1].name, None, t, j, _fault_detail(e[1], "fmi2SetReal", st, logger))
@@ -656,12 +667,14 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
             else:
                 steps = plan
             for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
-                    get_real, out_vrs, n_out, n_out_arg, out_vals, out_view in steps:
+                    get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled in steps:
                 if ratio != 1 and j % ratio:
                     continue
                 if n_in and not jacobi:
                     for k, i in copies:
                         in_view[k] = view[i]
+                    for k, i, a, b in scaled:
+                        in_view[k] = a * view[i] + b
                     st = set_real(c, in_vrs, n_in_arg, in_vals)
                     if st > 1:
                         raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
@@ -778,7 +791,7 @@ def _wire(instances, scenario):
     for inst in instances:
         cons = [con for con in scenario.connections if con.dst == inst.name]
         srcs = {con.src for con in cons}
-        if len(srcs) == 1:
+        if len(srcs) == 1 and not any(_conversion(con) != (1.0, 0.0) for con in cons):
             src = srcs.pop()
             want = [con.src_var for con in cons]
             have = needed[src]
@@ -805,9 +818,14 @@ def _wire(instances, scenario):
             slots = [by_name[src].out_off + start + k for k in range(len(cons))]
         else:
             slots = [by_name[con.src].out_off + needed[con.src].index(con.src_var) for con in cons]
-        inst.set_inputs([con.dst_var for con in cons], slots, buf)
+        inst.set_inputs([con.dst_var for con in cons], slots, buf, [_conversion(con) for con in cons])
     rec_cols = [0] + [by_name[c].out_off + needed[c].index(v) for c, v in scenario.record]
     return buf, rec_cols
+
+
+def _conversion(con):
+    """A connection's declared unit conversion ``(scale, offset)``."""
+    return (float(getattr(con, "scale", 1.0)), float(getattr(con, "offset", 0.0)))
 
 
 def _native_plan(instances):
@@ -824,11 +842,18 @@ def _native_plan(instances):
         rec.n_in, rec.n_out, rec.h, rec.ratio = i.n_in, i.n_out, i.h, i.ratio
         if i.n_in:
             rec.in_vrs, rec.in_vals = addr(i.in_vrs), addr(i.in_vals)
-        if i.in_copies:
-            src = (ctypes.c_size_t * len(i.in_copies))(*[s for _, s in i.in_copies])
-            dst = (ctypes.c_size_t * len(i.in_copies))(*[k for k, _ in i.in_copies])
+        copies = [(k, s, 1.0, 0.0) for k, s in i.in_copies] + list(i.in_scaled)
+        if copies:
+            n = len(copies)
+            src = (ctypes.c_size_t * n)(*[s for _, s, _, _ in copies])
+            dst = (ctypes.c_size_t * n)(*[k for k, _, _, _ in copies])
             keep += [src, dst]
-            rec.copy_src, rec.copy_dst, rec.n_copies = addr(src), addr(dst), len(i.in_copies)
+            rec.copy_src, rec.copy_dst, rec.n_copies = addr(src), addr(dst), n
+            if i.in_scaled:
+                scale = (ctypes.c_double * n)(*[a for _, _, a, _ in copies])
+                offset = (ctypes.c_double * n)(*[b for _, _, _, b in copies])
+                keep += [scale, offset]
+                rec.copy_scale, rec.copy_offset = addr(scale), addr(offset)
         if i.n_out:
             rec.out_vrs, rec.out_vals = addr(i.out_vrs), addr(i.out_vals)
     return comps, keep

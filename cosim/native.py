@@ -37,7 +37,8 @@ class NativeComp(ctypes.Structure):
                 ("set_real", ctypes.c_void_p), ("in_vrs", ctypes.c_void_p), ("n_in", ctypes.c_size_t),
                 ("in_vals", ctypes.c_void_p), ("copy_src", ctypes.c_void_p), ("copy_dst", ctypes.c_void_p),
                 ("n_copies", ctypes.c_size_t), ("out_vrs", ctypes.c_void_p), ("n_out", ctypes.c_size_t),
-                ("out_vals", ctypes.c_void_p), ("h", ctypes.c_double), ("ratio", ctypes.c_long)]
+                ("out_vals", ctypes.c_void_p), ("h", ctypes.c_double), ("ratio", ctypes.c_long),
+                ("copy_scale", ctypes.c_void_p), ("copy_offset", ctypes.c_void_p)]
 
 
 def _cache_dir():

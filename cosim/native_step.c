@@ -33,13 +33,20 @@ typedef struct {
     double* out_vals;
     double h;
     long ratio;
+    const double* copy_scale;  /* NULL, or a unit conversion per copy: */
+    const double* copy_offset; /* in_vals[dst] = scale * buf[src] + offset */
 } cosim_comp;
 
 static int cosim_set_inputs(const cosim_comp* p, const double* buf)
 {
     size_t k;
-    for (k = 0; k < p->n_copies; k++)
-        p->in_vals[p->copy_dst[k]] = buf[p->copy_src[k]];
+    if (p->copy_scale) {
+        for (k = 0; k < p->n_copies; k++)
+            p->in_vals[p->copy_dst[k]] = p->copy_scale[k] * buf[p->copy_src[k]] + p->copy_offset[k];
+    } else {
+        for (k = 0; k < p->n_copies; k++)
+            p->in_vals[p->copy_dst[k]] = buf[p->copy_src[k]];
+    }
     return p->set_real(p->c, p->in_vrs, p->n_in, p->in_vals);
 }
 
