@@ -47,7 +47,7 @@ import numpy as np
 
 from . import metrics as _metrics
 from . import native as _native
-from .errors import CosimError, RunFault
+from .errors import CosimError, RunFault, ScenarioError
 from .outdir import OutputError, OutputFolder, describe_os_error
 from .results import RESULT_FILES, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from .scenario import COUPLINGS, load_scenario
@@ -457,10 +457,8 @@ def signals_used(scenario):
 CSV_BYTES_PER_VALUE = 25
 
 
-class SizeError(CosimError, ValueError):
+class SizeError(ScenarioError):
     """A run's recording would not fit in the free disk or memory."""
-
-    exit_code = 2
 
 
 def _free_memory():
