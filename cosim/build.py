@@ -37,7 +37,6 @@ works on a folder (``flock`` on the folder where the file system has it).
 from __future__ import annotations
 
 import ast
-import errno
 import hashlib
 import html
 import importlib.util
@@ -445,16 +444,13 @@ def _build_lock(folder, log):
 
 
 def _acquire(fcntl, fd, folder, log):
+    """Lock ``fd``, saying so through ``log`` if another build holds it (Ctrl-C stops the wait)."""
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         log(f"waiting for another build in {folder} to finish")
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
-        except OSError as exc:
-            if exc.errno == errno.EINTR:  # pragma: no cover - retried by Python (PEP 475)
-                raise
-    except OSError:  # a file system without flock: build unlocked
+        fcntl.flock(fd, fcntl.LOCK_EX)
+    except OSError:  # pragma: no cover - a file system without flock: build unlocked
         pass
 
 
