@@ -61,11 +61,16 @@ def _parser():
     sw = sub.add_parser("sweep", help="run a parameter sweep on dask (LocalCluster or a scheduler)",
                         description="Run every point of a sweep file on a dask LocalCluster of --workers "
                                     "processes, or on the scheduler at --scheduler; runs already complete "
-                                    "in --out are skipped; writes summary.csv and one plot per metric.")
+                                    "in --out are skipped (a run is keyed by the content of its scenario and "
+                                    "FMUs and its values); writes summary.csv, sweep.json and one plot per "
+                                    "metric. Ctrl-C stops it: what finished is kept, a rerun does the rest.")
     sw.add_argument("sweep", type=Path, help="the sweep TOML file")
-    sw.add_argument("--out", type=Path, default=None, help="output directory (default results/sweeps/<name>)")
-    sw.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
-    sw.add_argument("--scheduler", default=None, help="address of a running dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--out", type=Path, default=None,
+                    help="output directory (default <results>/sweeps/<name>: see cosim.locations)")
+    sw.add_argument("--workers", type=int, default=2,
+                    help="worker processes of the LocalCluster (default 2; at most the number of cores)")
+    sw.add_argument("--scheduler", default=None,
+                    help="address of a running dask scheduler, tcp://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
     fmu_dir(sw)
 
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
@@ -152,15 +157,28 @@ def _main(args):
         print(export_ssp(scenario, args.out, fmu_dir=args.fmu_dir))
         return 0
     if args.verb == "sweep":
-        from .sweep import load_sweep, run_sweep
+        from .locations import default_results_dir
+        from .sweep import SweepInterrupted, check_scheduler, check_workers, load_sweep, run_sweep, status_counts
 
+        check_workers(args.workers)
+        check_scheduler(args.scheduler)
         _build(args.fmu_dir)
         sweep = load_sweep(args.sweep, fmu_dir=args.fmu_dir)
-        out = args.out or Path("results") / "sweeps" / sweep.name
-        rows = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
-                         fmu_dir=args.fmu_dir, progress=True)
-        failed = sum(r["run_status"] != "completed" for r in rows)
-        print(f"{sweep.name}: {len(rows)} runs, {failed} failed -> {out / 'summary.csv'}")
+        out = args.out or default_results_dir() / "sweeps" / sweep.name
+
+        def summary_line(rows):
+            c = status_counts(rows)
+            return (f"{sweep.name}: {len(rows)} runs: {c['completed']} completed, {c['failed']} failed, "
+                    f"{c['interrupted']} interrupted -> {out / 'summary.csv'}")
+
+        try:
+            rows = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
+                             fmu_dir=args.fmu_dir, progress=True,
+                             log=lambda note: print(f"cosim: note: {note}", file=sys.stderr))
+        except SweepInterrupted as exc:
+            print(summary_line(exc.rows), flush=True)
+            raise
+        print(summary_line(rows))
         return 0
     if args.verb == "reproduce":
         from .report import reproduce
