@@ -67,7 +67,7 @@ def _parser():
     sw.add_argument("sweep", type=Path, help="the sweep TOML file")
     sw.add_argument("--out", type=Path, default=None,
                     help="output directory (default <results>/sweeps/<name>: see cosim.locations)")
-    sw.add_argument("--workers", type=int, default=2,
+    sw.add_argument("--workers", default="2", metavar="N",  # checked by the sweep: a one-line error
                     help="worker processes of the LocalCluster (default 2; at most the number of cores)")
     sw.add_argument("--scheduler", default=None,
                     help="address of a running dask scheduler, tcp://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
@@ -158,9 +158,9 @@ def _main(args):
         return 0
     if args.verb == "sweep":
         from .locations import default_results_dir
-        from .sweep import SweepInterrupted, check_scheduler, check_workers, load_sweep, run_sweep, status_counts
+        from .sweep import SweepInterrupted, check_scheduler, load_sweep, parse_workers, run_sweep, status_counts
 
-        check_workers(args.workers)
+        workers = parse_workers(args.workers)
         check_scheduler(args.scheduler)
         _build(args.fmu_dir)
         sweep = load_sweep(args.sweep, fmu_dir=args.fmu_dir)
@@ -172,7 +172,7 @@ def _main(args):
                     f"{c['interrupted']} interrupted -> {out / 'summary.csv'}")
 
         try:
-            rows = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
+            rows = run_sweep(sweep, out, workers=workers, scheduler=args.scheduler,
                              fmu_dir=args.fmu_dir, progress=True,
                              log=lambda note: print(f"cosim: note: {note}", file=sys.stderr))
         except SweepInterrupted as exc:

@@ -403,7 +403,7 @@ def _check_series(label, scn_path, metrics, axes, kinds, chk, fmu_dir):
     for m in metrics:
         if m not in known:
             chk.fail("sweep.metrics", f"metric '{m}' is not computed by {scn_path.name} "
-                                      f"(it has: {', '.join(sorted(known))})")
+                                      f"(it has: {', '.join(sorted(known)) or 'no [[metrics]]'})")
     for i, (a, kind) in enumerate(zip(axes, kinds)):
         _check_target(scn, a, f"parameters[{i}].target", chk)
         _check_values(scn, a, f"parameters[{i}].{kind}", chk)
@@ -565,6 +565,15 @@ def check_workers(workers):
     return workers
 
 
+def parse_workers(text):
+    """``--workers`` as typed on the command line: a positive integer (one-line error else)."""
+    try:
+        workers = int(text, 10)
+    except (TypeError, ValueError):
+        raise SweepOptionError(f"--workers: expected a positive integer, got {text!r}") from None
+    return check_workers(workers)
+
+
 def cap_workers(workers, scheduler=None, cores=None):
     """The worker processes to start on this machine, and a note when that is fewer.
 
@@ -614,6 +623,35 @@ def prepare_out_dir(out_dir):
         raise CosimError(f"--out: cannot create the folder {out_dir / 'runs'} "
                          f"({exc.strerror or exc})") from None
     return out_dir
+
+
+@contextlib.contextmanager
+def _locked(out_dir):
+    """An exclusive ``flock`` on ``out_dir`` for the whole sweep: a second sweep into the same
+    folder stops at once (its runs would be done twice, its summary would race the first's).
+
+    Raises
+    ------
+    SweepOptionError
+        Another process holds the lock.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows: no locking
+        yield
+        return
+    fd = os.open(out_dir, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SweepOptionError(f"--out: {out_dir} is in use by another cosim sweep; "
+                                   "wait for it or choose another folder") from None
+        except OSError:  # a file system without locks (ENOLCK): go on unlocked
+            pass
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 # --- the cluster ----------------------------------------------------------------------
@@ -853,7 +891,13 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, fmu_dir=fmu_dir)
     out_dir = prepare_out_dir(out_dir)
-    fmu_dir = str(Path(fmu_dir or default_fmu_dir()).resolve())
+    with _locked(out_dir):
+        return _run_sweep(sweep, out_dir, workers, note, scheduler,
+                          str(Path(fmu_dir or default_fmu_dir()).resolve()), progress, log)
+
+
+def _run_sweep(sweep, out_dir, workers, note, scheduler, fmu_dir, progress, log):
+    """:func:`run_sweep` once its arguments are checked and ``out_dir`` is locked."""
     runs = sweep.runs()
     records = {}
     for r in runs:

@@ -406,3 +406,25 @@ def test_workers_not_positive(workers, write_sweep, fmu_dir, tmp_path, capsys):
     code, _, err = cli(["sweep", write_sweep(), "--workers", workers, "--out", tmp_path / "o",
                         "--fmu-dir", fmu_dir], capsys)
     assert code == 2 and err == [f"cosim: error: --workers: expected a positive integer, got {workers}"]
+
+
+def test_workers_not_an_integer(write_sweep, fmu_dir, tmp_path, capsys):
+    code, _, err = cli(["sweep", write_sweep(), "--workers", "abc", "--out", tmp_path / "o",
+                        "--fmu-dir", fmu_dir], capsys)
+    assert code == 2 and err == ["cosim: error: --workers: expected a positive integer, got 'abc'"]
+
+
+def test_a_second_sweep_into_the_same_out_stops_at_once(write_sweep, fmu_dir, tmp_path, capsys):
+    import fcntl
+
+    out = tmp_path / "out"
+    out.mkdir()
+    fd = os.open(out, os.O_RDONLY)  # as a running sweep holds it
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, _, err = cli(["sweep", write_sweep(), "--out", out, "--fmu-dir", fmu_dir], capsys)
+    finally:
+        os.close(fd)
+    assert code == 2 and err == [f"cosim: error: --out: {out} is in use by another cosim sweep; "
+                                 "wait for it or choose another folder"]
+    assert not list((out / "runs").iterdir())
