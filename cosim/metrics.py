@@ -65,16 +65,40 @@ def register_kind(kind, *, required, optional=(), compute, check=None):
     _CUSTOM[kind] = (compute, check)
 
 
-def check_spec(spec, key, recorded, chk):
-    """Check one ``[[metrics]]`` table; returns it (a plain dict)."""
+def check_spec(spec, key, recorded, chk, *, start=None, stop=None):
+    """Check one ``[[metrics]]`` table; returns it (a plain dict).
+
+    Parameters
+    ----------
+    spec : dict
+        The table.
+    key : str
+        Its key in errors (``metrics[i]``).
+    recorded : set of str
+        The recorded signals (``component.variable``).
+    chk : cosim.scenario._Checker
+        Raises the :class:`~cosim.errors.ScenarioError`.
+    start, stop : float, optional
+        The run's start and stop time (s). When given, the times of the spec must lie
+        within ``[start, stop]``: both ends of ``window`` and ``since``. (``max_lag`` and
+        ``reference_delay`` are durations, ``tolerance`` is no time.)
+
+    The ``name`` must be a file name (:meth:`~cosim.scenario._Checker.path_name`): a sweep
+    plots each metric into ``<name>.png``.
+    """
     chk.keys(spec, {"name", "kind"} | set().union(*(r | o for r, o in _KINDS.values())), key,
              required=("name", "kind"))
-    chk.string(spec["name"], f"{key}.name")
+    chk.path_name(spec["name"], f"{key}.name")
     kind = chk.string(spec["kind"], f"{key}.kind")
     if kind not in _KINDS:
         chk.fail(f"{key}.kind", f"expected one of {', '.join(sorted(_KINDS))}, got {kind!r}")
     required, optional = _KINDS[kind]
     chk.keys(spec, {"name", "kind"} | required | optional, key, required=tuple(sorted(required)))
+    run = None if start is None or stop is None else (float(start), float(stop))
+
+    def in_run(t):
+        eps = 1e-9 * max(1.0, abs(run[1]))
+        return run[0] - eps <= t <= run[1] + eps
 
     def signal(name, k):
         chk.string(name, k)
@@ -104,9 +128,15 @@ def check_spec(spec, key, recorded, chk):
         t0, t1 = (chk.number(v, f"{key}.window") for v in w)
         if t1 <= t0:
             chk.fail(f"{key}.window", f"expected t_end > t_start, got {w}")
+        if run is not None and not (in_run(t0) and in_run(t1)):
+            chk.fail(f"{key}.window", f"expected a window within the run [{run[0]:g}, {run[1]:g}] s, "
+                                      f"got [{t0:g}, {t1:g}]")
     for k in ("since", "tolerance", "max_lag", "reference_delay"):
         if k in spec:
             chk.number(spec[k], f"{key}.{k}", nonnegative=True)
+    if "since" in spec and run is not None and not in_run(float(spec["since"])):
+        chk.fail(f"{key}.since", f"expected a time within the run [{run[0]:g}, {run[1]:g}] s, "
+                                 f"got {float(spec['since']):g}")
     if "relative" in spec and not isinstance(spec["relative"], bool):
         chk.fail(f"{key}.relative", "expected true or false")
     if "since" in spec and "window" in spec and not (
