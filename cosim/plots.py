@@ -10,6 +10,8 @@ A scenario's ``[[figures]]`` table::
     signals = ["plant.xi_true[1]", "plant.xi_true[2]"]   # vectors expand
     labels = ["xi_x", "xi_y"]
     ylabel = "Rodrigues parameter [1]"
+
+:func:`check_figure` checks such a table when the scenario is loaded.
 """
 from __future__ import annotations
 
@@ -45,6 +47,67 @@ def _expand(signal, fields):
     if signal in fields:
         return [signal]
     return [f for f in fields if f.startswith(signal + "[")]
+
+
+#: the keys of a ``[[figures]]`` table and of its ``[[figures.panels]]`` (what
+#: :func:`plot_figure` draws; any other key is refused by :func:`check_figure`)
+FIGURE_KEYS = ("name", "title", "xlabel", "marks", "panels")
+PANEL_KEYS = ("signals", "labels", "ylabel", "title")
+
+
+def check_figure(spec, key, recorded, chk):
+    """Check one ``[[figures]]`` table before the run; returns it (a plain dict).
+
+    ``name`` a file name (the figure is ``<name>.png``, checked by ``chk.path_name``),
+    ``title`` and ``xlabel`` strings, ``marks`` a list of numbers (times of vertical
+    lines), ``panels`` a non-empty array of tables, each with ``signals`` (a non-empty list
+    of recorded signals; a vector name stands for its recorded elements), ``labels`` (a
+    list of strings, matched to the expanded signals in order), ``ylabel`` and ``title``
+    (strings). Unknown keys are refused.
+
+    Parameters
+    ----------
+    spec : dict
+        The table.
+    key : str
+        Its key in errors (``figures[i]``).
+    recorded : set of str
+        The recorded signals (``component.variable``).
+    chk : cosim.scenario._Checker
+        Raises the :class:`~cosim.errors.ScenarioError`.
+    """
+    chk.keys(spec, set(FIGURE_KEYS), key, required=("name", "panels"))
+    chk.path_name(spec["name"], f"{key}.name")
+    for k in ("title", "xlabel"):
+        if k in spec:
+            chk.string(spec[k], f"{key}.{k}")
+    if "marks" in spec:
+        if not isinstance(spec["marks"], list):
+            chk.fail(f"{key}.marks", f"expected a list of times, got {type(spec['marks']).__name__}")
+        for t in spec["marks"]:
+            chk.number(t, f"{key}.marks")
+    panels = spec["panels"]
+    if not isinstance(panels, list) or not panels:
+        chk.fail(f"{key}.panels", "expected a non-empty array of panel tables")
+    for j, panel in enumerate(panels):
+        _check_panel(panel, f"{key}.panels[{j}]", recorded, chk)
+    return dict(spec)
+
+
+def _check_panel(panel, key, recorded, chk):
+    chk.table(panel, key)
+    chk.keys(panel, set(PANEL_KEYS), key, required=("signals",))
+    signals = chk.string_list(panel["signals"], f"{key}.signals")
+    if not signals:
+        chk.fail(f"{key}.signals", "expected at least one recorded signal")
+    for s in signals:
+        if not _expand(s, recorded):
+            chk.fail(f"{key}.signals", f"expected a recorded signal, '{s}' is not recorded")
+    for k in ("ylabel", "title"):
+        if k in panel:
+            chk.string(panel[k], f"{key}.{k}")
+    if "labels" in panel:
+        chk.string_list(panel["labels"], f"{key}.labels")
 
 
 def plot_figure(data, spec, path):
