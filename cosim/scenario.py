@@ -1,14 +1,16 @@
 """Scenario files: TOML documents that wire FMUs into an experiment.
 
 A scenario is read with :func:`load_scenario` and checked completely (keys, types,
-variables against each FMU's modelDescription, step ratios, events) before any FMU is
-instantiated. Every problem is a :class:`~cosim.errors.ScenarioError` that names the file,
-the key and what was expected.
+variables against each FMU's modelDescription, units of connected variables, step ratios,
+events, metric and figure specs) before any FMU is instantiated. Every problem is a
+:class:`~cosim.errors.ScenarioError` that names the file, the key and what was expected,
+on one line.
 
 Format (all tables except ``experiment`` and ``components`` optional)::
 
     [experiment]
-    name = "auv_hover"            # default: file stem
+    name = "auv_hover"            # default: file stem; becomes a folder name (letters,
+                                  # digits and '_.+-', not starting with '.')
     description = "..."
     start = 0.0                   # s
     stop = 70.0                   # s, > start
@@ -17,59 +19,77 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     order = ["controller", "plant"]   # Gauss-Seidel order; default: declaration order
 
     [components.plant]
-    fmu = "AuvPlant"              # a class in build/fmus/, or a path to a .fmu file
-    step = 0.01                   # communication step, integer multiple of base_step
+    fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
+                                  # co-simulation .fmu file (relative to this file)
+    step = 0.01                   # communication step, integer multiple of base_step,
+                                  # at most the run length
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
-    inputs = { leso_on = false }  # start values of unconnected inputs
+    inputs = { leso_on = false }  # start values of unconnected inputs (a connected input
+                                  # takes its value from the connection)
 
     [[connections]]
-    from = "plant.xi"             # an output (vector names connect element by element)
-    to = "controller.xi"          # an input
+    from = "plant.xi"             # a Real output (vector names connect element by element)
+    to = "controller.xi"          # a Real input, driven by one connection only
+    scale = 1.0                   # optional unit conversion, the input receives
+    offset = 0.0                  # scale * output + offset (scale finite and nonzero,
+                                  # offset finite). Without one, two ends that both declare
+                                  # a unit must declare the same unit ("1" is a unit)
 
     [[events]]
-    at = 30.0                     # s; applied at the first communication point >= at
-    set = { "controller.leso_on" = true }
+    at = 30.0                     # s, within [start, stop]; applied at the first
+    set = { "controller.leso_on" = true }   # base step >= at; one value per variable and step
 
     [recording]
     signals = ["plant.xi_true", "controller.tau"]   # outputs; vectors expand
-    decimation = 1                # record every n-th base step
+    decimation = 1                # record every n-th base step (and the last)
 
     [[metrics]]                   # see cosim.metrics for the kinds and their keys
-    name = "error_leso_off"
+    name = "error_leso_off"       # unique; a file name (a sweep plots <name>.png)
     kind = "max_abs"
     signals = ["plant.xi_true[1]", "plant.xi_true[2]"]
-    window = [20.0, 30.0]
+    window = [20.0, 30.0]         # within [start, stop], holding a recorded sample
 
-    [[figures]]                   # see cosim.plots
-    name = "attitude"
+    [[figures]]                   # see cosim.plots.check_figure for every key
+    name = "attitude"             # unique; the file name attitude.png
     ...
+
+Integer values (parameters, inputs, events) must lie in the FMI Integer range
+``[-2**31, 2**31 - 1]``. No key or string may hold control characters (line breaks and
+tabs are allowed in the free texts ``description``, ``title``, ``xlabel``, ``ylabel`` and
+``labels``).
 """
 from __future__ import annotations
 
 import math
 import os
 import re
+import shlex
 import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 from . import metrics as _metrics
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+#: the range of an FMI 2.0 Integer (``fmi2Integer`` is a 32-bit signed int)
+FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 
 _TOP_KEYS = {"experiment", "components", "connections", "events", "recording", "metrics", "figures"}
 _EXPERIMENT_KEYS = {"name", "description", "start", "stop", "base_step", "coupling", "order"}
 _COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs"}
-_CONNECTION_KEYS = {"from", "to"}
+_CONNECTION_KEYS = {"from", "to", "scale", "offset"}
 _EVENT_KEYS = {"at", "set"}
 _RECORDING_KEYS = {"signals", "decimation"}
-_FIGURE_KEYS = {"name", "title", "panels", "marks", "xlabel", "kind"}
-_PANEL_KEYS = {"signals", "ylabel", "labels", "title", "x", "scale"}
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 #: a name that becomes a file or folder name: no separators, no leading dot, no NUL
 _PATH_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}$")
+#: C0 and C1 control characters (NUL, line breaks, escape sequences, ...)
+_CONTROL_RE = re.compile(r"[\x00-\x1f\x7f-\x9f]")
+#: keys whose strings are free text, where line breaks and tabs are allowed
+_FREE_TEXT_KEYS = {"description", "title", "xlabel", "ylabel", "labels"}
 #: largest scenario or sweep file read (a TOML file of a few kB; refuses /dev/zero and the like)
 MAX_INPUT_BYTES = 1 << 20
 _INDEX_RE = re.compile(r"^(.*)\[(\d+)\]$")
@@ -108,12 +128,18 @@ class Component:
 
 @dataclass(frozen=True)
 class Connection:
-    """``source.output`` drives ``destination.input``."""
+    """``source.output`` drives ``destination.input``.
+
+    The input receives ``scale * output + offset``: a unit conversion the scenario declares
+    (by default 1 and 0, the output unchanged).
+    """
 
     src: str
     src_var: str
     dst: str
     dst_var: str
+    scale: float = 1.0
+    offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -161,20 +187,27 @@ def read_input_file(path, chk, what="scenario"):
     :data:`MAX_INPUT_BYTES`, else a :class:`ScenarioError` naming it."""
     try:
         st = os.stat(path)
-    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
-        chk.fail("", f"cannot read the {what} file ({getattr(exc, 'strerror', None) or exc})")
-    if not stat.S_ISREG(st.st_mode):
-        chk.fail("", f"expected a {what} file, this is not a regular file")
-    if st.st_size > MAX_INPUT_BYTES:
-        chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes, this one has {st.st_size}")
-    try:
+        if not stat.S_ISREG(st.st_mode):
+            chk.fail("", f"expected a {what} file, this is not a regular file")
+        if st.st_size > MAX_INPUT_BYTES:
+            chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes, "
+                         f"this one has {st.st_size}")
         with open(path, "rb") as f:
             raw = f.read(MAX_INPUT_BYTES + 1)
-    except OSError as exc:
-        chk.fail("", f"cannot read the {what} file ({exc.strerror})")
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        chk.fail("", f"cannot read the {what} file ({getattr(exc, 'strerror', None) or exc})")
     if len(raw) > MAX_INPUT_BYTES:
         chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes")
     return raw
+
+
+def _show_int(value):
+    """An integer for a message: its digits, or its size when it has very many."""
+    return str(value) if value.bit_length() <= 256 else f"an integer of {value.bit_length()} bits"
+
+
+def _is_path_name(value):
+    return bool(_PATH_NAME_RE.match(value)) and ".." not in value
 
 
 class _Checker:
@@ -200,10 +233,26 @@ class _Checker:
             if k not in table:
                 self.fail(f"{key}.{k}" if key else k, "missing required key")
 
+    def tables(self, doc, name, allowed=None, required=()):
+        """The ``[[name]]`` tables of ``doc`` as ``(key, table)`` pairs, ``key`` being
+        ``name[i]``; each checked for its keys unless ``allowed`` is ``None``."""
+        raw = doc.get(name, [])
+        if not isinstance(raw, list):
+            self.fail(name, f"expected an array of tables [[{name}]], got {type(raw).__name__}")
+        for i, table in enumerate(raw):
+            key = f"{name}[{i}]"
+            self.table(table, key)
+            if allowed is not None:
+                self.keys(table, allowed, key, required)
+            yield key, table
+
     def number(self, value, key, *, positive=False, nonnegative=False):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, f"expected a number, got {type(value).__name__} {value!r}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            self.fail(key, f"expected a finite number, got {_show_int(value)}")
         if not math.isfinite(value):
             self.fail(key, f"expected a finite number, got {value!r}")
         if positive and value <= 0:
@@ -217,34 +266,236 @@ class _Checker:
             self.fail(key, f"expected a string, got {type(value).__name__} {value!r}")
         return value
 
-    def integer(self, value, key, *, minimum=None):
+    def integer(self, value, key, *, minimum=None, maximum=None):
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(key, f"expected an integer, got {type(value).__name__} {value!r}")
+        if minimum is not None and maximum is not None and not minimum <= value <= maximum:
+            self.fail(key, f"expected an integer in [{minimum}, {maximum}], got {_show_int(value)}")
         if minimum is not None and value < minimum:
-            self.fail(key, f"expected an integer >= {minimum}, got {value}")
+            self.fail(key, f"expected an integer >= {minimum}, got {_show_int(value)}")
+        if maximum is not None and value > maximum:
+            self.fail(key, f"expected an integer <= {maximum}, got {_show_int(value)}")
+        return value
+
+    def fmi_integer(self, value, key):
+        """An integer for an FMI Integer variable: within ``[-2**31, 2**31 - 1]``."""
+        self.integer(value, key)
+        if not FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX:
+            self.fail(key, f"expected an integer in the FMI Integer range [{FMI_INTEGER_MIN}, "
+                           f"{FMI_INTEGER_MAX}], got {_show_int(value)}")
         return value
 
     def path_name(self, value, key):
         """A string that the run turns into a file or folder name inside its output folder:
         letters, digits, ``_ . + -``, not starting with a dot, at most 100 characters."""
         self.string(value, key)
-        if not _PATH_NAME_RE.match(value) or ".." in value:
+        if not _is_path_name(value):
             self.fail(key, f"expected a file name of letters, digits and '_.+-' (not starting "
                            f"with '.', at most 100 characters), got {value!r}")
         return value
 
     def string_list(self, value, key):
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            self.fail(key, "expected a list of strings")
+            got = (type(value).__name__ if not isinstance(value, list) else
+                   f"a list holding {type(next(v for v in value if not isinstance(v, str))).__name__}")
+            self.fail(key, f"expected a list of strings, got {got}")
         return value
+
+
+class _Loaded(NamedTuple):
+    """A component as read from its FMU, before its values are checked.
+
+    Item 1 is the variables: :func:`_split_ref` reads ``comps[name][1]``.
+    """
+
+    raw: dict
+    variables: dict
+    md: object
+    fmu_path: Path
+    step: float
+    ratio: int
+
+
+@dataclass(frozen=True)
+class _Experiment:
+    """The checked ``[experiment]`` table."""
+
+    name: str
+    description: str
+    start: float
+    stop: float
+    base: float
+    n_steps: int
+    coupling: str
+    order: list | None
+
+    def within(self, t):
+        """Whether time ``t`` lies in ``[start, stop]`` (to rounding)."""
+        eps = 1e-9 * max(1.0, abs(self.stop))
+        return self.start - eps <= t <= self.stop + eps
 
 
 def _ratio(step, base, chk, key):
     r = step / base
+    if not math.isfinite(r):
+        chk.fail(key, f"expected an integer multiple of the base step {base:g} s, got {step:g} s "
+                      f"(too many base steps)")
     n = round(r)
     if n < 1 or abs(r - n) > 1e-9 * max(1.0, r):
         chk.fail(key, f"expected an integer multiple of the base step {base:g} s, got {step:g} s")
     return n
+
+
+def _shown(text):
+    """``text`` for a key path in a message: control characters escaped."""
+    return repr(text)[1:-1] if _CONTROL_RE.search(text) else text
+
+
+def _check_text(value, chk, key="", name=""):
+    """Refuse control characters in every key and string of the document (line breaks
+    and tabs are allowed in the free texts of :data:`_FREE_TEXT_KEYS`)."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            where = f"{key}.{_shown(k)}" if key else _shown(k)
+            if _CONTROL_RE.search(k):
+                chk.fail(where, f"expected a key without control characters, got {k!r}")
+            _check_text(v, chk, where, k)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _check_text(v, chk, f"{key}[{i}]", name)
+    elif isinstance(value, str):
+        bad = set(_CONTROL_RE.findall(value))
+        if bad and (name not in _FREE_TEXT_KEYS or not bad <= {"\n", "\r", "\t"}):
+            chk.fail(key, f"expected text without control characters, got {value!r}")
+
+
+def _read_document(path, chk):
+    """The parsed TOML document: readable, well formed, no control characters, known
+    top-level tables."""
+    raw = read_input_file(path, chk)
+    try:
+        doc = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, ValueError) as exc:
+        # ValueError: an integer of more than 4300 digits
+        chk.fail("", f"malformed TOML: {exc}".splitlines()[0])
+    _check_text(doc, chk)
+    chk.keys(doc, _TOP_KEYS, "", required=("experiment", "components"))
+    return doc
+
+
+def _read_experiment(doc, path, chk):
+    """The ``[experiment]`` table, checked."""
+    exp = chk.table(doc["experiment"], "experiment")
+    chk.keys(exp, _EXPERIMENT_KEYS, "experiment", required=("stop", "base_step"))
+    if "name" in exp:
+        name = chk.path_name(exp["name"], "experiment.name")
+    elif _is_path_name(path.stem):
+        name = path.stem
+    else:
+        chk.fail("experiment.name", f"expected a name of letters, digits and '_.+-' (it names the "
+                                    f"output folder); the default, the file stem {path.stem!r}, "
+                                    f"is not one: set experiment.name")
+    description = chk.string(exp.get("description", ""), "experiment.description")
+    start = chk.number(exp.get("start", 0.0), "experiment.start", nonnegative=True)
+    stop = chk.number(exp["stop"], "experiment.stop", nonnegative=True)
+    if stop <= start:
+        chk.fail("experiment.stop", f"expected a stop time greater than start ({start:g} s), got {stop:g}")
+    base = chk.number(exp["base_step"], "experiment.base_step", positive=True)
+    n_steps = _ratio(stop - start, base, chk, "experiment.stop")
+    coupling = chk.string(exp.get("coupling", "gauss-seidel"), "experiment.coupling")
+    if coupling not in COUPLINGS:
+        chk.fail("experiment.coupling", f"expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
+    order = exp.get("order")
+    if order is not None:
+        chk.string_list(order, "experiment.order")
+    return _Experiment(name, description, start, stop, base, n_steps, coupling, order)
+
+
+def _known_classes(fmu_dir):
+    """The FMU classes this project builds and those in ``fmu_dir``'s manifest, or
+    ``None`` if none can be listed."""
+    from . import build
+
+    classes = set()
+    for found in (lambda: [s.class_name for s in build.discover_slaves()],
+                  lambda: list(build._read_manifest(fmu_dir)[0])):
+        try:
+            classes.update(found())
+        except Exception:  # only for a hint in a message: never hide the message itself
+            pass
+    return classes or None
+
+
+def _not_found(spec, fmu_path, fmu_dir):
+    """The message for an FMU file that does not exist."""
+    if spec.endswith(".fmu"):
+        return f"FMU '{spec}' not found (looked for {fmu_path})"
+    classes = _known_classes(fmu_dir)
+    if classes is not None and spec not in classes:
+        return (f"FMU class '{spec}' not found (looked for {fmu_path}): expected one of the "
+                f"classes {', '.join(sorted(classes))}, or a path to a .fmu file")
+    return (f"FMU '{spec}' not found (looked for {fmu_path}): build it with "
+            f"'cosim build --fmu-dir {shlex.quote(str(fmu_dir))}' or cosim.build_all({str(fmu_dir)!r})")
+
+
+def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
+    """The path of the FMU file named by a component's ``fmu`` value: an existing
+    regular file."""
+    chk.string(spec, key)
+    if not spec.endswith(".fmu") and not _NAME_RE.match(spec):
+        chk.fail(key, f"expected an FMU class name (letters, digits and '_') or a path ending "
+                      f"in '.fmu', got {spec!r}")
+    fmu_path = resolve_fmu(spec, scenario_path, fmu_dir)
+    try:
+        st = os.stat(fmu_path)
+    except (FileNotFoundError, NotADirectoryError):
+        chk.fail(key, _not_found(spec, fmu_path, fmu_dir))
+    except (OSError, ValueError) as exc:
+        chk.fail(key, f"expected a readable FMU file, cannot read {fmu_path} "
+                      f"({getattr(exc, 'strerror', None) or exc})")
+    if stat.S_ISDIR(st.st_mode):
+        chk.fail(key, f"expected an FMU file (a zip archive), {fmu_path} is a directory")
+    if not stat.S_ISREG(st.st_mode):
+        chk.fail(key, f"expected an FMU file (a zip archive), {fmu_path} is not a regular file")
+    return fmu_path
+
+
+def _check_fmi2_cs(md, fmu_path, chk, key):
+    """The modelDescription is FMI 2.0 with a CoSimulation element."""
+    if str(md.fmiVersion) != "2.0":
+        chk.fail(key, f"expected an FMI 2.0 co-simulation FMU, {fmu_path} is an FMI "
+                      f"{md.fmiVersion} FMU")
+    if md.coSimulation is None:
+        what = ("a model-exchange-only FMU" if md.modelExchange is not None
+                else "an FMU without a CoSimulation element")
+        chk.fail(key, f"expected an FMI 2.0 co-simulation FMU, {fmu_path} is {what}")
+
+
+def _check_binary(md, fmu_path, chk, key):
+    """The FMU holds the shared library of its model for this platform."""
+    import zipfile
+
+    from fmpy import platform, sharedLibraryExtension
+
+    want = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+    try:
+        with zipfile.ZipFile(fmu_path) as z:
+            names = z.namelist()
+    except (OSError, zipfile.BadZipFile) as exc:
+        chk.fail(key, f"expected a readable FMU (a zip archive) at {fmu_path}: {exc}".splitlines()[0])
+    if want not in names:
+        have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2}
+                      - {""})
+        chk.fail(key, f"expected an FMU with a binary for this platform ({want}), {fmu_path} has "
+                      f"none (binaries for: {', '.join(have) or 'no platform'})")
+
+
+def _unit(v):
+    """The unit of a model variable, its own or its declared type's (``None`` if none)."""
+    unit = getattr(v, "unit", None)
+    if not unit and getattr(v, "declaredType", None) is not None:
+        unit = getattr(v.declaredType, "unit", None)
+    return unit or None
 
 
 def _read_variables(fmu_path, chk, key):
@@ -254,11 +505,11 @@ def _read_variables(fmu_path, chk, key):
         md = read_model_description(str(fmu_path), validate=False)
     except Exception as exc:  # fmpy raises various errors for bad archives
         chk.fail(key, f"expected a readable FMI 2.0 FMU at {fmu_path}: {exc}".splitlines()[0])
-    if md.coSimulation is None:
-        chk.fail(key, f"expected a co-simulation FMU, {fmu_path} has no CoSimulation element")
+    _check_fmi2_cs(md, fmu_path, chk, key)
+    _check_binary(md, fmu_path, chk, key)
     variables = {
         v.name: Variable(
-            v.name, v.valueReference, v.type, v.causality, v.variability, v.unit, v.start
+            v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start
         )
         for v in md.modelVariables
     }
@@ -281,17 +532,21 @@ def _typed(value, var, chk, key):
     if var.type == "Real":
         return chk.number(value, key)
     if var.type == "Integer":
-        return chk.integer(value, key)
+        return chk.fmi_integer(value, key)
     if var.type == "Boolean":
         if not isinstance(value, bool):
             chk.fail(key, f"expected true or false for Boolean variable {var.name}, got {value!r}")
         return value
-    return chk.string(value, key)
+    if var.type == "String":
+        return chk.string(value, key)
+    chk.fail(key, f"expected a Real, Integer, Boolean or String variable, '{var.name}' is "
+                  f"{var.type} (not supported)")
 
 
 def _assign(values, comp_name, variables, chk, key, causalities):
     """Expand and type-check a ``{name: value}`` table against the FMU's variables."""
     out = {}
+    given = {}
     for name, value in values.items():
         k = f"{key}.{name}"
         elems = _expand(name, variables)
@@ -306,6 +561,9 @@ def _assign(values, comp_name, variables, chk, key, causalities):
             if var.causality not in causalities:
                 chk.fail(k, f"expected a variable with causality {' or '.join(causalities)}, "
                             f"'{e}' is {var.causality}")
+            if e in given:
+                chk.fail(k, f"expected each variable once, '{e}' is also set by '{given[e]}'")
+            given[e] = name
             out[e] = _typed(v, var, chk, k)
     return out
 
@@ -313,6 +571,8 @@ def _assign(values, comp_name, variables, chk, key, causalities):
 def _split_ref(ref, comps, chk, key):
     if not isinstance(ref, str) or "." not in ref:
         chk.fail(key, f"expected 'component.variable', got {ref!r}")
+    if _CONTROL_RE.search(ref):
+        chk.fail(key, f"expected 'component.variable' without control characters, got {ref!r}")
     comp, var = ref.split(".", 1)
     if comp not in comps:
         chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
@@ -328,6 +588,217 @@ def resolve_fmu(spec, scenario_path, fmu_dir):
         p = Path(spec)
         return p if p.is_absolute() else (Path(scenario_path).parent / p)
     return Path(fmu_dir) / f"{spec}.fmu"
+
+
+def _read_components(doc, exp, path, fmu_dir, chk):
+    """Each ``[components.X]`` with its FMU's variables and its step, as :class:`_Loaded`."""
+    comps_raw = chk.table(doc["components"], "components")
+    if not comps_raw:
+        chk.fail("components", "expected at least one component")
+    comps = {}
+    for cname, craw in comps_raw.items():
+        key = f"components.{cname}"
+        if not _NAME_RE.match(cname):
+            chk.fail(key, f"expected a component name of letters, digits and '_', got {cname!r}")
+        chk.table(craw, key)
+        chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
+        fmu_path = _locate_fmu(craw["fmu"], path, fmu_dir, chk, f"{key}.fmu")
+        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu")
+        step = chk.number(craw.get("step", exp.base), f"{key}.step", positive=True)
+        ratio = _ratio(step, exp.base, chk, f"{key}.step")
+        if ratio > exp.n_steps:
+            chk.fail(f"{key}.step", f"expected a step of at most the run length "
+                                    f"{exp.stop - exp.start:g} s, got {step:g} s")
+        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio)
+    return comps
+
+
+def _make_components(comps, exp, chk):
+    """The :class:`Component` records, parameters and input starts checked, in the
+    Gauss-Seidel order."""
+    components = []
+    for cname, lc in comps.items():
+        key = f"components.{cname}"
+        params = _assign(chk.table(lc.raw.get("parameters", {}), f"{key}.parameters"), cname,
+                         lc.variables, chk, f"{key}.parameters", ("parameter",))
+        inputs = _assign(chk.table(lc.raw.get("inputs", {}), f"{key}.inputs"), cname,
+                         lc.variables, chk, f"{key}.inputs", ("input",))
+        components.append(Component(cname, lc.fmu_path, lc.md.guid, lc.md.coSimulation.modelIdentifier,
+                                    lc.step, lc.ratio, params, inputs, lc.variables))
+    if exp.order is None:
+        return components
+    names = [c.name for c in components]
+    if sorted(exp.order) != sorted(names):
+        problems = [f"'{n}' {what}" for n, what in
+                    [(n, "repeated") for n in dict.fromkeys(exp.order) if exp.order.count(n) > 1]
+                    + [(n, "unknown") for n in exp.order if n not in names]
+                    + [(n, "missing") for n in names if n not in exp.order]]
+        chk.fail("experiment.order", f"expected each component exactly once: {', '.join(names)}; "
+                                     f"got {', '.join(problems)}")
+    return sorted(components, key=lambda c: exp.order.index(c.name))
+
+
+def _conversion(c, key, chk):
+    """The ``(scale, offset)`` of a connection (``(1.0, 0.0)`` if it declares none)."""
+    scale = chk.number(c.get("scale", 1.0), f"{key}.scale")
+    if scale == 0.0:
+        chk.fail(f"{key}.scale", "expected a nonzero number, got 0")
+    return scale, chk.number(c.get("offset", 0.0), f"{key}.offset")
+
+
+def _check_units(src_ref, sv, dst_ref, dv, key, chk):
+    """Both ends declare the same unit, or at least one declares none."""
+    if sv.unit and dv.unit and sv.unit != dv.unit:
+        chk.fail(key, f"unit mismatch: '{src_ref}' is [{sv.unit}], '{dst_ref}' is [{dv.unit}]; "
+                      f"declare a conversion with scale/offset")
+
+
+def _read_connections(doc, comps, chk):
+    """The ``[[connections]]``, element by element, and the driven inputs
+    ``{(component, input): (connection key, 'source.output')}``."""
+    connections = []
+    driven = {}
+    for key, c in chk.tables(doc, "connections", _CONNECTION_KEYS, required=("from", "to")):
+        src, src_elems = _split_ref(c["from"], comps, chk, f"{key}.from")
+        dst, dst_elems = _split_ref(c["to"], comps, chk, f"{key}.to")
+        scale, offset = _conversion(c, key, chk)
+        converted = "scale" in c or "offset" in c
+        if len(src_elems) != len(dst_elems):
+            chk.fail(key, f"expected equal lengths, '{c['from']}' has {len(src_elems)} elements "
+                          f"and '{c['to']}' has {len(dst_elems)}")
+        for s, d in zip(src_elems, dst_elems):
+            sv, dv = comps[src].variables[s], comps[dst].variables[d]
+            if sv.causality != "output":
+                chk.fail(f"{key}.from", f"expected an output, '{src}.{s}' is {sv.causality}")
+            if dv.causality != "input":
+                chk.fail(f"{key}.to", f"expected an input, '{dst}.{d}' is {dv.causality}")
+            if sv.type != "Real" or dv.type != "Real":
+                chk.fail(key, f"expected Real-to-Real connections, got {sv.type} -> {dv.type}")
+            if not converted:
+                _check_units(f"{src}.{s}", sv, f"{dst}.{d}", dv, key, chk)
+            if (dst, d) in driven:
+                first, by = driven[(dst, d)]
+                chk.fail(f"{key}.to", f"input '{dst}.{d}' is already driven by {by} ({first})")
+            driven[(dst, d)] = (key, f"{src}.{s}")
+            connections.append(Connection(src, s, dst, d, scale, offset))
+    return connections, driven
+
+
+def _check_inputs(components, comps, driven, chk):
+    """No connected input has a start value; every unconnected one has one."""
+    for comp in components:
+        key = f"components.{comp.name}.inputs"
+        for name in comps[comp.name].raw.get("inputs", {}):
+            for e in _expand(name, comp.variables):
+                if (comp.name, e) in driven:
+                    where, by = driven[(comp.name, e)]
+                    chk.fail(f"{key}.{name}", f"expected a start value only for an unconnected "
+                                              f"input, '{comp.name}.{e}' is driven by {by} ({where})")
+        for v in comp.variables.values():
+            if v.causality == "input" and (comp.name, v.name) not in driven \
+                    and v.name not in comp.inputs and v.start is None:
+                chk.fail(key, f"input '{v.name}' is unconnected and has no start value")
+
+
+def _read_events(doc, comps, driven, exp, chk):
+    """The ``[[events]]``, one :class:`Event` per variable, sorted by base step."""
+    events = []
+    seen = {}
+    for key, e in chk.tables(doc, "events", _EVENT_KEYS, required=("at", "set")):
+        at = chk.number(e["at"], f"{key}.at", nonnegative=True)
+        if not exp.start <= at <= exp.stop:
+            chk.fail(f"{key}.at", f"expected a time within [{exp.start:g}, {exp.stop:g}] s, got {at:g}")
+        step_index = math.ceil((at - exp.start) / exp.base - 1e-9)
+        sets = chk.table(e["set"], f"{key}.set")
+        if not sets:
+            chk.fail(f"{key}.set", "expected at least one \"component.variable\" = value")
+        for ref, value in sets.items():
+            k = f"{key}.set.{ref}"
+            comp, elems = _split_ref(ref, comps, chk, k)
+            vals = value if isinstance(value, list) else [value]
+            if len(vals) != len(elems):
+                chk.fail(k, f"expected {len(elems)} values, got {len(vals)}")
+            for el, v in zip(elems, vals):
+                var = comps[comp].variables[el]
+                if (comp, el) in driven:
+                    chk.fail(k, f"expected an unconnected input or a tunable parameter, '{el}' is connected")
+                if not (var.causality == "input" or
+                        (var.causality == "parameter" and var.variability == "tunable")):
+                    chk.fail(k, f"expected an input or a tunable parameter, '{el}' is "
+                                f"{var.causality} ({var.variability})")
+                if (comp, el, step_index) in seen:
+                    chk.fail(k, f"expected one value per variable and base step, "
+                                f"{seen[(comp, el, step_index)]} also sets '{comp}.{el}' at base "
+                                f"step {step_index} (t = {exp.start + step_index * exp.base:g} s)")
+                seen[(comp, el, step_index)] = key
+                events.append(Event(at, step_index, comp, el, _typed(v, var, chk, k)))
+    events.sort(key=lambda ev: ev.step)
+    return events
+
+
+def _read_recording(doc, comps, chk):
+    """The recorded ``(component, output)`` pairs and the decimation."""
+    rec = chk.table(doc.get("recording", {}), "recording")
+    chk.keys(rec, _RECORDING_KEYS, "recording")
+    record = []
+    for i, ref in enumerate(chk.string_list(rec.get("signals", []), "recording.signals")):
+        comp, elems = _split_ref(ref, comps, chk, f"recording.signals[{i}]")
+        for el in elems:
+            var = comps[comp].variables[el]
+            if var.causality != "output" or var.type != "Real":
+                chk.fail(f"recording.signals[{i}]", f"expected a Real output, '{comp}.{el}' is "
+                                                    f"{var.type} {var.causality}")
+            if (comp, el) not in record:
+                record.append((comp, el))
+    decimation = chk.integer(rec.get("decimation", 1), "recording.decimation", minimum=1)
+    return record, decimation
+
+
+def _check_samples(spec, key, exp, decimation, chk):
+    """The metric's window (from ``since`` if later) holds a recorded row: rows are
+    recorded every ``decimation`` base steps and at ``stop``."""
+    if "window" not in spec:
+        return
+    t0, t1 = (float(t) for t in spec["window"])
+    t0 = max(t0, float(spec.get("since", t0)))
+    every = decimation * exp.base
+    k = max(0, math.ceil((t0 - exp.start) / every - 1e-9))
+    if (k * decimation <= exp.n_steps and exp.start + k * every <= t1 + 1e-9) or t1 >= exp.stop - 1e-9:
+        return
+    chk.fail(f"{key}.window", f"expected a window holding a recorded sample (one every {every:g} s "
+                              f"from {exp.start:g} s, recording.decimation = {decimation}), got "
+                              f"{spec['window']}")
+
+
+def _read_metrics(doc, recorded, exp, decimation, chk):
+    """The ``[[metrics]]`` specs, checked by :func:`cosim.metrics.check_spec` against the run."""
+    specs = []
+    names = {}
+    for key, m in chk.tables(doc, "metrics"):
+        spec = _metrics.check_spec(m, key, recorded, chk, start=exp.start, stop=exp.stop)
+        _check_samples(spec, key, exp, decimation, chk)
+        if spec["name"] in names:
+            chk.fail(f"{key}.name", f"expected unique metric names, '{spec['name']}' is also "
+                                    f"{names[spec['name']]}.name")
+        names[spec["name"]] = key
+        specs.append(spec)
+    return specs
+
+
+def _read_figures(doc, recorded, chk):
+    """The ``[[figures]]`` specs, checked by :func:`cosim.plots.check_figure`."""
+    from .plots import check_figure
+
+    figures = []
+    names = {}
+    for key, f in chk.tables(doc, "figures"):
+        spec = check_figure(f, key, recorded, chk)
+        if spec["name"] in names:
+            chk.fail(f"{key}.name", f"expected unique figure names (each is a file name), "
+                                    f"'{spec['name']}' is also {names[spec['name']]}.name")
+        names[spec["name"]] = key
+        figures.append(spec)
+    return figures
 
 
 def load_scenario(path, *, fmu_dir=None):
@@ -350,181 +821,20 @@ def load_scenario(path, *, fmu_dir=None):
     path = Path(path)
     chk = _Checker(path)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
-    raw = read_input_file(path, chk)
-    try:
-        doc = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        chk.fail("", f"malformed TOML: {exc}")
-    chk.keys(doc, _TOP_KEYS, "", required=("experiment", "components"))
-
-    exp = chk.table(doc["experiment"], "experiment")
-    chk.keys(exp, _EXPERIMENT_KEYS, "experiment", required=("stop", "base_step"))
-    name = chk.string(exp.get("name", path.stem), "experiment.name")
-    description = chk.string(exp.get("description", ""), "experiment.description")
-    start = chk.number(exp.get("start", 0.0), "experiment.start", nonnegative=True)
-    stop = chk.number(exp["stop"], "experiment.stop", nonnegative=True)
-    if stop <= start:
-        chk.fail("experiment.stop", f"expected a stop time greater than start ({start:g} s), got {stop:g}")
-    base = chk.number(exp["base_step"], "experiment.base_step", positive=True)
-    n_steps = _ratio(stop - start, base, chk, "experiment.stop")
-    coupling = chk.string(exp.get("coupling", "gauss-seidel"), "experiment.coupling")
-    if coupling not in COUPLINGS:
-        chk.fail("experiment.coupling", f"expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
-
-    comps_raw = chk.table(doc["components"], "components")
-    if not comps_raw:
-        chk.fail("components", "expected at least one component")
-    comps = {}
-    for cname, craw in comps_raw.items():
-        key = f"components.{cname}"
-        if not _NAME_RE.match(cname):
-            chk.fail(key, "expected a component name of letters, digits and '_'")
-        chk.table(craw, key)
-        chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
-        fmu_spec = chk.string(craw["fmu"], f"{key}.fmu")
-        fmu_path = resolve_fmu(fmu_spec, path, fmu_dir)
-        if not fmu_path.is_file():
-            chk.fail(f"{key}.fmu", f"FMU '{fmu_spec}' not found (looked for {fmu_path})")
-        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu")
-        step = chk.number(craw.get("step", base), f"{key}.step", positive=True)
-        comps[cname] = (craw, variables, md, fmu_path, step, _ratio(step, base, chk, f"{key}.step"))
-
-    components = []
-    for cname, (craw, variables, md, fmu_path, step, ratio) in comps.items():
-        key = f"components.{cname}"
-        params = _assign(chk.table(craw.get("parameters", {}), f"{key}.parameters"), cname,
-                         variables, chk, f"{key}.parameters", ("parameter",))
-        inputs = _assign(chk.table(craw.get("inputs", {}), f"{key}.inputs"), cname,
-                         variables, chk, f"{key}.inputs", ("input",))
-        components.append(Component(cname, fmu_path, md.guid, md.coSimulation.modelIdentifier,
-                                    step, ratio, params, inputs, variables))
-
-    order = exp.get("order")
-    if order is not None:
-        chk.string_list(order, "experiment.order")
-        if sorted(order) != sorted(comps):
-            chk.fail("experiment.order", f"expected each component exactly once: {', '.join(comps)}")
-        components.sort(key=lambda c: order.index(c.name))
-
-    connections = []
-    driven = {}
-    conns_raw = doc.get("connections", [])
-    if not isinstance(conns_raw, list):
-        chk.fail("connections", "expected an array of tables [[connections]]")
-    for i, c in enumerate(conns_raw):
-        key = f"connections[{i}]"
-        chk.table(c, key)
-        chk.keys(c, _CONNECTION_KEYS, key, required=("from", "to"))
-        src, src_elems = _split_ref(c["from"], comps, chk, f"{key}.from")
-        dst, dst_elems = _split_ref(c["to"], comps, chk, f"{key}.to")
-        if len(src_elems) != len(dst_elems):
-            chk.fail(key, f"expected equal lengths, '{c['from']}' has {len(src_elems)} elements "
-                          f"and '{c['to']}' has {len(dst_elems)}")
-        for s, d in zip(src_elems, dst_elems):
-            sv, dv = comps[src][1][s], comps[dst][1][d]
-            if sv.causality != "output":
-                chk.fail(f"{key}.from", f"expected an output, '{src}.{s}' is {sv.causality}")
-            if dv.causality != "input":
-                chk.fail(f"{key}.to", f"expected an input, '{dst}.{d}' is {dv.causality}")
-            if sv.type != "Real" or dv.type != "Real":
-                chk.fail(key, f"expected Real-to-Real connections, got {sv.type} -> {dv.type}")
-            if (dst, d) in driven:
-                chk.fail(f"{key}.to", f"input '{dst}.{d}' is already driven by {driven[(dst, d)]}")
-            driven[(dst, d)] = f"{src}.{s}"
-            connections.append(Connection(src, s, dst, d))
-
-    for comp in components:
-        for v in comp.variables.values():
-            if v.causality == "input" and (comp.name, v.name) not in driven \
-                    and v.name not in comp.inputs and v.start is None:
-                chk.fail(f"components.{comp.name}.inputs",
-                         f"input '{v.name}' is unconnected and has no start value")
-
-    events = []
-    ev_raw = doc.get("events", [])
-    if not isinstance(ev_raw, list):
-        chk.fail("events", "expected an array of tables [[events]]")
-    for i, e in enumerate(ev_raw):
-        key = f"events[{i}]"
-        chk.table(e, key)
-        chk.keys(e, _EVENT_KEYS, key, required=("at", "set"))
-        at = chk.number(e["at"], f"{key}.at", nonnegative=True)
-        if not start <= at <= stop:
-            chk.fail(f"{key}.at", f"expected a time within [{start:g}, {stop:g}] s, got {at:g}")
-        step_index = math.ceil((at - start) / base - 1e-9)
-        for ref, value in chk.table(e["set"], f"{key}.set").items():
-            k = f"{key}.set.{ref}"
-            comp, elems = _split_ref(ref, comps, chk, k)
-            variables = comps[comp][1]
-            vals = value if isinstance(value, list) else [value]
-            if len(vals) != len(elems):
-                chk.fail(k, f"expected {len(elems)} values, got {len(vals)}")
-            for el, v in zip(elems, vals):
-                var = variables[el]
-                if (comp, el) in driven:
-                    chk.fail(k, f"expected an unconnected input or a tunable parameter, '{el}' is connected")
-                if not (var.causality == "input" or
-                        (var.causality == "parameter" and var.variability == "tunable")):
-                    chk.fail(k, f"expected an input or a tunable parameter, '{el}' is "
-                                f"{var.causality} ({var.variability})")
-                events.append(Event(at, step_index, comp, el, _typed(v, var, chk, k)))
-    events.sort(key=lambda ev: ev.step)
-
-    rec = chk.table(doc.get("recording", {}), "recording")
-    chk.keys(rec, _RECORDING_KEYS, "recording")
-    record = []
-    for i, ref in enumerate(chk.string_list(rec.get("signals", []), "recording.signals")):
-        comp, elems = _split_ref(ref, comps, chk, f"recording.signals[{i}]")
-        for el in elems:
-            var = comps[comp][1][el]
-            if var.causality != "output" or var.type != "Real":
-                chk.fail(f"recording.signals[{i}]", f"expected a Real output, '{comp}.{el}' is "
-                                                    f"{var.type} {var.causality}")
-            if (comp, el) not in record:
-                record.append((comp, el))
-    decimation = chk.integer(rec.get("decimation", 1), "recording.decimation", minimum=1)
-    recorded_names = {f"{c}.{v}" for c, v in record}
-
-    metric_specs = []
-    m_raw = doc.get("metrics", [])
-    if not isinstance(m_raw, list):
-        chk.fail("metrics", "expected an array of tables [[metrics]]")
-    for i, m in enumerate(m_raw):
-        key = f"metrics[{i}]"
-        chk.table(m, key)
-        metric_specs.append(_metrics.check_spec(m, key, recorded_names, chk))
-    names = [m["name"] for m in metric_specs]
-    if len(set(names)) != len(names):
-        chk.fail("metrics", "expected unique metric names")
-
-    figures = []
-    f_raw = doc.get("figures", [])
-    if not isinstance(f_raw, list):
-        chk.fail("figures", "expected an array of tables [[figures]]")
-    for i, f in enumerate(f_raw):
-        key = f"figures[{i}]"
-        chk.table(f, key)
-        chk.keys(f, _FIGURE_KEYS, key, required=("name", "panels"))
-        chk.string(f["name"], f"{key}.name")
-        if not isinstance(f["panels"], list) or not f["panels"]:
-            chk.fail(f"{key}.panels", "expected a non-empty array of panel tables")
-        for j, p in enumerate(f["panels"]):
-            pk = f"{key}.panels[{j}]"
-            chk.table(p, pk)
-            chk.keys(p, _PANEL_KEYS, pk, required=("signals",))
-            for s in chk.string_list(p["signals"], f"{pk}.signals"):
-                if s not in recorded_names and not any(
-                    n.startswith(s + "[") for n in recorded_names
-                ):
-                    chk.fail(f"{pk}.signals", f"expected a recorded signal, '{s}' is not recorded")
-        if "marks" in f:
-            for t in f["marks"] if isinstance(f["marks"], list) else [None]:
-                chk.number(t, f"{key}.marks")
-        figures.append(f)
-
-    return Scenario(path, name, description, start, stop, base, n_steps, coupling,
-                    tuple(components), tuple(connections), tuple(events), tuple(record),
-                    decimation, tuple(metric_specs), tuple(figures), doc)
+    doc = _read_document(path, chk)
+    exp = _read_experiment(doc, path, chk)
+    comps = _read_components(doc, exp, path, fmu_dir, chk)
+    components = _make_components(comps, exp, chk)
+    connections, driven = _read_connections(doc, comps, chk)
+    _check_inputs(components, comps, driven, chk)
+    events = _read_events(doc, comps, driven, exp, chk)
+    record, decimation = _read_recording(doc, comps, chk)
+    recorded = {f"{c}.{v}" for c, v in record}
+    metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
+    figures = _read_figures(doc, recorded, chk)
+    return Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,
+                    exp.coupling, tuple(components), tuple(connections), tuple(events),
+                    tuple(record), decimation, tuple(metric_specs), tuple(figures), doc)
 
 
 def with_values(scenario, values, *, source=None, key="parameters"):
@@ -541,13 +851,16 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     Raises
     ------
     ScenarioError
-        Unknown component or variable, wrong type, or not a parameter/input.
+        Unknown component or variable, wrong type or out of range, not a parameter or an
+        unconnected input, or a variable given twice.
     """
     import dataclasses
 
     chk = _Checker(source or scenario.path)
     comps = {c.name: (None, c.variables) for c in scenario.components}
+    driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
     new = {c.name: (dict(c.parameters), dict(c.inputs)) for c in scenario.components}
+    given = {}
     for ref, value in values.items():
         k = f"{key}.{ref}"
         comp, elems = _split_ref(ref, comps, chk, k)
@@ -556,9 +869,16 @@ def with_values(scenario, values, *, source=None, key="parameters"):
             chk.fail(k, f"expected {len(elems)} values, got {len(vals)}")
         for el, v in zip(elems, vals):
             var = comps[comp][1][el]
+            if (comp, el) in given:
+                chk.fail(k, f"expected each variable once, '{comp}.{el}' is also set by "
+                            f"'{given[(comp, el)]}'")
+            given[(comp, el)] = ref
             if var.causality == "parameter":
                 new[comp][0][el] = _typed(v, var, chk, k)
             elif var.causality == "input":
+                if (comp, el) in driven:
+                    chk.fail(k, f"expected a parameter or an unconnected input, '{comp}.{el}' is "
+                                f"driven by {driven[(comp, el)]}")
                 new[comp][1][el] = _typed(v, var, chk, k)
             else:
                 chk.fail(k, f"expected a parameter or an input, '{comp}.{el}' is {var.causality}")
