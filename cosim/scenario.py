@@ -329,11 +329,6 @@ class _Experiment:
     coupling: str
     order: list | None
 
-    def within(self, t):
-        """Whether time ``t`` lies in ``[start, stop]`` (to rounding)."""
-        eps = 1e-9 * max(1.0, abs(self.stop))
-        return self.start - eps <= t <= self.stop + eps
-
 
 def _ratio(step, base, chk, key):
     r = step / base
