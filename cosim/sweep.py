@@ -72,6 +72,7 @@ import sys
 import threading
 import time
 import tomllib
+from concurrent.futures import CancelledError
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -708,13 +709,26 @@ def _connect(scheduler, workers):
 
 
 def _close_cluster(client, cluster):
-    """Close the client and the LocalCluster (if any); errors while closing are ignored."""
+    """Close the client and the LocalCluster (if any), then kill a worker process that
+    outlived the close (one busy in a long run): after this nothing writes into the sweep's
+    folder, so the counts read from disk are final. Errors while closing are ignored."""
+    import psutil  # a dependency of distributed
+
     if client is not None:
         with contextlib.suppress(Exception):
             client.close()
-    if cluster is not None:
-        with contextlib.suppress(Exception):
-            cluster.close(timeout=_CLOSE_TIMEOUT_S)
+    if cluster is None:
+        return
+    procs = []
+    with contextlib.suppress(Exception):
+        procs = [psutil.Process(w.pid) for w in list(cluster.workers.values()) if w.pid]
+    with contextlib.suppress(Exception):
+        cluster.close(timeout=_CLOSE_TIMEOUT_S)
+    for proc in procs:  # psutil checks the pid was not reused
+        with contextlib.suppress(psutil.Error):
+            proc.kill()
+    with contextlib.suppress(Exception):
+        psutil.wait_procs(procs, timeout=_CLOSE_TIMEOUT_S)
 
 
 def _in_flight_limit(client):
@@ -800,6 +814,9 @@ class _Collector:
             raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)")
         try:
             return fut.result()
+        except CancelledError:
+            raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)") \
+                from None
         except Exception as exc:  # a worker died twice, or the task could not run
             return {"status": "failed", "metrics": {}, "wall_s": None,
                     "error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"}
@@ -849,11 +866,12 @@ def status_counts(rows):
 
 
 def _from_disk(runs, out_dir, records):
-    """Fill in the runs without a final record: completed if their folder says so, else
-    interrupted (after an interruption, the workers are gone by now)."""
+    """Every run whose folder holds a completed ``sweep_run.json`` is completed (also one
+    whose result dask could not deliver); a run without a record is interrupted. After an
+    interruption the workers are gone by now, so this is what a rerun will find."""
     for r in runs:
         rec = records.get(r.run_id)
-        if rec is None or rec.get("status") == "interrupted":
+        if rec is None or rec.get("status") != "completed":
             records[r.run_id] = _done(out_dir / "runs" / r.run_id) or rec or _interrupted()
 
 
@@ -941,21 +959,45 @@ def _run_on_cluster(collector, scheduler, workers, stop):
         collected: the summary may then be written meanwhile), and why dask gave up on
         the runs, if it did.
     """
+    import distributed  # noqa: F401 - sets up dask's loggers, quietened below
+
     from .plots import preload_in_background
 
     preload_in_background()  # the summary plots need it; the main process waits anyway
-    client, cluster = _connect(scheduler, workers)
-    finished, lost = False, None
-    try:
-        finished = collector.run(client, stop)
-    except _LostScheduler as exc:
-        lost = str(exc)
-    finally:
-        closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
-        closer.start()
-        if not finished:  # the counts come from disk: the workers must be gone first
-            closer.join()
+    with _quiet_dask_logging():
+        client, cluster = _connect(scheduler, workers)
+        finished, lost = False, None
+        try:
+            finished = collector.run(client, stop)
+        except _LostScheduler as exc:
+            lost = str(exc)
+        finally:
+            closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
+            closer.start()
+            if not finished:  # the counts come from disk: the workers must be gone first
+                closer.join()
     return closer, lost
+
+
+@contextlib.contextmanager
+def _quiet_dask_logging():
+    """dask's log records (with tracebacks, e.g. when the scheduler goes away) kept off
+    stderr while the sweep runs: what matters is reported in one line by the sweep."""
+    import logging
+
+    quieted = []
+    loggers = [logging.getLogger(name) for name in list(logging.root.manager.loggerDict)
+               if name == "distributed" or name.startswith("distributed.")]
+    for logger in loggers:
+        for handler in logger.handlers:
+            if isinstance(handler, logging.StreamHandler) and handler.level < logging.CRITICAL:
+                quieted.append((handler, handler.level))
+                handler.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for handler, level in quieted:
+            handler.setLevel(level)
 
 
 def _summary_rows(sweep, runs, records):
