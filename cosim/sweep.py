@@ -388,7 +388,7 @@ def _check_values(scn, axis, key, chk):
             chk.fail(where, f"{exc.expected} (for {axis.target})")
 
 
-def _check_series(label, scn_path, metrics, axes, kinds, chk, fmu_dir):
+def _check_series(scn_path, metrics, axes, kinds, chk, fmu_dir):
     """Load one series' scenario, check the metrics and axes against it.
 
     Returns
@@ -437,7 +437,7 @@ def load_sweep(path, *, fmu_dir=None):
     _check_distinct(axes, mode, kinds, chk)
     keys, digests = {}, {}
     for label, scn_path in series.items():
-        digests[label], keys[label] = _check_series(label, scn_path, metrics, axes, kinds, chk, fmu_dir)
+        digests[label], keys[label] = _check_series(scn_path, metrics, axes, kinds, chk, fmu_dir)
     return Sweep(path, name, description, series, tuple(axes), metrics, mode, keys, digests)
 
 
@@ -660,9 +660,10 @@ def _locked(out_dir):
 @contextlib.contextmanager
 def _sigint_ignored_in_children():
     """SIGINT ignored while the worker processes are spawned: they inherit ``SIG_IGN``
-    (Python keeps an ignored SIGINT at start-up, and dask's nanny and worker install no
-    handler then), so Ctrl-C at the terminal reaches only the sweep's own process, which
-    shuts them down. SIGINT to this process is lost for these moments (main thread only)."""
+    (Python keeps an ignored SIGINT at start-up, and the ``asyncio.Runner`` of a dask worker
+    process only replaces Python's default handler), so Ctrl-C at the terminal stops only
+    the sweep's own process (where the nannies live), which shuts the workers down. A
+    SIGINT to this process is lost for these moments (main thread only)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
