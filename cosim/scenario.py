@@ -187,15 +187,17 @@ def read_input_file(path, chk, what="scenario"):
     :data:`MAX_INPUT_BYTES`, else a :class:`ScenarioError` naming it."""
     try:
         st = os.stat(path)
-        if not stat.S_ISREG(st.st_mode):
-            chk.fail("", f"expected a {what} file, this is not a regular file")
-        if st.st_size > MAX_INPUT_BYTES:
-            chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes, "
-                         f"this one has {st.st_size}")
-        with open(path, "rb") as f:
-            raw = f.read(MAX_INPUT_BYTES + 1)
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
         chk.fail("", f"cannot read the {what} file ({getattr(exc, 'strerror', None) or exc})")
+    if not stat.S_ISREG(st.st_mode):
+        chk.fail("", f"expected a {what} file, this is not a regular file")
+    if st.st_size > MAX_INPUT_BYTES:
+        chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes, this one has {st.st_size}")
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_INPUT_BYTES + 1)
+    except OSError as exc:
+        chk.fail("", f"cannot read the {what} file ({exc.strerror})")
     if len(raw) > MAX_INPUT_BYTES:
         chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes")
     return raw
