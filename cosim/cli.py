@@ -14,19 +14,34 @@ from .errors import CosimError
 PAPERS = ("auv", "agv", "manipulator")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``cosim VERB: error: ... (see cosim VERB --help)``."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _path(text):
+    """A path argument: not empty (``Path("")`` would silently mean the working folder)."""
+    if not text:
+        raise argparse.ArgumentTypeError("expected a path, got an empty string")
+    return Path(text)
+
+
 def _parser():
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="cosim",
         description="Build, validate and run the ADRC co-simulation FMUs and reproduce the papers.",
     )
-    sub = p.add_subparsers(dest="verb", metavar="VERB")
+    sub = p.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
     sub.required = True
 
     def fmu_dir(sp):
-        sp.add_argument("--fmu-dir", type=Path, default=None,
-                        help="where the FMUs are built and looked up (default build/fmus or $COSIM_FMU_DIR)")
+        sp.add_argument("--fmu-dir", type=_path, default=None,
+                        help="where the FMUs are built and looked up (default: see cosim.locations; "
+                             "$COSIM_FMU_DIR)")
 
-    b = sub.add_parser("build", help="build every FMU into build/fmus/ (only what changed)",
+    b = sub.add_parser("build", help="build every FMU (only what changed or is damaged)",
                        description="Build every controller and plant slave into an FMU; "
                                    "FMUs whose sources did not change are kept.")
     b.add_argument("--force", action="store_true", help="rebuild every FMU")
@@ -40,8 +55,8 @@ def _parser():
     r = sub.add_parser("run", help="run one scenario file",
                        description="Run a TOML scenario; writes signals.csv, metrics.json, run.json "
                                    "and the scenario's figures into --out.")
-    r.add_argument("scenario", type=Path, help="the scenario TOML file")
-    r.add_argument("--out", type=Path, default=None,
+    r.add_argument("scenario", type=_path, help="the scenario TOML file")
+    r.add_argument("--out", type=_path, default=None,
                    help="output directory (default <results>/<name>: see cosim.locations)")
     r.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
                    help="coupling scheme (default: the scenario's, else gauss-seidel)")
@@ -54,8 +69,8 @@ def _parser():
                        description="Write SCENARIO as an SSP 1.0 archive: SystemStructure.ssd (schema-"
                                    "checked), the FMUs under resources/, parameter bindings, connections, "
                                    "the default experiment; timed events become a Schedule component.")
-    e.add_argument("scenario", type=Path, help="the scenario TOML file")
-    e.add_argument("--out", type=Path, required=True, help="the .ssp file to write")
+    e.add_argument("scenario", type=_path, help="the scenario TOML file")
+    e.add_argument("--out", type=_path, required=True, help="the .ssp file to write")
     fmu_dir(e)
 
     sw = sub.add_parser("sweep", help="run a parameter sweep on dask (LocalCluster or a scheduler)",
@@ -64,8 +79,8 @@ def _parser():
                                     "in --out are skipped (a run is keyed by the content of its scenario and "
                                     "FMUs and its values); writes summary.csv, sweep.json and one plot per "
                                     "metric. Ctrl-C stops it: what finished is kept, a rerun does the rest.")
-    sw.add_argument("sweep", type=Path, help="the sweep TOML file")
-    sw.add_argument("--out", type=Path, default=None,
+    sw.add_argument("sweep", type=_path, help="the sweep TOML file")
+    sw.add_argument("--out", type=_path, default=None,
                     help="output directory (default <results>/sweeps/<name>: see cosim.locations)")
     sw.add_argument("--workers", default="2", metavar="N",  # checked by the sweep: a one-line error
                     help="worker processes of the LocalCluster (default 2; at most the number of cores)")
@@ -76,7 +91,7 @@ def _parser():
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
                         description="Run the paper scenarios, measure each claim of CLAIMS.md and write "
                                     "reproduction.json, report.md and the figures into --out.")
-    rp.add_argument("--out", type=Path, default=None,
+    rp.add_argument("--out", type=_path, default=None,
                     help="output directory (default <results>/reproduction: see cosim.locations)")
     rp.add_argument("--only", choices=PAPERS, action="append", default=None,
                     help="only this paper's claims (repeatable)")
