@@ -432,8 +432,7 @@ def test_careless_sweep_files(case, scenario, fmu_dir, tmp_path, capsys):
 def test_the_sweep_file_is_a_folder_or_missing(tmp_path, fmu_dir, capsys):
     code, _, err = cli(["sweep", tmp_path, "--fmu-dir", fmu_dir], capsys)
     assert code == 2 and len(err) == 1 and err[0].startswith(f"cosim: error: {tmp_path}: ")
-    assert err[0].endswith("expected a sweep file, this is not a regular file") or \
-        err[0].endswith("expected a sweep file, this is not a regular file)"), err  # as scenario.read_input_file says
+    assert err[0] == f"cosim: error: {tmp_path}: expected a sweep file, this is not a regular file", err
     code, _, err = cli(["sweep", tmp_path / "no.toml", "--fmu-dir", fmu_dir], capsys)
     assert code == 2 and err == [f"cosim: error: {tmp_path / 'no.toml'}: cannot read the sweep file "
                                  "(No such file or directory)"]
