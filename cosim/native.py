@@ -9,7 +9,8 @@ status and finite checks), and the Python loop keeps the events, the recording, 
 request and the fault reports.
 
 The C file is compiled on first use with the system C compiler (``cc``, or ``$CC``) into
-a per-user cache (``$XDG_CACHE_HOME/adrc-cosim``, else ``~/.cache/adrc-cosim``), keyed by
+a per-user cache (``$XDG_CACHE_HOME/adrc-cosim`` when that is an absolute path, else
+``~/.cache/adrc-cosim``: the rule of :func:`cosim.locations.xdg_dir`), keyed by
 the source's hash, and written atomically, so parallel workers may race safely. Without a
 compiler, or with ``COSIM_NATIVE=0`` in the environment, the master uses its Python loop:
 the results are bit-identical either way (tested).
@@ -25,6 +26,8 @@ import sys
 import sysconfig
 import tempfile
 from pathlib import Path
+
+from .locations import LocationError, xdg_dir
 
 _SOURCE = Path(__file__).with_name("native_step.c")
 _LIB = None  # the loaded library, False once it proved unavailable
@@ -42,8 +45,13 @@ class NativeComp(ctypes.Structure):
 
 
 def _cache_dir():
-    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(root) / "adrc-cosim"
+    """``<user cache>/adrc-cosim``, by the rule of :func:`cosim.locations.xdg_dir`.
+
+    A relative ``$XDG_CACHE_HOME`` is ignored (it would put the helper under the working
+    directory). Raises :class:`~cosim.locations.LocationError` when the home folder is
+    needed and not absolute; :func:`step_function` then uses the Python loop.
+    """
+    return xdg_dir("XDG_CACHE_HOME", ".cache") / "adrc-cosim"
 
 
 def library_path():
@@ -102,7 +110,7 @@ def step_function():
                 fn = lib.cosim_step
                 fn.restype = ctypes.c_long  # no argtypes: the master passes ready ctypes objects
                 _LIB = fn
-        except (OSError, AttributeError):
+        except (OSError, AttributeError, LocationError):  # no usable cache folder: Python loop
             _LIB = False
     return _LIB or None
 

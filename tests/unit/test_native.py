@@ -55,3 +55,33 @@ def test_a_broken_cached_library_is_rebuilt_or_not_used(compiler, fresh, monkeyp
     path.parent.mkdir(parents=True)
     path.write_bytes(b"not a shared library")
     assert (native.step_function() is not None) is compiler
+
+
+@pytest.mark.parametrize("value", ["relcache", "./relcache", "~/relcache"])
+def test_a_relative_xdg_cache_home_is_ignored_not_the_working_directory(value, monkeypatch, tmp_path):
+    """B29: the rule of cosim.locations.xdg_dir, not a folder under the working directory."""
+    cwd, home = tmp_path / "cwd", tmp_path / "home"
+    cwd.mkdir()
+    home.mkdir()
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.setenv("XDG_CACHE_HOME", value)
+    monkeypatch.setattr(native, "_LIB", None)
+    monkeypatch.delenv("COSIM_NATIVE", raising=False)
+    path = native.library_path()
+    assert path.parent == home / ".cache" / "adrc-cosim"
+    if shutil.which("cc") or shutil.which("gcc"):
+        monkeypatch.delenv("CC", raising=False)
+        assert native.step_function() is not None
+        assert path.is_file()
+    assert list(cwd.iterdir()) == []
+
+
+def test_a_relative_home_means_no_cache_and_the_python_loop(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("HOME", "relhome")
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setattr(native, "_LIB", None)
+    monkeypatch.delenv("COSIM_NATIVE", raising=False)
+    assert native.step_function() is None
+    assert list(tmp_path.iterdir()) == []
