@@ -31,7 +31,11 @@ leaves a consistent folder):
 Stopped between 2 and 3, the old file no longer matches its record and is rebuilt next
 time. A temporary file is removed when a step fails. Nothing else in the folder is ever
 written or deleted, and a ``<Class>.fmu`` the build did not write (not in the manifest and
-not recognisably built by it) is not overwritten without ``force``. One build at a time
+not recognisably built by it) is not overwritten without ``force``. Neither is a
+``manifest.json`` that is not recognisably the build's own (current format: an object with
+an integer ``manifest_format``; older format 1: an object of class name -> 64-hex digest):
+other JSON, an empty file or not JSON at all is refused before anything is built, with one
+line naming the file (:class:`~cosim.errors.BuildError`). One build at a time
 works on a folder (``flock`` on the folder where the file system has it).
 """
 from __future__ import annotations
@@ -257,8 +261,18 @@ def _io_error(action, path, exc):
     return BuildIOError(f"{action} {path}: {reason}{other}")
 
 
-def _read_manifest(fmu_dir):
+#: a digest of the old manifest format (format 1: class name -> sha256 hex digest)
+_DIGEST_RE = re.compile(r"[0-9a-f]{64}")
+
+
+def _read_manifest(fmu_dir, *, force=False):
     """The manifest's records, and a note when it could not be used as it is.
+
+    The build writes ``manifest.json`` only over a manifest it recognises as its own: the
+    current format (an object with an integer ``manifest_format``) or the older one (a
+    non-empty object of class name -> 64-hex digest string). Anything else (other JSON, an
+    empty file, not JSON, a symbolic link, not a regular file) is not provably the
+    build's and is refused, unless ``force`` (a folder is refused even then).
 
     Returns
     -------
@@ -268,25 +282,57 @@ def _read_manifest(fmu_dir):
         the build's own FMU, but stale.
     note : str or None
         Why the manifest was ignored or is stale as a whole (``None`` if fine or absent).
+
+    Raises
+    ------
+    BuildError
+        The manifest is not one the build wrote (and not ``force``), or is a folder.
+    BuildIOError
+        The manifest exists and cannot be read (and not ``force``).
     """
     path = Path(fmu_dir) / MANIFEST_NAME
+    if not os.path.lexists(path):
+        return {}, None
+    if path.is_dir() and not path.is_symlink():
+        raise BuildError(f"{path}: is a folder, not the build's manifest; the build does not "
+                         "replace folders: move it away")
+    if path.is_symlink() or not path.is_file():
+        kind = "a symbolic link" if path.is_symlink() else "not a regular file"
+        return _foreign_manifest(path, f"it is {kind}, which the build did not make", force)
     try:
         raw = path.read_bytes()
-    except FileNotFoundError:
-        return {}, None
     except OSError as exc:
-        return {}, f"unreadable ({exc.strerror or exc})"
+        if force:
+            return {}, f"unreadable ({_one_line(exc)}), replaced (--force)"
+        raise BuildIOError(f"cannot read {path}: {_one_line(exc)}; not overwriting it: fix its "
+                           "permissions, move it away or build with --force") from exc
+    if not raw.strip():
+        return _foreign_manifest(path, "it is empty", force)
     try:
         doc = json.loads(raw)
     except (ValueError, RecursionError):
-        return {}, "not valid JSON"
-    if not isinstance(doc, dict):
-        return {}, "not a JSON object"
-    if doc.get("manifest_format") == MANIFEST_FORMAT and isinstance(doc.get("fmus"), dict):
+        return _foreign_manifest(path, "it is not valid JSON", force)
+    if isinstance(doc, dict) and isinstance(doc.get("manifest_format"), int) \
+            and not isinstance(doc["manifest_format"], bool):
+        if doc["manifest_format"] != MANIFEST_FORMAT:
+            return {}, f"of manifest format {doc['manifest_format']} (this build writes {MANIFEST_FORMAT})"
+        if not isinstance(doc.get("fmus"), dict):
+            return {}, "damaged (no record list)"
         return {str(k): v if isinstance(v, dict) else {} for k, v in doc["fmus"].items()}, None
-    if doc and all(isinstance(v, str) for v in doc.values()):
+    if isinstance(doc, dict) and doc and all(
+            isinstance(k, str) and k.isidentifier() and isinstance(v, str) and _DIGEST_RE.fullmatch(v)
+            for k, v in doc.items()):
         return {k: {} for k in doc}, "an older format"
-    return {}, "of an unknown layout"
+    kind = "JSON object" if isinstance(doc, dict) else f"JSON {type(doc).__name__}"
+    return _foreign_manifest(path, f"it is a {kind} of another layout", force)
+
+
+def _foreign_manifest(path, why, force):
+    """Refuse to replace a ``manifest.json`` the build did not write (or, with ``force``, note it)."""
+    if force:
+        return {}, f"not the build's manifest ({why}), replaced (--force)"
+    raise BuildError(f"{path}: not a manifest this build wrote ({why}); not overwriting it: "
+                     "move it away or build with --force")
 
 
 def _write_manifest(fmu_dir, entries):
@@ -464,9 +510,16 @@ def _remove_leftover_temps(folder, slaves):
 
 
 def stale_slaves(fmu_dir=None):
-    """The slaves whose FMU is missing, stale or damaged (see the module docstring)."""
+    """The slaves whose FMU is missing, stale or damaged (see the module docstring).
+
+    With a ``manifest.json`` the build did not write, nothing is recorded: every slave
+    is listed (and :func:`build_all` refuses to build without ``force``).
+    """
     folder = fmu_folder(fmu_dir)
-    entries, _ = _read_manifest(folder)
+    try:
+        entries, _ = _read_manifest(folder)
+    except CosimError:  # not the build's manifest: no record of anything
+        entries = {}
     version = _pythonfmu_version()
     return [
         s
@@ -483,7 +536,8 @@ def build_all(fmu_dir=None, *, force=False, log=None):
     fmu_dir : str or Path, optional
         The FMU folder (default :func:`default_fmu_dir`); made if missing.
     force : bool
-        Rebuild every FMU, and overwrite a ``<Class>.fmu`` the build did not write.
+        Rebuild every FMU, and overwrite a ``<Class>.fmu`` or ``manifest.json`` the build
+        did not write.
     log : callable, optional
         Called with one line per FMU built (and why) and per notice.
 
@@ -494,8 +548,8 @@ def build_all(fmu_dir=None, *, force=False, log=None):
     Raises
     ------
     BuildError
-        A bad folder argument, a slave that cannot be built, or a ``<Class>.fmu`` that the
-        build did not write (checked before anything is built).
+        A bad folder argument, a slave that cannot be built, or a ``<Class>.fmu`` or
+        ``manifest.json`` that the build did not write (checked before anything is built).
     BuildIOError
         The file system refused a write (disk full, no permission); no partial FMU is left.
     BuildInterrupted
@@ -513,9 +567,9 @@ def build_all(fmu_dir=None, *, force=False, log=None):
 
 def _build_locked(folder, force, log, built):
     """:func:`build_all` once the folder is locked; appends each class built to ``built``."""
+    entries, note = _read_manifest(folder, force=force)  # refused before anything is written
     slaves = discover_slaves()
     _remove_leftover_temps(folder, slaves)
-    entries, note = _read_manifest(folder)
     if note:
         log(f"{folder / MANIFEST_NAME} is {note}: its FMUs are rebuilt")
     version = _pythonfmu_version()

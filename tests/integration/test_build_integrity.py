@@ -169,11 +169,13 @@ def test_old_manifest_format_is_rebuilt(fmu_dir, tmp_path, capsys):
     assert assert_consistent(d) == EXPECTED
 
 
-@pytest.mark.parametrize("text", ["{not json", "", "\xff\xfe", "[1, 2]", "[" * 100000,
-                                  '{"manifest_format": 2, "fmus": {"AuvPlant": "nope"}}',
+@pytest.mark.parametrize("text", ['{"manifest_format": 2, "fmus": {"AuvPlant": "nope"}}',
                                   '{"manifest_format": 2, "fmus": {"AuvPlant": {"size": "big"}}}',
-                                  '{"manifest_format": 99, "fmus": []}'])
-def test_unusable_manifest_means_rebuild_without_traceback(fmu_dir, tmp_path, capsys, text):
+                                  '{"manifest_format": 2, "fmus": [1]}',
+                                  '{"manifest_format": 99, "fmus": []}',
+                                  '{"manifest_format": 1}'])
+def test_damaged_manifest_of_ours_means_rebuild_without_traceback(fmu_dir, tmp_path, capsys, text):
+    """Our format (an integer manifest_format), its records unusable: rebuilt, not refused."""
     d = copy_fmus(fmu_dir, tmp_path / "fmus")
     (d / "manifest.json").write_bytes(text.encode("latin-1"))
     code, out, err = cli(capsys, "build", "--fmu-dir", d)
@@ -182,6 +184,97 @@ def test_unusable_manifest_means_rebuild_without_traceback(fmu_dir, tmp_path, ca
                               if line.startswith("built: ")}
     assert assert_consistent(d) == EXPECTED
     assert not (d / "manifest.json.tmp").exists()
+
+
+#: a manifest.json the build did not write -> why it is refused
+FOREIGN_MANIFESTS = {
+    '{"mine": 1}': "it is a JSON object of another layout",
+    '{"AuvPlant": "0123"}': "it is a JSON object of another layout",  # not a 64-hex digest
+    '{"my notes": "%s"}' % ("a" * 64): "it is a JSON object of another layout",  # not a class name
+    '{"manifest_format": "2", "fmus": {}}': "it is a JSON object of another layout",
+    '{"manifest_format": true, "fmus": {}}': "it is a JSON object of another layout",
+    "{}": "it is a JSON object of another layout",
+    "[1, 2]": "it is a JSON list of another layout",
+    '"manifest"': "it is a JSON str of another layout",
+    "{not json": "it is not valid JSON",
+    "\xff\xfe": "it is not valid JSON",
+    "[" * 100000: "it is not valid JSON",
+    "": "it is empty",
+    " \n": "it is empty",
+}
+
+
+@pytest.mark.parametrize("text", list(FOREIGN_MANIFESTS))
+def test_manifest_the_build_did_not_write_is_refused_then_replaced_with_force(fmu_dir, tmp_path, capsys, text):
+    """B27: a manifest.json of the user's (any JSON not in our formats, or not JSON) is kept."""
+    d = copy_fmus(fmu_dir, tmp_path / "fmus")
+    (d / "manifest.json").write_bytes(text.encode("latin-1"))
+    (d / "JointPID.fmu").unlink()  # something to build: the refusal comes before it
+    before = snapshot(d)
+    for verb in ("build", "validate"):
+        code, out, err = cli(capsys, verb, "--fmu-dir", d)
+        assert code == 2
+        assert one_error_line(err) == (
+            f"cosim: error: {d / 'manifest.json'}: not a manifest this build wrote "
+            f"({FOREIGN_MANIFESTS[text]}); not overwriting it: move it away or build with --force")
+        assert out == ""
+        assert snapshot(d) == before
+    with pytest.raises(BuildError, match="not a manifest this build wrote"):
+        build_all(d)
+    assert {s.class_name for s in stale_slaves(d)} == EXPECTED  # nothing is recorded
+
+    code, out, err = cli(capsys, "build", "--fmu-dir", d, "--force")
+    assert code == 0, err
+    assert f"{d / 'manifest.json'} is not the build's manifest ({FOREIGN_MANIFESTS[text]}), replaced " \
+           "(--force): its FMUs are rebuilt" in err.splitlines()
+    assert assert_consistent(d) == EXPECTED
+
+
+def test_manifest_that_is_a_link_or_a_folder(fmu_dir, tmp_path, capsys):
+    d = copy_fmus(fmu_dir, tmp_path / "fmus")
+    ours = tmp_path / "elsewhere.json"
+    (d / "manifest.json").rename(ours)
+    (d / "manifest.json").symlink_to(ours)  # even to a manifest of ours: the build made no link
+    code, out, err = cli(capsys, "build", "--fmu-dir", d)
+    assert code == 2
+    assert one_error_line(err) == (f"cosim: error: {d / 'manifest.json'}: not a manifest this build wrote "
+                                   "(it is a symbolic link, which the build did not make); not overwriting "
+                                   "it: move it away or build with --force")
+    kept = ours.read_bytes()
+    code, out, err = cli(capsys, "build", "--fmu-dir", d, "--force")
+    assert code == 0, err
+    assert ours.read_bytes() == kept  # the link was replaced, not written through
+    assert not (d / "manifest.json").is_symlink() and assert_consistent(d) == EXPECTED
+
+    (d / "manifest.json").unlink()
+    (d / "manifest.json").mkdir()
+    (d / "manifest.json" / "mine.txt").write_text("mine")
+    for extra in ([], ["--force"]):
+        code, out, err = cli(capsys, "build", "--fmu-dir", d, *extra)
+        assert code == 2
+        assert one_error_line(err) == (f"cosim: error: {d / 'manifest.json'}: is a folder, not the build's "
+                                       "manifest; the build does not replace folders: move it away")
+        assert (d / "manifest.json" / "mine.txt").read_text() == "mine"
+
+
+def test_unreadable_manifest_is_a_file_system_error(fmu_dir, tmp_path, capsys, monkeypatch):
+    d = copy_fmus(fmu_dir, tmp_path / "fmus")
+    path = d / "manifest.json"
+    real = Path.read_bytes
+
+    def read_bytes(self):
+        if self == path:  # as chmod 000 would for a user other than root
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(self))
+        return real(self)
+
+    before = snapshot(d)
+    monkeypatch.setattr(Path, "read_bytes", read_bytes)
+    code, out, err = cli(capsys, "build", "--fmu-dir", d)
+    assert code == 1
+    assert one_error_line(err) == (f"cosim: error: cannot read {path}: Permission denied; not overwriting "
+                                   "it: fix its permissions, move it away or build with --force")
+    monkeypatch.setattr(Path, "read_bytes", real)
+    assert snapshot(d) == before
 
 
 def test_noop_build_is_cheap(fmu_dir):
