@@ -3,11 +3,22 @@
 The public API is small: :func:`load_scenario`, :func:`run`, :func:`build_all`,
 :func:`validate_all` and :func:`reproduce`; the ``cosim`` CLI is a thin layer over it.
 """
-from .build import build_all, validate_all
 from .errors import BuildError, CosimError, RunFault, ScenarioError
-from .master import run
-from .results import RunResult, read_signals
-from .scenario import load_scenario
+
+#: the public names and the modules that hold them, imported on first use (PEP 562), so
+#: that ``import cosim.cli`` is fast and a Ctrl-C at start-up lands in the CLI's handler
+_LAZY = {"build_all": "build", "validate_all": "build", "run": "master", "RunResult": "results",
+         "read_signals": "results", "load_scenario": "scenario"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "BuildError", "CosimError", "RunFault", "RunResult", "ScenarioError", "build_all",

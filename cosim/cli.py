@@ -239,6 +239,47 @@ _INTERRUPTED = {
 }
 
 
+class StdoutError(CosimError):
+    """Standard output cannot be written (a full disk, a closed pipe); the results are whole."""
+
+    exit_code = 1
+
+
+class _GuardedStdout:
+    """``sys.stdout`` for the duration of :func:`main`: a failing write or flush becomes a
+    :class:`StdoutError` (one line naming standard output) instead of a bare ``OSError``."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _call(self, name, *args):
+        try:
+            return getattr(self._stream, name)(*args)
+        except OSError as exc:
+            raise StdoutError(f"cannot write to standard output ({exc.strerror or exc}); "
+                              "the results are on disk") from None
+
+    def write(self, text):
+        return self._call("write", text)
+
+    def flush(self):
+        return self._call("flush")
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _interrupted_message(verb):
+    """What an interruption of ``verb`` kept: the folders it published, or nothing."""
+    from .outdir import PUBLISHED
+
+    if verb in _INTERRUPTED:
+        return _INTERRUPTED[verb]
+    if not PUBLISHED:
+        return "cosim: interrupted before any result was written"
+    return f"cosim: interrupted; the results so far are in {PUBLISHED[-1]}, marked incomplete"
+
+
 def _check_path_arguments(args):
     """Path arguments with a NUL byte are bad input (exit code 2), refused before any work."""
     from .outdir import check_path
@@ -255,10 +296,25 @@ def main(argv=None):
     0 success; 1 a fault in a run or a file-system error; 2 bad input (a file, key or
     argument); 130 interrupted. Every error is one line on stderr, never a traceback.
     """
-    from .outdir import OutputError, describe_os_error
-
     args = _parser().parse_args(argv)
     _sigterm_as_interrupt()
+    stdout, sys.stdout = sys.stdout, _GuardedStdout(sys.stdout)
+    code = 1
+    try:
+        code = _main_guarded(args)
+        sys.stdout.flush()
+    except StdoutError as exc:
+        if code == 0:
+            print(f"cosim: error: {exc}", file=sys.stderr)
+            code = 1
+    finally:
+        sys.stdout = stdout
+    return code
+
+
+def _main_guarded(args):
+    from .outdir import OutputError, describe_os_error
+
     try:
         try:
             _check_path_arguments(args)
@@ -273,8 +329,7 @@ def main(argv=None):
         print(f"cosim: error: {describe_os_error(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(_INTERRUPTED.get(args.verb, "cosim: interrupted; the results so far are on disk, marked incomplete"),
-              file=sys.stderr)
+        print(_interrupted_message(args.verb), file=sys.stderr)
         return 130
 
 
@@ -284,13 +339,34 @@ def console():  # pragma: no cover - the process exits here
     pythonfmu FMUs leave Python objects and static C++ state in the process that must never
     be torn down after the interpreter (seen as "corrupted double-linked list" aborts at
     exit); the results are all written and flushed by then, so the process ends with
-    ``os._exit`` and :func:`main`'s exit code.
+    ``os._exit`` and :func:`main`'s exit code, after removing the extracted FMUs (which
+    ``atexit`` would have done). A second Ctrl-C while a component is stuck in one step
+    ends the process at once (:data:`cosim.master.FORCE_STOP_ON_SECOND_SIGNAL`).
     """
     import os
 
-    code = main()
-    sys.stdout.flush()
+    try:
+        import cosim.master
+
+        cosim.master.FORCE_STOP_ON_SECOND_SIGNAL = True
+        code = main()
+    except KeyboardInterrupt:  # before main's own handler (while importing)
+        print("cosim: interrupted before anything was written", file=sys.stderr)
+        code = 130
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM):  # leaving: one more Ctrl-C changes nothing
+        signal.signal(sig, signal.SIG_IGN)
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        if code == 0:
+            print(f"cosim: error: cannot write to standard output ({exc.strerror or exc}); "
+                  "the results are on disk", file=sys.stderr)
+            code = 1
     sys.stderr.flush()
+    if "cosim.master" in sys.modules:
+        sys.modules["cosim.master"].remove_extracted()
     os._exit(code if isinstance(code, int) else 1)
 
 

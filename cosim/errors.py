@@ -28,6 +28,12 @@ class ScenarioError(CosimError, ValueError):
         super().__init__(f"{where}: {expected}")
 
 
+class OptionError(CosimError, ValueError):
+    """A command-line option or API argument with a bad value (the message names it)."""
+
+    exit_code = 2
+
+
 class BuildError(CosimError, RuntimeError):
     """Building or validating an FMU failed."""
 

@@ -263,6 +263,14 @@ _EXTRACTED = {}
 _EXTRACT_ROOT = None
 
 
+def remove_extracted():
+    """Remove this process's extracted FMU folders (at exit; also called by processes that
+    leave through ``os._exit``, which skips ``atexit``). The libraries stay mapped: on POSIX
+    a loaded shared library outlives its file."""
+    if _EXTRACT_ROOT is not None:
+        shutil.rmtree(_EXTRACT_ROOT, ignore_errors=True)
+
+
 def _extract(fmu_path):
     """Extract an FMU once per process and content; later runs reuse the folder.
 
@@ -280,7 +288,7 @@ def _extract(fmu_path):
     if key not in _EXTRACTED:
         if _EXTRACT_ROOT is None:
             _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix="cosim_fmus_"))
-            atexit.register(shutil.rmtree, _EXTRACT_ROOT, True)
+            atexit.register(remove_extracted)
         target = _EXTRACT_ROOT / f"{len(_EXTRACTED)}_{Path(fmu_path).stem}"
         _EXTRACTED[key] = str(safe_extract(fmu_path, target))
     return _EXTRACTED[key]
@@ -338,7 +346,19 @@ def request_stop(signum=None, frame=None):
     exception; so while a run is stepping, SIGINT (and, from the CLI, SIGTERM) only set this
     flag and the master stops between two steps, keeping the results so far.
     """
-    _STOP.append(signum)
+    now = _time.monotonic()
+    if _STOP and FORCE_STOP_ON_SECOND_SIGNAL and now - _STOP[0][1] > FORCE_STOP_AFTER:
+        os.write(2, b"cosim: stopped at once (a second interrupt while a component was stepping); "
+                    b"the rows flushed so far are in the output folder's .cosim-staging-* folder\n")
+        os._exit(130)
+    _STOP.append((signum, now))
+
+
+#: a second SIGINT/SIGTERM more than :data:`FORCE_STOP_AFTER` seconds after the first, while
+#: the stop is still pending, ends the process at once (the CLI sets this: a component stuck
+#: in one step cannot be stopped between steps); repeated signals within that time count once
+FORCE_STOP_ON_SECOND_SIGNAL = False
+FORCE_STOP_AFTER = 1.0
 
 
 class _StopOnSignal:
@@ -362,6 +382,7 @@ class _StopOnSignal:
         import signal
 
         _STEPPING.clear()
+        _STOP.clear()  # asked for after the last step: the results are whole
         if self.old is not None:
             signal.signal(signal.SIGINT, self.old)
         return False
@@ -413,12 +434,21 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         raise CosimError(f"--coupling: expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
     kept_names = None if keep_signals else signals_used(scenario)
     unzipped = {c.name: _extract(c.fmu_path) for c in scenario.components}  # before any output
-    if out_dir is None:
-        if size_check:
-            check_size(scenario, None, kept_names)
-        return _run(scenario, coupling, unzipped, None, progress, figures, kept_names)
+    # from here until the files are in place, SIGINT (and the CLI's SIGTERM) only request a
+    # stop: the run stops between two steps, and a request while the results are written
+    # leaves them whole
+    with _StopOnSignal():
+        if out_dir is None:
+            if size_check:
+                check_size(scenario, None, kept_names)
+            return _run(scenario, coupling, unzipped, None, progress, figures, kept_names)
+        return _run_into(scenario, coupling, unzipped, out_dir, progress, figures, kept_names, size_check)
+
+
+def _run_into(scenario, coupling, unzipped, out_dir, progress, figures, kept_names, size_check):
+    """:func:`_run` through an :class:`~cosim.outdir.OutputFolder` at ``out_dir``."""
     expected = list(RESULT_FILES) + ([f"{f['name']}.png" for f in scenario.figures] if figures else [])
-    with OutputFolder(out_dir, expected=expected) as folder:
+    with OutputFolder(out_dir, expected=expected, kind="run") as folder:
         if size_check:
             check_size(scenario, folder.path, kept_names)
         result = None
@@ -527,14 +557,14 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     for c, v in scenario.record:
         units[f"{c}.{v}"] = scenario.component(c).variables[v].unit or ""
     run_info = {
-        "scenario": str(scenario.path),
+        "scenario": str(Path(scenario.path).resolve()),
         "name": scenario.name,
         "coupling": coupling,
         "start": scenario.start,
         "stop": scenario.stop,
         "base_step": scenario.base_step,
         "steps": scenario.n_steps,
-        "fmus": {c.name: str(c.fmu_path) for c in scenario.components},
+        "fmus": {c.name: str(Path(c.fmu_path).resolve()) for c in scenario.components},
         "seeds": _seeds(scenario),
         "versions": versions(),
         "completed": False,
@@ -549,7 +579,6 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
         except OSError as exc:
             raise OutputError(describe_os_error(exc)) from None
 
-    stop_guard = _StopOnSignal().__enter__()
     n_rec_total = scenario.n_steps // scenario.decimation + 2
     rows = np.empty((min(_BLOCK, n_rec_total), len(names)))
     kept = []  # flushed blocks (the kept columns), in memory for the returned result
@@ -617,8 +646,6 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                     for i in instances]
         run_info["native_step"] = bool(native)
         for j in range(n_steps + 1):
-            if stop:
-                raise KeyboardInterrupt
             t = t0 + j * base
             t_arg.value = t
             while 0 <= next_ev <= j:
@@ -629,7 +656,7 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                        variable=ev.variable, step=j)
                 ev_i += 1
                 next_ev = events[ev_i].step if ev_i < n_ev else -1
-            if j % dec == 0 or j == n_steps:
+            if j % dec == 0 or j == n_steps or stop:
                 view[0] = t
                 memmove(rows_addr + r * row_bytes, buf_addr, row_bytes)
                 r += 1
@@ -641,6 +668,8 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                     r = 0
             if j == n_steps:
                 break
+            if stop:  # after recording t_j: an interrupted run's last row is where it stopped
+                raise KeyboardInterrupt
             if native:
                 j_arg.value = j
                 code = native(comps, n_comps, t_arg, j_arg, jac_arg, buf, status_ref)
@@ -701,7 +730,6 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
         error = "interrupted"
         fault = KeyboardInterrupt()
     finally:
-        stop_guard.__exit__(None, None, None)
         for inst in instances:
             _release(inst, unzipped[inst.name], healthy=fault is None)
         if r:

@@ -60,6 +60,26 @@ class OutputConflict(CosimError, FileExistsError):
     exit_code = 2
 
 
+class _signals_held:
+    """Block SIGINT and SIGTERM in this thread for a short critical section (POSIX)."""
+
+    def __enter__(self):
+        import signal
+
+        self.sigs = {signal.SIGINT, signal.SIGTERM}
+        self.active = hasattr(signal, "pthread_sigmask")
+        if self.active:
+            self.old = signal.pthread_sigmask(signal.SIG_BLOCK, self.sigs)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.active:
+            signal.pthread_sigmask(signal.SIG_SETMASK, self.old)
+        return False
+
+
 def describe_os_error(exc, path=None):
     """``PATH: reason`` for an ``OSError`` (or the ``ValueError`` of a NUL byte)."""
     where = getattr(exc, "filename", None) or path
@@ -76,12 +96,36 @@ def check_path(path, what):
     return Path(path)
 
 
-def _owned(folder):
+def _safe_relative(name):
+    """A relative POSIX path that stays inside its folder (no ``..``, not absolute)."""
+    if not isinstance(name, str) or not name or "\x00" in name or "\\" in name:
+        return False
+    parts = name.split("/")
+    return not name.startswith("/") and all(p not in ("", ".", "..") for p in parts)
+
+
+def read_owned(folder):
+    """``(kind, names)`` of the cosim results in ``folder`` from its ``.cosim-owned.json``:
+    the verb that wrote them (``"run"``, ``"reproduce"``, ``"sweep"``; ``None`` when
+    unknown) and the relative paths of their files. Entries that would leave the folder are
+    ignored: the list is never trusted to name anything outside it."""
     try:
-        names = json.loads((folder / OWNED).read_text())
+        doc = json.loads((Path(folder) / OWNED).read_text())
     except (OSError, ValueError):
-        return set()
-    return {n for n in names if isinstance(n, str)} if isinstance(names, list) else set()
+        return None, set()
+    kind, names = None, doc
+    if isinstance(doc, dict):
+        kind, names = doc.get("kind"), doc.get("files")
+    if not isinstance(names, list):
+        return None, set()
+    return (kind if isinstance(kind, str) else None), {n for n in names if _safe_relative(n)}
+
+
+#: what each verb's results are called in messages
+_KIND_NAMES = {"run": "a cosim run", "reproduce": "cosim reproduce", "sweep": "a cosim sweep"}
+
+#: the folders whose results this process published (for the CLI's messages)
+PUBLISHED = []
 
 
 def _files_below(root):
@@ -103,9 +147,10 @@ class OutputFolder:
     the staged files are published and the lock is released.
     """
 
-    def __init__(self, path, *, expected=()):
+    def __init__(self, path, *, expected=(), kind="run"):
         self.path = check_path(path, "--out")
         self.expected = tuple(expected)
+        self.kind = kind
         self.staging = None
         self._fd = None
         self._created = False
@@ -121,6 +166,9 @@ class OutputFolder:
 
     def _open(self):
         path = self.path
+        if path.is_symlink() and not path.exists():
+            raise OutputError(f"{path}: expected a folder for the results, this is a symbolic link "
+                              "to a folder that does not exist")
         if path.exists() and not path.is_dir():
             raise OutputError(f"{path}: expected a folder for the results, this is an existing file")
         try:
@@ -129,7 +177,11 @@ class OutputFolder:
         except OSError as exc:
             raise OutputError(describe_os_error(exc, path)) from None
         self._lock()
-        owned = _owned(path)
+        kind, owned = read_owned(path)
+        if owned and kind is not None and kind != self.kind:
+            raise OutputConflict(
+                f"{path}: holds the results of {_KIND_NAMES.get(kind, kind)}; choose another --out for "
+                f"{_KIND_NAMES.get(self.kind, self.kind)} (cosim never mixes two kinds of results)")
         for name in self.expected:
             if (path / name).exists() and name not in owned:
                 raise OutputConflict(
@@ -170,7 +222,15 @@ class OutputFolder:
         return False
 
     def publish(self):
-        """Replace the previous cosim results in the folder by the staged files."""
+        """Replace the previous cosim results in the folder by the staged files.
+
+        SIGINT and SIGTERM are held back while the files move (a second Ctrl-C must not
+        leave half a run); they are delivered when the folder is whole.
+        """
+        with _signals_held():
+            self._publish()
+
+    def _publish(self):
         path, staging = self.path, self.staging
         if staging is None or not staging.is_dir():
             return
@@ -181,7 +241,7 @@ class OutputFolder:
                 if self._created:
                     path.rmdir()
                 return
-            old = _owned(path)
+            old = read_owned(path)[1]
             kept_conflicts = [n for n in new if n not in old and (path / n).exists()]
             new = [n for n in new if n not in kept_conflicts]
             self._write_owned(sorted(old | set(new)))  # a crash from here on loses nothing
@@ -192,6 +252,7 @@ class OutputFolder:
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 os.replace(staging / name, dest)
             self._write_owned(new)
+            PUBLISHED.append(path)
             if not kept_conflicts:
                 shutil.rmtree(staging, ignore_errors=True)
         except OSError as exc:
@@ -205,7 +266,7 @@ class OutputFolder:
 
     def _write_owned(self, names):
         tmp = self.path / (OWNED + ".tmp")
-        tmp.write_text(json.dumps(sorted(names), indent=0) + "\n")
+        tmp.write_text(json.dumps({"kind": self.kind, "files": sorted(names)}, indent=0) + "\n")
         os.replace(tmp, self.path / OWNED)
 
     def _remove(self, name):

@@ -12,8 +12,8 @@ import importlib
 from pathlib import Path
 from types import SimpleNamespace
 
-from .errors import CosimError
-from .results import clean_json, write_json
+from .errors import CosimError, OptionError
+from .results import RESULT_FILES, clean_json, write_json
 
 from .locations import scenario_root
 
@@ -50,7 +50,9 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     from .scenario import load_scenario
 
     out_dir = Path(out_dir)
-    papers = only or list(PAPERS)
+    papers = list(dict.fromkeys(only or PAPERS))  # --only auv --only auv: once
+    if sweeps and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise OptionError(f"--workers: expected a positive integer, got {workers!r}")
     claims = [c for p in papers for c in claims_for(p)]
     if not claims:
         raise CosimError(f"--only: no claims are implemented yet for {', '.join(papers)}")
@@ -61,7 +63,10 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     loaded = [load_scenario(SCENARIO_ROOT / s, fmu_dir=fmu_dir) for s in scenarios]
     # the runs, figures and report are staged and published together (cosim.outdir); the
     # sweeps go straight to OUT/sweeps/<name>, where a rerun skips their finished runs
-    with OutputFolder(out_dir, expected=("reproduction.json", "report.md")) as folder:
+    expected = ["reproduction.json", "report.md"] + [
+        f"{rel.removesuffix('.toml')}/{name}" for rel, scn in zip(scenarios, loaded)
+        for name in (*RESULT_FILES, *(f"{f['name']}.png" for f in scn.figures))]
+    with OutputFolder(out_dir, expected=expected, kind="reproduce") as folder:
         stage = folder.staging
         metrics, results = {}, {}
         for rel, scn in zip(scenarios, loaded):

@@ -79,6 +79,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CosimError
+from .outdir import OutputFolder
 from .results import clean_json, write_json
 
 _SWEEP_KEYS = {"name", "description", "metrics", "mode", "series"}
@@ -609,7 +610,7 @@ def check_scheduler(address):
 
 
 def prepare_out_dir(out_dir):
-    """Create ``out_dir/runs`` if needed; a path that is not a folder is bad input."""
+    """Check ``out_dir`` and ``out_dir/runs``: a path that is not a folder is bad input."""
     out_dir = Path(out_dir)
     for p in (out_dir, out_dir / "runs"):
         try:
@@ -618,41 +619,12 @@ def prepare_out_dir(out_dir):
             raise SweepOptionError(f"--out: expected a folder, cannot use {str(p)!r} ({exc})") from None
         if is_file:
             raise SweepOptionError(f"--out: expected a folder, {p} is a file")
-    try:
-        (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CosimError(f"--out: cannot create the folder {out_dir / 'runs'} "
-                         f"({exc.strerror or exc})") from None
     return out_dir
 
 
-@contextlib.contextmanager
-def _locked(out_dir):
-    """An exclusive ``flock`` on ``out_dir`` for the whole sweep: a second sweep into the same
-    folder stops at once (its runs would be done twice, its summary would race the first's).
-
-    Raises
-    ------
-    SweepOptionError
-        Another process holds the lock.
-    """
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows: no locking
-        yield
-        return
-    fd = os.open(out_dir, os.O_RDONLY)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise SweepOptionError(f"--out: {out_dir} is in use by another cosim sweep; "
-                                   "wait for it or choose another folder") from None
-        except OSError:  # a file system without locks (ENOLCK): go on unlocked
-            pass
-        yield
-    finally:
-        os.close(fd)  # releases the lock
+def summary_files(sweep):
+    """The files a sweep writes at the top of its folder (its runs go to ``runs/<id>/``)."""
+    return ["summary.csv", "sweep.json", *[f"{m}.png" for m in sweep.metrics]]
 
 
 # --- the cluster ----------------------------------------------------------------------
@@ -910,13 +882,17 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, fmu_dir=fmu_dir)
     out_dir = prepare_out_dir(out_dir)
-    with _locked(out_dir):
-        return _run_sweep(sweep, out_dir, workers, note, scheduler,
+    # the folder is locked for the sweep and its summary staged; the runs go straight to
+    # OUT/runs/<id>/ (each a run folder of its own), where a rerun finds them
+    with OutputFolder(out_dir, kind="sweep", expected=summary_files(sweep)) as folder:
+        return _run_sweep(sweep, folder, workers, note, scheduler,
                           str(Path(fmu_dir or default_fmu_dir()).resolve()), progress, log)
 
 
-def _run_sweep(sweep, out_dir, workers, note, scheduler, fmu_dir, progress, log):
-    """:func:`run_sweep` once its arguments are checked and ``out_dir`` is locked."""
+def _run_sweep(sweep, folder, workers, note, scheduler, fmu_dir, progress, log):
+    """:func:`run_sweep` once its arguments are checked and its :class:`OutputFolder` is
+    locked: runs under ``folder.path``, summary into ``folder.staging``."""
+    out_dir = folder.path
     runs = sweep.runs()
     records = {}
     for r in runs:
@@ -937,7 +913,7 @@ def _run_sweep(sweep, out_dir, workers, note, scheduler, fmu_dir, progress, log)
         bar.close()
         _from_disk(runs, out_dir, records)
         rows = _summary_rows(sweep, runs, records)
-        _write_summary(sweep, out_dir, rows, completed=not interrupted and lost is None,
+        _write_summary(sweep, folder.staging, rows, completed=not interrupted and lost is None,
                        workers=used, scheduler=scheduler)
         if closer is not None:
             closer.join()

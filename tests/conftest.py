@@ -96,4 +96,6 @@ def pytest_unconfigure(config):
         return
     sys.stdout.flush()
     sys.stderr.flush()
+    if "cosim.master" in sys.modules:
+        sys.modules["cosim.master"].remove_extracted()
     os._exit(status)

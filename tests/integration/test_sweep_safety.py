@@ -473,6 +473,6 @@ def test_a_second_sweep_into_the_same_out_stops_at_once(write_sweep, fmu_dir, tm
         code, _, err = cli(["sweep", write_sweep(), "--out", out, "--fmu-dir", fmu_dir], capsys)
     finally:
         os.close(fd)
-    assert code == 2 and err == [f"cosim: error: --out: {out} is in use by another cosim sweep; "
-                                 "wait for it or choose another folder"]
-    assert not list((out / "runs").iterdir())
+    assert code == 2 and err == [f"cosim: error: {out}: another cosim run is writing into this folder; "
+                                 "wait for it or choose another --out"]
+    assert list(out.iterdir()) == []  # nothing written, not even runs/

@@ -106,7 +106,8 @@ def test_rerun_replaces_only_what_cosim_wrote(scenario, fmu_dir, tmp_path):
     assert run["steps"] == 20 != first["steps"]
     assert not (out / "attitude.png").exists()  # the first run's figure: not this run's
     assert (out / "mine.csv").read_text() == "keep"
-    assert sorted(json.loads((out / OWNED).read_text())) == ["metrics.json", "run.json", "signals.csv"]
+    assert json.loads((out / OWNED).read_text()) == {"kind": "run",
+                                                      "files": ["metrics.json", "run.json", "signals.csv"]}
 
 
 def test_second_run_into_a_locked_folder_is_refused(scenario, fmu_dir, tmp_path, capsys):
