@@ -102,7 +102,10 @@ Numerics
 :meth:`AgvPlant.step` holds the inputs over the communication step and integrates with
 :func:`~plants_fmu.models.integrators.integrate_rk4` (classical RK4, ``ceil(h/dt_internal)``
 equal substeps). A non-finite state raises :class:`AgvDomainError`; the state is then left
-unchanged.
+unchanged. Both plants refuse a step that would need more than
+:data:`~plants_fmu.models.parameters.MAX_SUBSTEPS` (1e6) internal substeps
+(:class:`~plants_fmu.models.parameters.SubstepLimitError` naming ``dt_internal``, before any
+work), so that a tiny ``dt_internal`` cannot keep one doStep running practically forever.
 
 :class:`SteeringTestPlant` -- the paper's steering model
 --------------------------------------------------------
@@ -123,7 +126,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .integrators import integrate_rk4, rk4_step, substep_count
-from .parameters import check_real, parameter, parameter_table as _parameter_table
+from .parameters import SubstepLimitError, check_real, check_substeps, parameter
+from .parameters import parameter_table as _parameter_table
 
 __all__ = [
     "AgvParameters",
@@ -131,12 +135,17 @@ __all__ = [
     "AgvDomainError",
     "SteeringTestParameters",
     "SteeringTestPlant",
+    "SubstepLimitError",
     "parameter_table",
     "STATE_NAMES",
 ]
 
 #: Order of the AGV state vector.
 STATE_NAMES = ("X", "Y", "theta", "V", "omega", "s_L", "s_R")
+
+#: most sinusoids per wheel in the floor profile and the load fluctuation (each is summed
+#: in every right-hand-side evaluation, and drawn at construction)
+MAX_COMPONENTS = 1000
 
 _STATE_FORMAT = "AgvPlant/1"
 _TEST_FORMAT = "SteeringTestPlant/1"
@@ -153,10 +162,12 @@ def _real(cls: str, obj, name: str, *, positive=False, nonneg=False) -> float:
     return check_real(obj, name, positive=positive, nonneg=nonneg, owner=cls)
 
 
-def _int(cls: str, obj, name: str, *, minimum: int) -> int:
+def _int(cls: str, obj, name: str, *, minimum: int, maximum: int | None = None) -> int:
     v = getattr(obj, name)
     if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or v < minimum:
         raise ValueError(f"{cls}.{name} must be an integer >= {minimum}, got {v!r}")
+    if maximum is not None and v > maximum:
+        raise ValueError(f"{cls}.{name} must be an integer <= {maximum}, got {v!r}")
     object.__setattr__(obj, name, int(v))
     return int(v)
 
@@ -252,8 +263,9 @@ class AgvParameters:
         _real(c, self, "b0_ref")
         if self.b0_ref == 0.0:
             raise ValueError("AgvParameters.b0_ref must be nonzero")
-        _int(c, self, "road_components", minimum=1)
-        _int(c, self, "load_components", minimum=1)
+        # every force evaluation sums the sinusoids: bounded, so that one step stays short
+        _int(c, self, "road_components", minimum=1, maximum=MAX_COMPONENTS)
+        _int(c, self, "load_components", minimum=1, maximum=MAX_COMPONENTS)
         _int(c, self, "disturbance_seed", minimum=0)
         if self.road_lambda_max < self.road_lambda_min:
             raise ValueError(
@@ -440,6 +452,8 @@ class AgvPlant:
         ------
         ValueError
             Non-finite arguments or a negative step.
+        SubstepLimitError
+            ``h`` needs more than 1e6 substeps of ``dt_internal`` (a ``ValueError``).
         AgvDomainError
             The state became non-finite (the state is left unchanged).
         """
@@ -447,6 +461,7 @@ class AgvPlant:
         h = _finite_arg("h", h)
         if h < 0.0:
             raise ValueError(f"h (step size) must be >= 0, got {h!r}")
+        check_substeps("dt_internal", self._dt, h)
         uin = (_finite_arg("u_V", u_V), _finite_arg("u_theta", u_theta),
                _finite_arg("F_ext", F_ext), _finite_arg("f_ext", f_ext))
         uL, uR = self.applied_voltages(uin[0], uin[1])
@@ -584,11 +599,17 @@ class SteeringTestPlant:
         return p.f_step if t >= p.t_step - 1e-12 else 0.0
 
     def step(self, t, h, u, f_ext=0.0) -> None:
-        """Advance from ``t`` to ``t + h`` with ``u`` and ``f_ext`` held."""
+        """Advance from ``t`` to ``t + h`` with ``u`` and ``f_ext`` held.
+
+        Raises :class:`SubstepLimitError` (a ``ValueError``) when ``h`` needs more than 1e6
+        substeps of ``dt_internal``, and ``ValueError`` for non-finite arguments or a
+        negative step; the state is then left unchanged.
+        """
         t = _finite_arg("t", t)
         h = _finite_arg("h", h)
         if h < 0.0:
             raise ValueError(f"h (step size) must be >= 0, got {h!r}")
+        check_substeps("dt_internal", self._dt, h)
         u = _finite_arg("u", u)
         fe = _finite_arg("f_ext", f_ext)
         n = substep_count(h, self._dt)

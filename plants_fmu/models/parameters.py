@@ -76,3 +76,41 @@ def check_vector(obj, name: str, n: int, *, positive: bool = False, nonneg: bool
         raise ValueError(f"{cls}.{name} must be >= 0 elementwise, got {t!r}")
     object.__setattr__(obj, name, t)
     return t
+
+
+#: most internal (RK4) steps a plant takes in one communication step; a smaller internal
+#: step would keep one doStep running practically forever (a stop request is only seen
+#: between steps), so it is refused as a bad parameter
+MAX_SUBSTEPS = 1_000_000
+
+
+class SubstepLimitError(ValueError):
+    """A parameter would make one communication step take more than :data:`MAX_SUBSTEPS`
+    internal steps (a bad parameter, refused before the step does any work)."""
+
+
+def _power_of_ten(n: int) -> str:
+    """``1000000`` -> ``'1e6'`` (other numbers as they are)."""
+    e = len(str(n)) - 1
+    return f"1e{e}" if n == 10 ** e else str(n)
+
+
+def check_substeps(name: str, dt_max: float, h: float, *, limit: int = MAX_SUBSTEPS) -> None:
+    """Raise :class:`SubstepLimitError` unless ``dt_max >= h/limit``.
+
+    That is the rule the message states; a step then takes at most ``limit`` substeps of
+    :func:`~plants_fmu.models.integrators.substep_count` (``ceil(h/dt_max - 1e-12)``; one
+    more where ``h/dt_max`` rounds up past ``limit``). ``name`` is the parameter that sets
+    ``dt_max`` (e.g. ``dt_internal``); ``dt_max > 0`` and ``h >= 0`` are checked by the
+    caller. The message says, on one line, the value, the least value the step allows and
+    the limit, e.g. ``dt_internal = 1e-300 s: expected at least step/1e6 = 1e-08 s for the
+    communication step 0.01 s (at most 1e6 internal steps per communication step)``.
+    """
+    dt_max, h = float(dt_max), float(h)
+    least = h / limit
+    if dt_max >= least:
+        return
+    lim = _power_of_ten(limit)
+    raise SubstepLimitError(f"{name} = {dt_max!r} s: expected at least step/{lim} = {least:.6g} s "
+                            f"for the communication step {h:.6g} s (at most {lim} internal steps per "
+                            "communication step)")

@@ -20,6 +20,7 @@ from plants_fmu.models.agv import (
     AgvDomainError,
     SteeringTestParameters,
     SteeringTestPlant,
+    SubstepLimitError,
     parameter_table,
 )
 from plants_fmu.models.parameters import fmi_unit
@@ -93,6 +94,9 @@ class AgvSteeringTestPlant(Fmi2Slave):
             return False
         try:
             self._plant.step(current_time, step_size, self.u, self.f_ext)
+        except SubstepLimitError as exc:  # dt_internal too small for this step: refused before any work
+            self.log(f"bad parameter: {exc}", status=Fmi2Status.error)
+            return False
         except (AgvDomainError, ValueError, ArithmeticError) as exc:
             self.log(f"t = {current_time}: {exc}", status=Fmi2Status.error)
             return False

@@ -2,6 +2,7 @@
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -261,3 +262,101 @@ def test_steering_test_plant_total_disturbance_and_errors():
     plant.step(0.01, 0.01, 1.0)
     assert plant.theta == th
     assert {r["name"] for r in parameter_table(SteeringTestParameters())} == {"b", "f_step", "t_step", "b0_ref"}
+
+
+# --- B5: an internal step so small that one step would practically never end -------------
+
+SUBSTEP_MESSAGE = ("dt_internal = {dt} s: expected at least step/1e6 = 1e-08 s for the communication step "
+                   "0.01 s (at most 1e6 internal steps per communication step)")
+
+
+def _plants(dt):
+    return [AgvPlant(params=DEFAULT, dt_internal=dt),
+            SteeringTestPlant(params=SteeringTestParameters(), dt_internal=dt)]
+
+
+def _step(plant, t, h):
+    if isinstance(plant, AgvPlant):
+        plant.step(t, h, 1.0, 0.5)
+    else:
+        plant.step(t, h, 1.0)
+
+
+@pytest.mark.parametrize("dt, shown", [(1e-300, "1e-300"), (5e-324, "5e-324"), (9.9e-9, "9.9e-09")])
+def test_a_step_of_more_than_1e6_substeps_is_refused_before_any_work(dt, shown):
+    import time
+
+    from plants_fmu.models.parameters import SubstepLimitError
+
+    for plant in _plants(dt):
+        before = json.dumps(plant.get_state())
+        t0 = time.perf_counter()
+        with pytest.raises(SubstepLimitError) as info:
+            _step(plant, 0.0, 0.01)
+        assert time.perf_counter() - t0 < 0.5
+        assert str(info.value) == SUBSTEP_MESSAGE.format(dt=shown)
+        assert isinstance(info.value, ValueError) and not isinstance(info.value, AgvDomainError)
+        assert json.dumps(plant.get_state()) == before  # the state is untouched
+        _step(plant, 0.0, 0.0)  # an empty step needs no substep: fine
+
+
+def test_the_substep_bound_is_the_rule_of_the_message():
+    from plants_fmu.models.integrators import substep_count
+    from plants_fmu.models.parameters import MAX_SUBSTEPS, SubstepLimitError, check_substeps
+
+    assert MAX_SUBSTEPS == 10 ** 6
+    for h in (0.01, 0.1, 1.0, 0.0011, 0.3, 1e-9, 1e300):
+        least = h / MAX_SUBSTEPS
+        check_substeps("dt_internal", least, h)  # at the limit: accepted
+        assert substep_count(h, least) <= MAX_SUBSTEPS + 1  # +1 where h/least rounds up
+        below = math.nextafter(least, 0.0)
+        with pytest.raises(SubstepLimitError, match=rf"^dt_internal = {re.escape(repr(below))} s: expected "
+                                                    rf"at least step/1e6 = "):
+            check_substeps("dt_internal", below, h)
+    check_substeps("dt_internal", 1e-300, 0.0)
+    # the defaults are far from the limit
+    for plant in _plants(0.0025):
+        _step(plant, 0.0, 0.01)
+
+
+@pytest.mark.parametrize("field", ["road_components", "load_components"])
+def test_the_number_of_disturbance_sinusoids_is_bounded(field):
+    from plants_fmu.models.agv import MAX_COMPONENTS
+
+    dataclasses.replace(DEFAULT, **{field: MAX_COMPONENTS})
+    with pytest.raises(ValueError, match=rf"^AgvParameters.{field} must be an integer <= 1000, got 2147483647$"):
+        dataclasses.replace(DEFAULT, **{field: 2 ** 31 - 1})
+
+
+@pytest.mark.parametrize("fmu, prefix", [("AgvSteeringTestPlant", "bad parameter: "), ("AgvPlant", "t = 0.0: ")])
+def test_a_run_with_a_tiny_dt_internal_stops_at_once_with_one_line(fmu, prefix, fmu_dir, tmp_path):
+    """Through cosim.cli.main: exit code 1, one line naming the parameter, no traceback.
+
+    In a child process with a timeout: before the bound, the first doStep ran ~1e298 substeps.
+    """
+    import subprocess
+    import sys
+
+    scenario = tmp_path / "tiny_dt.toml"
+    scenario.write_text(f"""
+[experiment]
+name = "tiny_dt"
+stop = 0.05
+base_step = 0.01
+[components.plant]
+fmu = "{fmu}"
+parameters = {{ dt_internal = 1e-300 }}
+""")
+    code = ("import os, sys\nfrom cosim.cli import main\nc = main(sys.argv[1:])\n"
+            "sys.stdout.flush(); sys.stderr.flush(); os._exit(c)")
+    proc = subprocess.run([sys.executable, "-c", code, "run", str(scenario), "--fmu-dir", str(fmu_dir),
+                           "--out", str(tmp_path / "out"), "--no-figures"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("cosim: error: run stopped at t = 0 s (step 0): plant: "), lines[0]
+    assert lines[0].endswith(prefix + SUBSTEP_MESSAGE.format(dt="1e-300")), lines[0]
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["completed"] is False
