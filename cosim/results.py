@@ -79,14 +79,36 @@ class SignalWriter:
 
     def write(self, rows):
         if len(rows):
-            self._f.write("\n".join(",".join(repr(float(v)) for v in row) for row in rows) + "\n")
-            self._f.flush()
+            with self._named_errors():
+                self._f.write("\n".join(",".join(repr(float(v)) for v in row) for row in rows) + "\n")
+                self._f.flush()
 
     def close(self):
         if not self._f.closed:
-            self._f.flush()
-            os.fsync(self._f.fileno())
-            self._f.close()
+            try:
+                with self._named_errors():
+                    self._f.flush()
+                    os.fsync(self._f.fileno())
+            finally:
+                try:
+                    self._f.close()
+                except OSError:
+                    pass  # the error was named above
+
+    def _named_errors(self):
+        """Re-raise an ``OSError`` of a write (which names no file) with this file's path."""
+        import contextlib
+
+        @contextlib.contextmanager
+        def named():
+            try:
+                yield
+            except OSError as exc:
+                if exc.filename is None:
+                    raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
+                raise
+
+        return named()
 
 
 def read_signals(path):

@@ -907,7 +907,9 @@ def _run_sweep(sweep, folder, workers, note, scheduler, fmu_dir, progress, log):
     if note and log is not None and todo:
         log(note)
     collector = _Collector(sweep, todo, out_dir, fmu_dir, records, bar)
-    with _StopSignals(collector.wake) as stop:
+    # dask's log lines stay off stderr until the cluster is shut down (also while the
+    # summary is written and the cluster closes in the background)
+    with _StopSignals(collector.wake) as stop, _quiet_dask_logging():
         closer, lost = _run_on_cluster(collector, scheduler, used, stop) if todo else (None, None)
         interrupted = stop.requested  # a signal from here on does not stop the summary
         bar.close()
@@ -936,23 +938,20 @@ def _run_on_cluster(collector, scheduler, workers, stop):
         collected: the summary may then be written meanwhile), and why dask gave up on
         the runs, if it did.
     """
-    import distributed  # noqa: F401 - sets up dask's loggers, quietened below
-
     from .plots import preload_in_background
 
     preload_in_background()  # the summary plots need it; the main process waits anyway
-    with _quiet_dask_logging():
-        client, cluster = _connect(scheduler, workers)
-        finished, lost = False, None
-        try:
-            finished = collector.run(client, stop)
-        except _LostScheduler as exc:
-            lost = str(exc)
-        finally:
-            closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
-            closer.start()
-            if not finished:  # the counts come from disk: the workers must be gone first
-                closer.join()
+    client, cluster = _connect(scheduler, workers)
+    finished, lost = False, None
+    try:
+        finished = collector.run(client, stop)
+    except _LostScheduler as exc:
+        lost = str(exc)
+    finally:
+        closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
+        closer.start()
+        if not finished:  # the counts come from disk: the workers must be gone first
+            closer.join()
     return closer, lost
 
 
@@ -961,6 +960,8 @@ def _quiet_dask_logging():
     """dask's log records (with tracebacks, e.g. when the scheduler goes away) kept off
     stderr while the sweep runs: what matters is reported in one line by the sweep."""
     import logging
+
+    import distributed  # noqa: F401 - sets up dask's loggers and handlers
 
     quieted = []
     loggers = [logging.getLogger(name) for name in list(logging.root.manager.loggerDict)

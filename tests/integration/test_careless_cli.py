@@ -268,3 +268,48 @@ def test_importing_the_cli_imports_no_numpy():
     proc = subprocess.run([sys.executable, "-c", "import sys, cosim.cli; print('numpy' in sys.modules)"],
                           capture_output=True, text=True, timeout=60)
     assert proc.stdout.strip() == "False", proc.stderr
+
+
+def test_sweep_keeps_dasks_log_off_stderr(one, fmu_dir, tmp_path):
+    """B18: a successful sweep printed 13 INFO lines of dask's shutdown on stderr."""
+    one()
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(SWEEP)
+    proc = subprocess.run([sys.executable, "-m", "cosim", "sweep", str(sweep), "--out", str(tmp_path / "o"),
+                           "--workers", "1", "--fmu-dir", str(fmu_dir)], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert [e for e in proc.stderr.splitlines() if not e.startswith("building ")] == []
+
+
+def test_a_full_disk_while_writing_signals_names_the_file(tmp_path):
+    """A write error of signals.csv (which Python reports without a file name) names it."""
+    import errno
+
+    from cosim.results import SignalWriter
+
+    w = SignalWriter(tmp_path / "signals.csv", ["time"], {"time": "s"})
+
+    class Full:
+        closed = False
+
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def flush(self):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def fileno(self):
+            return -1
+
+        def close(self):
+            pass
+
+    w._f.close()
+    w._f = Full()
+    with pytest.raises(OSError) as info:
+        w.write([[0.0]])
+    assert info.value.filename == str(tmp_path / "signals.csv") and info.value.errno == errno.ENOSPC
+    with pytest.raises(OSError) as info:
+        w.close()
+    assert info.value.filename == str(tmp_path / "signals.csv")
