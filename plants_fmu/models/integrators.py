@@ -74,6 +74,10 @@ def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x, h: float
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+#: most internal RK4 steps in one communication step (a bound on a step's duration)
+MAX_SUBSTEPS = 1_000_000
+
+
 def substep_count(H: float, dt_max: float) -> int:
     """Number of equal RK4 substeps for an interval ``H`` with substep at most ``dt_max``.
 
@@ -82,7 +86,8 @@ def substep_count(H: float, dt_max: float) -> int:
     Raises
     ------
     ValueError
-        If ``H`` is negative or non-finite, or ``dt_max`` is not a positive finite number.
+        If ``H`` is negative or non-finite, ``dt_max`` is not a positive finite number, or
+        ``H/dt_max`` exceeds :data:`MAX_SUBSTEPS` + 1.
     """
     H = _check_finite_real("H", H)
     dt_max = _check_finite_real("dt_max", dt_max)
@@ -92,6 +97,10 @@ def substep_count(H: float, dt_max: float) -> int:
         raise ValueError(f"H (communication interval) must be >= 0, got {H!r}")
     if H == 0.0:
         return 0
+    if H / dt_max > MAX_SUBSTEPS + 1:  # a run could not be stopped inside such a step
+        raise ValueError(f"dt_internal = {dt_max:g} s: expected at least step/1e6 = {H / MAX_SUBSTEPS:g} s "
+                         f"for the communication step {H:g} s (at most 1e6 internal steps per "
+                         "communication step)")
     return max(1, math.ceil(H / dt_max - SUBSTEP_SLACK))
 
 

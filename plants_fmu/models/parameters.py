@@ -80,8 +80,9 @@ def check_vector(obj, name: str, n: int, *, positive: bool = False, nonneg: bool
 
 #: most internal (RK4) steps a plant takes in one communication step; a smaller internal
 #: step would keep one doStep running practically forever (a stop request is only seen
-#: between steps), so it is refused as a bad parameter
-MAX_SUBSTEPS = 1_000_000
+#: between steps), so it is refused as a bad parameter (defined with the integrator,
+#: which enforces it for every plant)
+from .integrators import MAX_SUBSTEPS  # noqa: E402
 
 
 class SubstepLimitError(ValueError):

@@ -208,7 +208,7 @@ def test_a_second_ctrl_c_stops_a_component_stuck_in_a_step(one, fmu_dir, tmp_pat
     """B5: a step that takes very long cannot be stopped between steps; the second
     interrupt ends the process at once, keeping the rows flushed so far."""
     out = tmp_path / "o"
-    slow = one(stop=100.0, extra=", dt_internal = 1e-8")  # 1e6 internal steps per step
+    slow = one(stop=100.0, extra=", dt_internal = 2e-8")  # 5e5 internal steps per step
     proc = _spawn(["run", slow, "--out", out, "--fmu-dir", fmu_dir, "--no-figures"])
     deadline = time.time() + 60
     while not list(out.glob(".cosim-staging-*/signals.csv")) and time.time() < deadline:

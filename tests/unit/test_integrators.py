@@ -118,3 +118,14 @@ def test_integrate_rk4_rejects_bad_arguments(kwargs, name):
     args = {"t0": 0.0, "H": 0.01, "dt_max": 0.002} | kwargs
     with pytest.raises(ValueError, match=name):
         integrate_rk4(_decay, args["t0"], [1.0], args["H"], args["dt_max"])
+
+
+@pytest.mark.parametrize("dt", [1e-300, 1e-9, 0.01 / 2e6])
+def test_substep_count_refuses_more_than_a_million_substeps(dt):
+    """A tiny dt_internal would keep one doStep running practically forever (every plant:
+    AGV, AUV, manipulator counts its substeps here)."""
+    from plants_fmu.models.integrators import MAX_SUBSTEPS, substep_count
+
+    with pytest.raises(ValueError, match=r"dt_internal = .* expected at least step/1e6 = 1e-08 s"):
+        substep_count(0.01, dt)
+    assert substep_count(0.01, 0.01 / MAX_SUBSTEPS) == MAX_SUBSTEPS
