@@ -56,7 +56,8 @@ Format (all tables except ``experiment`` and ``components`` optional)::
 Integer values (parameters, inputs, events) must lie in the FMI Integer range
 ``[-2**31, 2**31 - 1]``. No key or string may hold control characters (line breaks and
 tabs are allowed in the free texts ``description``, ``title``, ``xlabel``, ``ylabel`` and
-``labels``).
+``labels``). The file is UTF-8 text (a byte-order mark is allowed) of at most 1 MiB, its
+tables and arrays nested at most 100 deep (:func:`parse_toml`, which reads sweep files too).
 """
 from __future__ import annotations
 
@@ -92,6 +93,10 @@ _CONTROL_RE = re.compile(r"[\x00-\x1f\x7f-\x9f]")
 _FREE_TEXT_KEYS = {"description", "title", "xlabel", "ylabel", "labels"}
 #: largest scenario or sweep file read (a TOML file of a few kB; refuses /dev/zero and the like)
 MAX_INPUT_BYTES = 1 << 20
+#: the deepest nesting of tables and arrays a scenario or sweep file may have (a scenario
+#: needs 4: components.plant.parameters.d_hang); deeper is refused as malformed
+MAX_TOML_DEPTH = 100
+_BOM = b"\xef\xbb\xbf"
 _INDEX_RE = re.compile(r"^(.*)\[(\d+)\]$")
 
 
@@ -184,7 +189,8 @@ class Scenario:
 
 def read_input_file(path, chk, what="scenario"):
     """The bytes of a scenario or sweep file: a regular file of at most
-    :data:`MAX_INPUT_BYTES`, else a :class:`ScenarioError` naming it."""
+    :data:`MAX_INPUT_BYTES`, else a :class:`ScenarioError` naming it. A UTF-8 byte-order
+    mark (which some editors write) is stripped."""
     try:
         st = os.stat(path)
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
@@ -200,7 +206,39 @@ def read_input_file(path, chk, what="scenario"):
         chk.fail("", f"cannot read the {what} file ({exc.strerror})")
     if len(raw) > MAX_INPUT_BYTES:
         chk.fail("", f"expected a {what} file of at most {MAX_INPUT_BYTES} bytes")
-    return raw
+    return raw[len(_BOM):] if raw.startswith(_BOM) else raw
+
+
+def _depth(doc):
+    """How deeply tables and arrays nest in ``doc`` (iteratively: no recursion limit)."""
+    deepest = 0
+    stack = [(doc, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > deepest:
+            deepest = depth
+            if deepest > MAX_TOML_DEPTH:
+                break
+        children = value.values() if isinstance(value, dict) else value
+        stack.extend((v, depth + 1) for v in children if isinstance(v, (dict, list)))
+    return deepest
+
+
+def parse_toml(raw, chk):
+    """The TOML document in the bytes ``raw`` of a scenario or sweep file (as
+    :func:`read_input_file` returns them): UTF-8 (a byte-order mark allowed), well formed,
+    tables and arrays nested at most :data:`MAX_TOML_DEPTH` deep. Else a
+    :class:`ScenarioError` ``malformed TOML: ...`` (one line) naming ``chk``'s file."""
+    try:
+        doc = tomllib.loads(raw.decode("utf-8-sig"))
+    except RecursionError:
+        chk.fail("", "malformed TOML: nested too deeply")
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, ValueError) as exc:
+        # ValueError: an integer of more than 4300 digits
+        chk.fail("", f"malformed TOML: {exc}".splitlines()[0])
+    if _depth(doc) > MAX_TOML_DEPTH:
+        chk.fail("", "malformed TOML: nested too deeply")
+    return doc
 
 
 def _show_int(value):
@@ -369,12 +407,7 @@ def _check_text(value, chk, key="", name=""):
 def _read_document(path, chk):
     """The parsed TOML document: readable, well formed, no control characters, known
     top-level tables."""
-    raw = read_input_file(path, chk)
-    try:
-        doc = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, ValueError) as exc:
-        # ValueError: an integer of more than 4300 digits
-        chk.fail("", f"malformed TOML: {exc}".splitlines()[0])
+    doc = parse_toml(read_input_file(path, chk), chk)
     _check_text(doc, chk)
     chk.keys(doc, _TOP_KEYS, "", required=("experiment", "components"))
     return doc
