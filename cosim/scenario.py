@@ -84,9 +84,10 @@ _COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs"}
 _CONNECTION_KEYS = {"from", "to", "scale", "offset"}
 _EVENT_KEYS = {"at", "set"}
 _RECORDING_KEYS = {"signals", "decimation"}
-_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+#: every name pattern is used with ``fullmatch`` (``$`` would let a trailing newline pass)
+_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 #: a name that becomes a file or folder name: no separators, no leading dot, no NUL
-_PATH_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}$")
+_PATH_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
 #: C0 and C1 control characters (NUL, line breaks, escape sequences, ...)
 _CONTROL_RE = re.compile(r"[\x00-\x1f\x7f-\x9f]")
 #: keys whose strings are free text, where line breaks and tabs are allowed
@@ -97,7 +98,6 @@ MAX_INPUT_BYTES = 1 << 20
 #: needs 4: components.plant.parameters.d_hang); deeper is refused as malformed
 MAX_TOML_DEPTH = 100
 _BOM = b"\xef\xbb\xbf"
-_INDEX_RE = re.compile(r"^(.*)\[(\d+)\]$")
 
 
 @dataclass(frozen=True)
@@ -247,7 +247,7 @@ def _show_int(value):
 
 
 def _is_path_name(value):
-    return bool(_PATH_NAME_RE.match(value)) and ".." not in value
+    return bool(_PATH_NAME_RE.fullmatch(value)) and ".." not in value
 
 
 class _Checker:
@@ -472,7 +472,7 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
     """The path of the FMU file named by a component's ``fmu`` value: an existing
     regular file."""
     chk.string(spec, key)
-    if not spec.endswith(".fmu") and not _NAME_RE.match(spec):
+    if not spec.endswith(".fmu") and not _NAME_RE.fullmatch(spec):
         chk.fail(key, f"expected an FMU class name (letters, digits and '_') or a path ending "
                       f"in '.fmu', got {spec!r}")
     fmu_path = resolve_fmu(spec, scenario_path, fmu_dir)
@@ -628,7 +628,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
     comps = {}
     for cname, craw in comps_raw.items():
         key = f"components.{cname}"
-        if not _NAME_RE.match(cname):
+        if not _NAME_RE.fullmatch(cname):
             chk.fail(key, f"expected a component name of letters, digits and '_', got {cname!r}")
         chk.table(craw, key)
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
