@@ -21,8 +21,8 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     [components.plant]
     fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
                                   # co-simulation .fmu file (relative to this file)
-    step = 0.01                   # communication step, integer multiple of base_step,
-                                  # at most the run length
+    step = 0.01                   # communication step, integer multiple of base_step
+                                  # that divides the run length (stop - start)
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
     inputs = { leso_on = false }  # start values of unconnected inputs (a connected input
                                   # takes its value from the connection)
@@ -639,6 +639,9 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         if ratio > exp.n_steps:
             chk.fail(f"{key}.step", f"expected a step of at most the run length "
                                     f"{exp.stop - exp.start:g} s, got {step:g} s")
+        if exp.n_steps % ratio:  # else the last step would end after stop
+            chk.fail(f"{key}.step", f"expected a step that divides the run length "
+                                    f"{exp.stop - exp.start:g} s (stop - start), got {step:g} s")
         comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio)
     return comps
 
