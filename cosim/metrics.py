@@ -6,6 +6,9 @@ keys of that kind; :func:`compute` evaluates one on a result's structured array
 
 Kinds
 -----
+Every list of ``signals`` is non-empty; a vector name in it stands for its recorded
+elements (``"plant.xi_true"`` is ``"plant.xi_true[1]", "plant.xi_true[2]", ...``).
+
 max_abs
     ``max_{t in window} max_i |s_i(t)|`` over ``signals``.
 rms
@@ -84,7 +87,12 @@ def check_spec(spec, key, recorded, chk, *, start=None, stop=None):
         ``reference_delay`` are durations, ``tolerance`` is no time.)
 
     The ``name`` must be a file name (:meth:`~cosim.scenario._Checker.path_name`): a sweep
-    plots each metric into ``<name>.png``.
+    plots each metric into ``<name>.png``. A list of signals (``signals``, a list
+    ``reference``) must not be empty and may name a recorded vector: it stands for its
+    recorded elements, in order, as in ``[recording]`` and ``[[figures]]`` (the returned
+    spec holds the expanded lists). A key that takes one signal (``signal``, a
+    ``reference`` given as a string) must name a scalar: ``'plant.xi_true[1]'``, not the
+    vector ``'plant.xi_true'``. A ``settling_time`` needs a positive ``tolerance``.
     """
     chk.keys(spec, {"name", "kind"} | set().union(*(r | o for r, o in _KINDS.values())), key,
              required=("name", "kind"))
@@ -100,25 +108,53 @@ def check_spec(spec, key, recorded, chk, *, start=None, stop=None):
         eps = 1e-9 * max(1.0, abs(run[1]))
         return run[0] - eps <= t <= run[1] + eps
 
-    def signal(name, k):
-        chk.string(name, k)
-        if name not in recorded:
-            chk.fail(k, f"expected a recorded signal, '{name}' is not recorded")
+    def elements(name):
+        """``name`` itself if recorded, else the recorded elements of the vector ``name``."""
+        if name in recorded:
+            return [name]
+        head = name + "["
+        found = [r for r in recorded if r.startswith(head) and r.endswith("]")
+                 and r[len(head):-1].isdigit()]
+        return sorted(found, key=lambda r: int(r[len(head):-1]))
 
+    def signal_list(names, k):
+        """A non-empty list of recorded signals, vector names expanded to their elements."""
+        chk.string_list(names, k)
+        if not names:
+            chk.fail(k, "expected at least one signal")
+        out = []
+        for name in names:
+            elems = elements(name)
+            if not elems:
+                chk.fail(k, f"expected a recorded signal, '{name}' is not recorded")
+            out += elems
+        return out
+
+    def scalar(name, k):
+        """One recorded scalar signal."""
+        chk.string(name, k)
+        elems = elements(name)
+        if not elems:
+            chk.fail(k, f"expected a recorded signal, '{name}' is not recorded")
+        if elems != [name]:
+            chk.fail(k, f"expected a recorded scalar signal, '{name}' is a vector: name its "
+                        f"elements, e.g. '{elems[0]}'")
+        return name
+
+    out = dict(spec)
     if "signals" in spec:
-        for s in chk.string_list(spec["signals"], f"{key}.signals"):
-            signal(s, f"{key}.signals")
+        out["signals"] = signal_list(spec["signals"], f"{key}.signals")
     if "signal" in spec:
-        signal(spec["signal"], f"{key}.signal")
+        scalar(spec["signal"], f"{key}.signal")
     if "reference" in spec:
         ref = spec["reference"]
-        if isinstance(ref, str):
-            signal(ref, f"{key}.reference")
+        if isinstance(ref, str) or kind == "lag":  # lag: one recorded signal
+            scalar(ref, f"{key}.reference")
         elif isinstance(ref, list):
-            for r in ref:
-                signal(r, f"{key}.reference")
-            if kind == "settling_time" and len(ref) != len(spec["signals"]):
-                chk.fail(f"{key}.reference", "expected one reference per signal")
+            out["reference"] = signal_list(ref, f"{key}.reference")
+            if kind == "settling_time" and len(out["reference"]) != len(out["signals"]):
+                chk.fail(f"{key}.reference", f"expected one reference per signal ({len(out['signals'])}), "
+                                             f"got {len(out['reference'])}")
         else:
             chk.number(ref, f"{key}.reference")
     if "window" in spec:
@@ -134,6 +170,8 @@ def check_spec(spec, key, recorded, chk, *, start=None, stop=None):
     for k in ("since", "tolerance", "max_lag", "reference_delay"):
         if k in spec:
             chk.number(spec[k], f"{key}.{k}", nonnegative=True)
+    if kind == "settling_time":  # within 0 of the reference: a signal that never settles
+        chk.number(spec["tolerance"], f"{key}.tolerance", positive=True)
     if "since" in spec and run is not None and not in_run(float(spec["since"])):
         chk.fail(f"{key}.since", f"expected a time within the run [{run[0]:g}, {run[1]:g}] s, "
                                  f"got {float(spec['since']):g}")
@@ -143,8 +181,8 @@ def check_spec(spec, key, recorded, chk, *, start=None, stop=None):
             float(spec["window"][0]) <= float(spec["since"]) <= float(spec["window"][1])):
         chk.fail(f"{key}.since", f"expected a time within the window {spec['window']}, got {spec['since']}")
     if kind in _CUSTOM and _CUSTOM[kind][1] is not None:
-        _CUSTOM[kind][1](spec, key, chk)
-    return dict(spec)
+        _CUSTOM[kind][1](out, key, chk)
+    return out
 
 
 def _window(data, window):
