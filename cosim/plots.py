@@ -15,8 +15,10 @@ A scenario's ``[[figures]]`` table::
 """
 from __future__ import annotations
 
+import contextlib
 import sys
 import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +34,16 @@ def _mpl():
 
 
 _PRELOAD = []
+
+
+@contextlib.contextmanager
+def quiet_drawing():
+    """Drawing without matplotlib's warnings on stderr (a glyph missing from the font, a
+    label too long for tight_layout): they change nothing the figure shows that a user
+    could act on, and the CLI's promise is one line per problem."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        yield
 
 
 def preload_in_background():
@@ -112,7 +124,11 @@ def _check_panel(panel, key, recorded, chk):
 
 def plot_figure(data, spec, path):
     """Draw one figure spec from a structured array ``data`` into ``path`` (PNG)."""
-    plt = _mpl()
+    with quiet_drawing():
+        return _plot_figure(_mpl(), data, spec, path)
+
+
+def _plot_figure(plt, data, spec, path):
     panels = spec["panels"]
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.4 * len(panels) + 0.6),
                              sharex=True, squeeze=False)
@@ -150,7 +166,11 @@ def scenario_figures(result, out_dir):
 
 def overlay(series, path, *, title, ylabel, marks=(), xlabel="time [s]"):
     """Several runs on one axis: ``series`` is a list of (label, t, y)."""
-    plt = _mpl()
+    with quiet_drawing():
+        return _overlay(_mpl(), series, path, title=title, ylabel=ylabel, marks=marks, xlabel=xlabel)
+
+
+def _overlay(plt, series, path, *, title, ylabel, marks, xlabel):
     fig, ax = plt.subplots(figsize=(8, 3.2))
     for label, t, y in series:
         ax.plot(np.asarray(t), np.asarray(y), label=label, linewidth=1.0)
