@@ -22,12 +22,12 @@ document needs.
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-from .errors import CosimError
+from .errors import CosimError, ScenarioError
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -63,9 +63,21 @@ def schedule_plan(scenario):
     (parameters, connections)
         ``parameters`` of the schedule component and ``(channel_output, component,
         variable)`` connections; both empty when the scenario has no events.
+
+    Raises
+    ------
+    ScenarioError
+        The events do not fit the Schedule FMU (at most 16 event values on at most 4 Real
+        and 4 Boolean inputs) or set a parameter or a non-Real, non-Boolean input: bad input
+        for the export (exit code 2), naming the scenario file and ``events``.
     """
+    def refuse(expected):
+        raise ScenarioError(scenario.path, "events", expected)
+
     if not scenario.events:
         return {}, []
+    scheduled = {(ev.component, ev.variable): scenario.component(ev.component).variables[ev.variable].type
+                 for ev in scenario.events}
     channels = {}  # (comp, var) -> output name
     params = {}
     n_real = n_bool = 0
@@ -73,8 +85,8 @@ def schedule_plan(scenario):
         key = (ev.component, ev.variable)
         var = scenario.component(ev.component).variables[ev.variable]
         if var.causality != "input":
-            raise CosimError(f"{scenario.path}: events: {ev.component}.{ev.variable} is a parameter; "
-                             "SSP export needs events on inputs")
+            refuse(f"expected events on inputs only for export-ssp (the Schedule component drives "
+                   f"inputs), '{ev.component}.{ev.variable}' is a parameter")
         if key in channels:
             continue
         comp = scenario.component(ev.component)
@@ -82,19 +94,24 @@ def schedule_plan(scenario):
         if var.type == "Boolean":
             n_bool += 1
             if n_bool > _N_BOOL:
-                raise CosimError(f"{scenario.path}: events: more than {_N_BOOL} Boolean inputs")
+                refuse(f"expected events on at most {_N_BOOL} Boolean inputs for export-ssp (the "
+                       f"Schedule component's limit), got {list(scheduled.values()).count('Boolean')}")
             channels[key] = (f"b[{n_bool}]", 4 + n_bool)
             params[f"b0[{n_bool}]"] = start if isinstance(start, bool) else str(start).lower() == "true"
         elif var.type == "Real":
             n_real += 1
             if n_real > _N_REAL:
-                raise CosimError(f"{scenario.path}: events: more than {_N_REAL} Real inputs")
+                refuse(f"expected events on at most {_N_REAL} Real inputs for export-ssp (the "
+                       f"Schedule component's limit), got {list(scheduled.values()).count('Real')}")
             channels[key] = (f"r[{n_real}]", n_real)
             params[f"r0[{n_real}]"] = float(start)
         else:
-            raise CosimError(f"{scenario.path}: events: {var.type} inputs cannot be scheduled")
+            refuse(f"expected events on Real or Boolean inputs for export-ssp (the Schedule "
+                   f"component's outputs), '{ev.component}.{ev.variable}' is {var.type}")
     if len(scenario.events) > _N_EVENTS:
-        raise CosimError(f"{scenario.path}: events: more than {_N_EVENTS} events")
+        refuse(f"expected at most {_N_EVENTS} event values for export-ssp (the Schedule "
+               f"component's limit; each variable an event sets counts once), got "
+               f"{len(scenario.events)}")
     for i, ev in enumerate(scenario.events, 1):
         _, ch = channels[(ev.component, ev.variable)]
         params[f"ev_time[{i}]"] = scenario.time_at(ev.step)
@@ -132,8 +149,11 @@ def _component_element(name, fmu_name, connectors, parameters):
 def build_ssd(scenario, schedule_fmu=None):
     """The ``SystemStructure.ssd`` tree of ``scenario``; returns (root, fmu sources)."""
     sched_params, sched_conns = schedule_plan(scenario)
-    if len({c.step for c in scenario.components}) > 1:
-        raise CosimError(f"{scenario.path}: multi-rate scenarios cannot be exported to SSP 1.0 yet")
+    steps = sorted({c.step for c in scenario.components})
+    if len(steps) > 1:
+        raise ScenarioError(scenario.path, "components", "expected one step for every component for "
+                            "export-ssp (multi-rate scenarios cannot be exported to SSP 1.0 yet), got "
+                            + ", ".join(f"{h:g} s" for h in steps))
     root = ET.Element(_q("ssd", "SystemStructureDescription"),
                       {"version": "1.0", "name": scenario.name, "generationTool": GENERATION_TOOL})
     system = ET.SubElement(root, _q("ssd", "System"), {"name": scenario.name})
@@ -179,6 +199,19 @@ def build_ssd(scenario, schedule_fmu=None):
         params = {p: (svars[p], v) for p, v in sched_params.items()}
         sources[Path(schedule_fmu).name] = Path(schedule_fmu)
         elements.append(_component_element(SCHEDULE_NAME, Path(schedule_fmu).name, cons, params))
+    if scenario.connections or sched_conns:  # optional in SSP 1.0, but never empty
+        _connections_element(system, scenario, sched_conns)
+    exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
+                        {"startTime": _fmt(scenario.start), "stopTime": _fmt(scenario.stop)})
+    anns = ET.SubElement(exp, _q("ssd", "Annotations"))
+    ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
+    alg = ET.SubElement(ann, _q("osp", "Algorithm"))
+    ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": _fmt(scenario.base_step)})
+    return root, sources
+
+
+def _connections_element(system, scenario, sched_conns):
+    """The ``ssd:Connections`` of the system: the scenario's and the schedule's."""
     conns = ET.SubElement(system, _q("ssd", "Connections"))
     for con in scenario.connections:
         ET.SubElement(conns, _q("ssd", "Connection"), {
@@ -187,13 +220,6 @@ def build_ssd(scenario, schedule_fmu=None):
     for out, comp, var in sched_conns:
         ET.SubElement(conns, _q("ssd", "Connection"), {
             "startElement": SCHEDULE_NAME, "startConnector": out, "endElement": comp, "endConnector": var})
-    exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
-                        {"startTime": _fmt(scenario.start), "stopTime": _fmt(scenario.stop)})
-    anns = ET.SubElement(exp, _q("ssd", "Annotations"))
-    ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
-    alg = ET.SubElement(ann, _q("osp", "Algorithm"))
-    ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": _fmt(scenario.base_step)})
-    return root, sources
 
 
 def validate_ssd(path_or_bytes):
@@ -267,19 +293,38 @@ def export_ssp(scenario, out, *, fmu_dir=None):
     tmp = None
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-        os.close(fd)
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        tmp, f = _create_temporary(out)
+        with f, zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", xml)
             for name, path in sorted(sources.items()):
                 z.write(path, f"resources/{name}")
         os.replace(tmp, out)
     except OSError as exc:
+        if tmp is not None and exc.filename is not None and os.fspath(exc.filename) == os.fspath(tmp):
+            exc.filename = None  # the temporary file is ours: name the --out path
         raise OutputError(describe_os_error(exc, out)) from None
     finally:
-        if tmp is not None and os.path.exists(tmp):
+        if tmp is not None and os.path.lexists(tmp):
             os.unlink(tmp)
     return out
+
+
+def _create_temporary(out):
+    """A new hidden file next to ``out``, open for writing: ``(path, file)``.
+
+    Created with mode ``0o666`` (the umask applies, as to any new file): the archive gets
+    the permissions a file written in place would, not ``mkstemp``'s ``0o600``.
+    """
+    for _ in range(100):
+        tmp = out.parent / f".{out.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except FileExistsError:
+            continue
+        except OSError as exc:  # without the temporary name: the caller names ``out``
+            raise OSError(exc.errno, exc.strerror) from None
+        return tmp, os.fdopen(fd, "wb")
+    raise OSError(f"no free temporary file name in {out.parent}")
 
 
 def parameter_set(scenario, *, schedule_fmu=None):
