@@ -312,6 +312,17 @@ CASES = {
                             "experiment.order", "'plant' repeated, 'controller' missing"),
     "step_longer_than_the_run": (_plant_table("step = 1.0"), "components.plant.step",
                                  "expected a step of at most the run length 0.1 s, got 1 s"),
+    "step_not_dividing_the_run": (BASE.replace("stop = 0.1", "stop = 1.0").replace(
+                                      'fmu = "AuvPlant"', 'fmu = "AuvPlant"\nstep = 0.03'),
+                                  "components.plant.step",
+                                  "expected a step that divides the run length 1 s (stop - start), got 0.03 s"),
+    "metric_without_signals": (BASE + METRIC.replace('["plant.xi_true[1]"]', "[]"), "metrics[0].signals",
+                               "expected at least one signal"),
+    "metric_vector_as_one_signal": (BASE + '\n[[metrics]]\nname = "lag"\nkind = "lag"\nsignal = "plant.xi_true"\n'
+                                    'reference = "plant.xi_true[2]"\nmax_lag = 0.05\nwindow = [0.0, 0.1]\n',
+                                    "metrics[0].signal",
+                                    "expected a recorded scalar signal, 'plant.xi_true' is a vector: name its "
+                                    "elements, e.g. 'plant.xi_true[1]'"),
     "too_many_base_steps": (BASE.replace("stop = 0.1", "stop = 1e300").replace("base_step = 0.01", "base_step = 1e-10"),
                             "experiment.stop", "too many base steps"),
     "component_name_not_a_name": (BASE.replace("[components.plant]", '[components."my plant"]'),
