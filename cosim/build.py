@@ -60,7 +60,7 @@ from pathlib import Path
 from .errors import BuildError, CosimError
 
 #: bump when the post-processing of the archive changes
-BUILD_FORMAT = 4
+BUILD_FORMAT = 5
 
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
@@ -687,10 +687,22 @@ def _unit_of(description):
     return m.group(1).strip() if m else None
 
 
+def _declare_no_feedthrough(md):
+    """``dependencies=""`` on every output: a slave's outputs are set in its ``do_step``
+    (and ``exit_initialization_mode``), never computed from its inputs when read, so none
+    depends directly on an input. Without the attribute FMI 2.0 says an output depends on
+    every input, and the master could not order the initialisation of a feedback loop."""
+    for outputs in md.iter("Outputs"):
+        for unknown in outputs.iter("Unknown"):
+            if unknown.get("dependencies") is None:
+                unknown.set("dependencies", "")
+
+
 def _postprocess(src, dest, doc, slave):
     with zipfile.ZipFile(src) as zin:
         md = ET.fromstring(zin.read("modelDescription.xml"))
         entries = [(i, zin.read(i.filename)) for i in zin.infolist() if i.filename != "modelDescription.xml"]
+    _declare_no_feedthrough(md)
     units = []
     rows = []
     for sv in md.iter("ScalarVariable"):

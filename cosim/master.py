@@ -86,6 +86,13 @@ class _Logger:
         lst.append((status, text.strip()))
         del lst[:-20]
 
+    def ended_with_error(self, name):
+        """True when the instance's last message has status Error or Fatal: a Discard with
+        ``fmi2Terminated`` is then a fault, not a normal end (pythonfmu reports every failed
+        ``do_step`` as Discard with Terminated true, after logging the error)."""
+        msgs = self.messages.get(name)
+        return bool(msgs) and msgs[-1][0] >= 3
+
     def last_error(self, name):
         for status, text in reversed(self.messages.get(name, [])):
             if status >= 2 and text:
@@ -211,16 +218,29 @@ class _Instance:
         self.n_in = self.n_out = 0
         self.in_copies = self.in_scaled = ()
 
-    def set_outputs(self, names, buf, offset):
-        """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``."""
+    def set_outputs(self, names, buf, offset, *, pending=False):
+        """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``, or,
+        with ``pending``, into a private array that :meth:`publish` copies into the buffer
+        when the component's step has ended (Jacobi, multi-rate: see :func:`run`)."""
         self.out_names = list(names)
         n = len(names)
         self.n_out = n
         self.out_off = offset
         self.n_out_arg = ctypes.c_size_t(n)
         self.out_vrs = (ctypes.c_uint * n)(*[self.comp.variables[v].value_reference for v in names])
-        self.out_vals = (ctypes.c_double * n).from_buffer(buf, offset * 8)
+        self.block_addr = ctypes.addressof(buf) + offset * 8  # this component's block of the buffer
+        self.out_vals = (ctypes.c_double * n)() if pending else (ctypes.c_double * n).from_buffer(buf, offset * 8)
         self.out_view = _doubles(self.out_vals)
+        self.pending = pending
+        self.held = (ctypes.c_double * n)()  # outputs at the last communication point (recording)
+
+    def publish(self):
+        """Pending outputs into the exchange buffer (the step that made them has ended)."""
+        ctypes.memmove(self.block_addr, ctypes.addressof(self.out_vals), 8 * self.n_out)
+
+    def hold(self):
+        """Keep the outputs at this communication point for the rows recorded mid-step."""
+        ctypes.memmove(ctypes.addressof(self.held), self.block_addr, 8 * self.n_out)
 
     def set_inputs(self, names, slots, buf, conversions=None):
         """Set ``names`` with one fmi2SetReal from ``buf[slots]``: straight from the buffer
@@ -246,12 +266,23 @@ class _Instance:
             self.in_copies = tuple((k, s) for k, s in enumerate(slots) if k not in scaled)
         self.in_view = _doubles(self.in_vals)
 
+    def get_value(self, var):
+        """Read one variable of any type (initialisation)."""
+        vr = [var.value_reference]
+        if var.type == "Real":
+            return self.fmu.getReal(vr)[0]
+        if var.type in ("Integer", "Enumeration"):
+            return self.fmu.getInteger(vr)[0]
+        if var.type == "Boolean":
+            return self.fmu.getBoolean(vr)[0]
+        return self.fmu.getString(vr)[0]
+
     def set_value(self, var, value):
         """Set a parameter or input of any type (initialisation and events)."""
         vr = [var.value_reference]
         if var.type == "Real":
             self.fmu.setReal(vr, [float(value)])
-        elif var.type == "Integer":
+        elif var.type in ("Integer", "Enumeration"):  # an Enumeration is an Integer in FMI 2
             self.fmu.setInteger(vr, [int(value)])
         elif var.type == "Boolean":
             self.fmu.setBoolean(vr, [bool(value)])
@@ -588,12 +619,13 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     j = 0
     error = None
     fault = None
+    init_order = initialisation_order(scenario)  # before any FMU is instantiated
     try:
         for comp in scenario.components:
             instances.append(_acquire(comp, unzipped[comp.name]))
         by_name = {i.name: i for i in instances}
 
-        buf, rec_cols = _wire(instances, scenario)
+        buf, rec_cols = _wire(instances, scenario, jacobi=coupling == "jacobi")
         mem_cols = rec_cols if kept_names is None else \
             [rec_cols[0]] + [rec_cols[names.index(n)] for n in kept_names]
         width = len(buf)
@@ -603,17 +635,7 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
         buf_addr = ctypes.addressof(buf)
         memmove = ctypes.memmove
 
-        for inst in instances:
-            f = inst.fmu
-            _guard(inst, "setupExperiment", lambda: f.setupExperiment(startTime=scenario.start,
-                                                                     stopTime=scenario.stop),
-                   scenario.start, logger)
-            _guard(inst, "enterInitializationMode", f.enterInitializationMode, scenario.start, logger)
-            for name, value in {**inst.comp.parameters, **inst.comp.inputs}.items():
-                _guard(inst, f"set {name}", lambda n=name, v=value: inst.set_value(inst.comp.variables[n], v),
-                       scenario.start, logger, variable=name)
-            _guard(inst, "exitInitializationMode", f.exitInitializationMode, scenario.start, logger)
-            _get_outputs(inst, scenario.start, 0, logger)
+        _initialise(instances, scenario, init_order, logger)
 
         events = scenario.events
         n_ev = len(events)
@@ -645,6 +667,12 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                      i.in_scaled)
                     for i in instances]
         run_info["native_step"] = bool(native)
+        # multi-rate (see run): Jacobi components with pending outputs publish them when
+        # their step has ended; Gauss-Seidel ones hold their outputs at each communication
+        # point for the rows recorded in mid-step
+        publishers = tuple((i.ratio, i.publish) for i in instances if i.ratio > 1 and i.n_out and i.pending)
+        holders = tuple((i.ratio, i.hold, ctypes.addressof(i.held), 8 * i.out_off, 8 * i.n_out)
+                        for i in instances if i.ratio > 1 and i.n_out and not i.pending)
         for j in range(n_steps + 1):
             t = t0 + j * base
             t_arg.value = t
@@ -656,9 +684,17 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                        variable=ev.variable, step=j)
                 ev_i += 1
                 next_ev = events[ev_i].step if ev_i < n_ev else -1
+            if publishers:
+                for ratio, publish in publishers:
+                    if j % ratio == 0:
+                        publish()
             if j % dec == 0 or j == n_steps or stop:
                 view[0] = t
-                memmove(rows_addr + r * row_bytes, buf_addr, row_bytes)
+                row_addr = rows_addr + r * row_bytes
+                memmove(row_addr, buf_addr, row_bytes)
+                for ratio, _, held, off, nbytes in holders:
+                    if j % ratio:  # in mid-step: its outputs at its last communication point
+                        memmove(row_addr + off, held, nbytes)
                 r += 1
                 n_rows += 1
                 if r == block:
@@ -670,6 +706,9 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                 break
             if stop:  # after recording t_j: an interrupted run's last row is where it stopped
                 raise KeyboardInterrupt
+            for ratio, hold, *_ in holders:
+                if j % ratio == 0:
+                    hold()
             if native:
                 j_arg.value = j
                 code = native(comps, n_comps, t_arg, j_arg, jac_arg, buf, status_ref)
@@ -707,7 +746,7 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                         raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
                 st = do_step(c, t_arg, h_arg, _TRUE)
                 if st > 1:
-                    raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2DoStep", st, logger))
+                    _step_failed(inst, st, t, j, logger)
                 if n_out:
                     st = get_real(c, out_vrs, n_out_arg, out_vals)
                     if st > 1:
@@ -719,6 +758,9 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                 bar.update(j)
         bar.close()
         j = n_steps
+    except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j
+        run_info["ended_by"] = str(end)
+        run_info["end_time"] = t0 + j * base
     except RunFault as exc:
         fault = exc
         error = str(exc)
@@ -787,6 +829,107 @@ def _write_results(result, run_info, out_dir, figures, fault):
     return fault
 
 
+def _initialise(instances, scenario, order, logger):
+    """Initialisation Mode for every instance: experiment, start values, then the connected
+    inputs in dependency ``order`` (:func:`initialisation_order`), so that an input of a
+    direct feed-through chain sees its source's initial output; then the outputs."""
+    t0 = scenario.start
+    by_name = {i.name: i for i in instances}
+    for inst in instances:
+        f = inst.fmu
+        _guard(inst, "setupExperiment", lambda: f.setupExperiment(startTime=t0, stopTime=scenario.stop), t0, logger)
+        _guard(inst, "enterInitializationMode", f.enterInitializationMode, t0, logger)
+        for name, value in {**inst.comp.parameters, **inst.comp.inputs}.items():
+            _guard(inst, f"set {name}", lambda n=name, v=value: inst.set_value(inst.comp.variables[n], v),
+                   t0, logger, variable=name)
+    for con in order:
+        src, dst = by_name[con.src], by_name[con.dst]
+        value = _guard(src, f"get {con.src_var}", lambda: src.get_value(src.comp.variables[con.src_var]),
+                       t0, logger, variable=con.src_var)
+        scale, offset = _conversion(con)
+        if (scale, offset) != (1.0, 0.0):
+            value = scale * value + offset
+        _guard(dst, f"set {con.dst_var}", lambda: dst.set_value(dst.comp.variables[con.dst_var], value),
+               t0, logger, variable=con.dst_var)
+    for inst in instances:
+        _guard(inst, "exitInitializationMode", inst.fmu.exitInitializationMode, t0, logger)
+        _get_outputs(inst, t0, 0, logger)
+
+
+_FACTS = {}
+
+
+def _fmu_facts(comp):
+    """What the master needs from an FMU's modelDescription beyond the scenario's variables,
+    read once per FMU file:
+
+    ``dependencies``
+        ``{output: tuple of inputs it depends on directly}`` (ModelStructure; an output
+        without a ``dependencies`` attribute depends on every input, as FMI 2.0 says);
+    ``pythonfmu``
+        True for an FMU generated by PythonFMU, whose ``fmi2GetBooleanStatus(fmi2Terminated)``
+        is true after every failed step: its Discard is always a fault.
+    """
+    from fmpy import read_model_description
+
+    st = Path(comp.fmu_path).stat()
+    key = (str(comp.fmu_path), st.st_mtime_ns, st.st_size)
+    if key not in _FACTS:
+        md = read_model_description(str(comp.fmu_path), validate=False)
+        inputs = tuple(v.name for v in md.modelVariables if v.causality == "input")
+        deps = {}
+        for unknown in md.outputs:
+            if unknown.dependencies is None:
+                deps[unknown.variable.name] = inputs
+            else:
+                deps[unknown.variable.name] = tuple(d.name for d in unknown.dependencies if d.causality == "input")
+        _FACTS[key] = {"dependencies": deps,
+                       "pythonfmu": (md.generationTool or "").startswith("PythonFMU")}
+    return _FACTS[key]
+
+
+def initialisation_order(scenario):
+    """The connections in the order their values are passed in Initialisation Mode.
+
+    A connection ``s.y -> d.u`` comes after every connection into an input of ``s`` that
+    ``y`` depends on directly (its ModelStructure ``dependencies``).
+
+    Raises
+    ------
+    ScenarioError
+        A loop of direct feed-through (an algebraic loop), named connection by connection.
+    """
+    deps = {c.name: _fmu_facts(c)["dependencies"] for c in scenario.components}
+    into = {}  # (component, input) -> connection
+    for con in scenario.connections:
+        into[(con.dst, con.dst_var)] = con
+    before = {}
+    for con in scenario.connections:
+        needs = deps[con.src].get(con.src_var, ())
+        before[con] = [into[(con.src, u)] for u in needs if (con.src, u) in into]
+    order, state = [], {}
+
+    def visit(con, path):
+        if state.get(con) == "done":
+            return
+        if state.get(con) == "active":
+            loop = path[path.index(con):] + [con]
+            chain = " -> ".join(f"{c.src}.{c.src_var}" for c in loop)
+            raise ScenarioError(scenario.path, "connections",
+                                f"expected no loop of direct feed-through, got {chain} (each output "
+                                "depends directly on the input the next one drives; outputs whose FMU "
+                                "declares no dependencies depend on every input)")
+        state[con] = "active"
+        for c in before[con]:
+            visit(c, path + [con])
+        state[con] = "done"
+        order.append(con)
+
+    for con in scenario.connections:
+        visit(con, [])
+    return order
+
+
 def _fault_detail(inst, call, status, logger):
     msg = logger.last_error(inst.name)
     detail = f"{call} returned {_STATUS.get(status, status)}"
@@ -802,7 +945,7 @@ def _guard(inst, call, fn, t, logger, *, variable=None, step=0):
     return res
 
 
-def _wire(instances, scenario):
+def _wire(instances, scenario, jacobi=False):
     """Lay out one exchange buffer and connect every instance to it.
 
     ``buf[0]`` is the time; then each instance's outputs that anybody reads, in one block
@@ -835,7 +978,7 @@ def _wire(instances, scenario):
     buf = (ctypes.c_double * (1 + sum(len(v) for v in needed.values())))()
     offset = 1
     for inst in instances:
-        inst.set_outputs(needed[inst.name], buf, offset)
+        inst.set_outputs(needed[inst.name], buf, offset, pending=jacobi and inst.ratio > 1)
         offset += inst.n_out
     for inst in instances:
         cons = [con for con in scenario.connections if con.dst == inst.name]
@@ -885,12 +1028,57 @@ def _native_plan(instances):
     return comps, keep
 
 
+class _Terminated(Exception):
+    """An FMU ended the simulation itself (``fmi2Discard`` and ``fmi2Terminated`` true)."""
+
+
+def _step_failed(inst, status, t, j, logger):
+    """``fmi2DoStep`` returned ``status`` > Warning: raise :class:`_Terminated` for a
+    Discard with ``fmi2Terminated`` (a normal end), else the :class:`RunFault`."""
+    if status == 2 and not _fmu_facts(inst.comp)["pythonfmu"] and _terminated(inst) \
+            and not logger.ended_with_error(inst.name):
+        last = _last_successful_time(inst)
+        when = f" at t = {last:.6g} s" if last is not None else ""
+        raise _Terminated(f"{inst.name} ended the simulation{when} (fmi2DoStep returned Discard "
+                          f"with fmi2Terminated) in the step from t = {t:.6g} s")
+    detail = _fault_detail(inst, "fmi2DoStep", status, logger)
+    if status == 5:
+        detail += " (an asynchronous step, which this master does not support)"
+    raise RunFault(inst.name, None, t, j, detail)
+
+
+def _terminated(inst):
+    """``fmi2GetBooleanStatus(fmi2Terminated)`` of the instance (False if it cannot say)."""
+    value = ctypes.c_int(0)
+    try:
+        fn = inst.fmu.dll.fmi2GetBooleanStatus
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_int)]
+        fn.restype = ctypes.c_int
+        return fn(inst.fmu.component, 3, ctypes.byref(value)) == 0 and bool(value.value)  # 3: fmi2Terminated
+    except (AttributeError, OSError):
+        return False
+
+
+def _last_successful_time(inst):
+    """``fmi2GetRealStatus(fmi2LastSuccessfulTime)``, or None."""
+    value = ctypes.c_double(0.0)
+    try:
+        fn = inst.fmu.dll.fmi2GetRealStatus
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_double)]
+        fn.restype = ctypes.c_int
+        return value.value if fn(inst.fmu.component, 2, ctypes.byref(value)) == 0 else None  # 2: LastSuccessfulTime
+    except (AttributeError, OSError):
+        return None
+
+
 def _native_fault(code, status, instances, t, j, logger):
     """Raise the RunFault for a nonzero ``cosim_step`` code, as the Python loop would."""
     inst = instances[code // 4 - 1]
     kind = code % 4
     if kind == 0:
         _check_finite(inst, t + inst.h, j)
+    if kind == 2:
+        _step_failed(inst, status, t, j, logger)
     call = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}.get(kind, "cosim_step")
     raise RunFault(inst.name, None, t + inst.h if kind == 3 else t, j, _fault_detail(inst, call, status, logger))
 

@@ -71,22 +71,33 @@ def auv_loop(scenario, coupling="gauss-seidel"):
     rp = scenario.component("plant").ratio
     # the signals the AUV scenarios record: time, xi_true, xi, omega_true, d, tau, d_e
     rows = np.empty((n + 1, 19))
-    xi_m, om_m, xi_true, om_true, d = plant.outputs()[:5]  # what the plant FMU publishes
+    # multi-rate semantics (cosim.master.run): "latest" outputs are those of a component's
+    # last step; "published" ones are its outputs at its last communication point <= t_j.
+    # Rows record published outputs; Gauss-Seidel inputs read the latest, Jacobi inputs the
+    # published ones.
+    plant_latest = plant_pub = plant.outputs()[:5]  # xi_m, om_m, xi_true, om_true, d
     tau = [0.0, 0.0, 0.0]
     d_e = [0.0, 0.0, 0.0]
+    tau_pub, d_e_pub = tau, d_e
+    gauss_seidel = coupling == "gauss-seidel"
     for j in range(n + 1):
         t = scenario.start + j * base
         leso = events.get(j, leso)
-        rows[j] = (t, *xi_true, *xi_m, *om_true, *d, *tau, *d_e)
+        if j % rc == 0:  # the controller's step that ends at t_j has ended
+            tau_pub, d_e_pub = list(tau), list(d_e)
+        if j % rp == 0:
+            plant_pub = plant_latest
+        xi_m, om_m, xi_true, om_true, d = plant_pub
+        rows[j] = (t, *xi_true, *xi_m, *om_true, *d, *tau_pub, *d_e_pub)
         if j == n:
             break
-        tau_at_t = list(tau)  # what a Jacobi master hands to the plant at t
         if j % rc == 0:
+            xi_in, om_in = (plant_latest if gauss_seidel else plant_pub)[:2]
             xi_d, omega_d, omega_dot_d = ref.evaluate(t)
-            tau = list(ctrl.step(xi_m, om_m, xi_d, omega_d, omega_dot_d, leso))
+            tau = list(ctrl.step(xi_in, om_in, xi_d, omega_d, omega_dot_d, leso))
             d_e = list(ctrl.d_e)
         if j % rp == 0:
-            plant.step(t, rp * base, tau if coupling == "gauss-seidel" else tau_at_t, d_ext)
-            xi_m, om_m, xi_true, om_true, d = plant.outputs()[:5]
+            plant.step(t, rp * base, tau if gauss_seidel else tau_pub, d_ext)
+            plant_latest = plant.outputs()[:5]
     return {"time": rows[:, 0], "xi_true": rows[:, 1:4], "xi": rows[:, 4:7], "omega_true": rows[:, 7:10],
             "d": rows[:, 10:13], "tau": rows[:, 13:16], "d_e": rows[:, 16:19]}

@@ -201,10 +201,11 @@ def test_multirate_time_column_is_exact_products(load):
     t = res.signals["time"]
     assert np.array_equal(t, start + np.arange(41) * base)
     assert not np.array_equal(t, np.cumsum(np.r_[start, np.full(40, base)]))  # not accumulated
-    # the controller steps at even base steps only: its output is held for two rows
+    # the controller steps at even base steps only: a row in mid-step holds its outputs at
+    # its last communication point, so each value shows at t_k and t_k + base
     tau = res.signals["controller.tau[1]"]
-    assert np.array_equal(tau[1:-1:2], tau[2::2])
-    assert not np.array_equal(tau[1:-2:2], tau[3::2])  # and it does change between its steps
+    assert np.array_equal(tau[0:-1:2], tau[1::2])
+    assert not np.array_equal(tau[0:-2:2], tau[2::2])  # and it does change between its steps
     # the plant steps every base step
     assert np.all(np.diff(res.signals["plant.xi_true[1]"][1:]) != 0.0)
 
