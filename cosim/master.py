@@ -6,17 +6,37 @@ The base step is ``T`` and base step ``j`` starts at ``t_j = t0 + j*T`` (a produ
 never an accumulated sum). A component with communication step ``h_i = r_i*T`` steps at
 every ``j`` with ``j mod r_i = 0``, over ``[t_j, t_j + h_i]``.
 
+Outputs: after ``fmi2DoStep(t_k, h_i)`` a component's outputs describe ``t_k + h_i``. Its
+**published** outputs at ``t_j`` are those of its last communication point ``<= t_j``
+(for a component in mid-step: the outputs it had when its current step began); its
+**latest** outputs are those of its last step.
+
 At each ``t_j`` the master, in this order,
 
 1. applies the events due at ``j`` (set an unconnected input or a tunable parameter);
-2. records the outputs, which all describe time ``t_j`` (every ``decimation``-th step);
+2. records one row (every ``decimation``-th step, the last step, and the step at which an
+   interrupted run stops): the time and every recorded output as **published** at
+   ``t_j``, so a row describes ``t_j`` whatever the components' rates;
 3. steps the due components:
 
    * **Gauss–Seidel** (default): one after the other in the scenario's order, each first
-     receiving the latest outputs of its sources. A sampled controller stepped before its
+     receiving the **latest** outputs of its sources (for a source stepped earlier at
+     ``t_j``, its outputs at the end of that step). A sampled controller stepped before its
      plant reads ``y(t_j)`` and its output ``u_j`` drives the plant over ``[t_j, t_{j+1}]``.
-   * **Jacobi**: every due component receives the outputs as they were at ``t_j``, then all
-     step; a controller's output reaches the plant one communication step later.
+   * **Jacobi**: every due component receives its sources' outputs **published** at
+     ``t_j``, then all step; a controller's output reaches the plant one communication step
+     later. With communication steps that divide one another this is libcosim's rule
+     (an output is passed at the communication points both ends share).
+
+Initialisation: every instance gets its experiment, Initialisation Mode and start values;
+then each connected input is set from its source's initial output, in the order of the
+FMUs' ModelStructure dependencies (a direct feed-through chain is resolved from its
+start; a loop of direct feed-through is refused naming it, :func:`initialisation_order`);
+then every instance leaves Initialisation Mode.
+
+Status codes (FMI 2.0): Warning is accepted (the FMU's messages are kept); Discard with
+``fmi2Terminated`` true ends the run normally at ``t_j`` (``run.json``: ``ended_by``);
+Discard without it, Error and Fatal are faults; Pending (an asynchronous step) is refused.
 
 Fast path: value references are resolved once into ctypes arrays; per component and
 step there is one ``fmi2SetReal`` (connected inputs), one ``fmi2DoStep`` and one
@@ -791,7 +811,9 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                        units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
                        wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
     if fault is None:
-        result.metrics = {m["name"]: _metrics.compute(m, result.signals) for m in scenario.metrics}
+        result.metrics, metric_errors = _compute_metrics(scenario, result.signals)
+        if metric_errors:
+            run_info["metric_errors"] = metric_errors
     run_info.update(completed=result.completed, steps_done=result.steps_done,
                     wall_time_s=round(result.wall_time, 4), error=error)
     if out_dir is not None:
@@ -804,6 +826,20 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     if isinstance(fault, KeyboardInterrupt):
         raise KeyboardInterrupt
     return result
+
+
+def _compute_metrics(scenario, signals):
+    """The scenario's metrics; a metric the data do not allow (e.g. a value outside what its
+    kind accepts) is ``None``, with its reason in the second dict (``run.json``'s
+    ``metric_errors``), instead of losing the run to a traceback."""
+    values, errors = {}, {}
+    for m in scenario.metrics:
+        try:
+            values[m["name"]] = _metrics.compute(m, signals)
+        except (ValueError, TypeError, ArithmeticError, IndexError, KeyError) as exc:
+            values[m["name"]] = None
+            errors[m["name"]] = f"{type(exc).__name__}: {exc}"
+    return values, errors
 
 
 def _write_results(result, run_info, out_dir, figures, fault):

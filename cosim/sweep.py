@@ -71,7 +71,6 @@ import stat
 import sys
 import threading
 import time
-import tomllib
 from concurrent.futures import CancelledError
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -420,15 +419,11 @@ def load_sweep(path, *, fmu_dir=None):
     ScenarioError
         On the first problem, naming the file and the key.
     """
-    from .scenario import _Checker, read_input_file
+    from .scenario import _Checker, parse_toml, read_input_file
 
     path = Path(path)
     chk = _Checker(path)
-    raw = read_input_file(path, chk, "sweep")
-    try:
-        doc = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        chk.fail("", f"malformed TOML: {exc}")
+    doc = parse_toml(read_input_file(path, chk, "sweep"), chk)
     chk.keys(doc, {"sweep", "parameters"}, "", required=("sweep", "parameters"))
     sw = chk.table(doc["sweep"], "sweep")
     chk.keys(sw, _SWEEP_KEYS, "sweep", required=("series", "metrics"))
@@ -602,7 +597,7 @@ def check_scheduler(address):
     :class:`SweepOptionError`; None stays None."""
     if address is None:
         return None
-    m = _SCHEDULER_RE.match(address) if isinstance(address, str) else None
+    m = _SCHEDULER_RE.fullmatch(address) if isinstance(address, str) else None
     if m is None or not 1 <= int(m.group(3)) <= 65535:
         raise SweepOptionError(f"--scheduler: expected an address tcp://HOST:PORT (or tls://, ws://, "
                                f"wss://), got {address!r}")
@@ -1018,6 +1013,13 @@ def _write_summary(sweep, out_dir, rows, completed=True, workers=None, scheduler
 def plot_summary(sweep, rows, out_dir):
     """``<metric>.png`` for each metric: against the first parameter, a line per series
     (and per element, for a metric whose value is a list); log scale when all values > 0."""
+    from .plots import quiet_drawing
+
+    with quiet_drawing():
+        return _plot_summary(sweep, rows, out_dir)
+
+
+def _plot_summary(sweep, rows, out_dir):
     from .plots import _mpl
 
     plt = _mpl()

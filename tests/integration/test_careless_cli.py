@@ -313,3 +313,28 @@ def test_a_full_disk_while_writing_signals_names_the_file(tmp_path):
     with pytest.raises(OSError) as info:
         w.close()
     assert info.value.filename == str(tmp_path / "signals.csv")
+
+
+def test_a_sweep_nested_too_deeply_is_one_line(tmp_path, fmu_dir, capsys):
+    """B8 for sweeps: a 20000-deep array gave a RecursionError traceback."""
+    sweep = tmp_path / "deep.toml"
+    sweep.write_text(SWEEP + "\nx = " + "[" * 20000 + "]" * 20000 + "\n")
+    code, _, err = cli(capsys, "sweep", sweep, "--out", tmp_path / "o", "--fmu-dir", fmu_dir)
+    assert code == 2 and "nested too deeply" in one_line(err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_metric_the_data_do_not_allow_is_null_with_its_reason(one, fmu_dir, tmp_path, monkeypatch):
+    """A metric whose computation fails on the data is recorded as null with its reason in
+    run.json, not a traceback that loses the run."""
+    import cosim
+    from cosim import metrics
+
+    def broken(spec, data):
+        raise ValueError("values outside 1-4")
+
+    monkeypatch.setattr(metrics, "compute", broken)
+    res = cosim.run(cosim.load_scenario(one(), fmu_dir=fmu_dir), out_dir=tmp_path / "o")
+    run = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert res.completed and res.metrics == {"peak": None}
+    assert run["metric_errors"] == {"peak": "ValueError: values outside 1-4"}
