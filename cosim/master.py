@@ -206,6 +206,79 @@ def _exchange_functions(dll):
 
 _TRUE = ctypes.c_int(1)  # noSetFMUStatePriorToCurrentCommunicationPoint
 
+#: FMI 2.0 functions by variable type (an Enumeration is an Integer)
+_TYPED_CALLS = {"Integer": ("fmi2GetInteger", "fmi2SetInteger", ctypes.c_int),
+                "Enumeration": ("fmi2GetInteger", "fmi2SetInteger", ctypes.c_int),
+                "Boolean": ("fmi2GetBoolean", "fmi2SetBoolean", ctypes.c_int)}
+
+
+class _TypedExchange:
+    """The per-step exchange of one instance's Integer, Enumeration and Boolean variables.
+
+    Their values travel through the same exchange buffer of doubles as the Real ones (a
+    32-bit integer and a Boolean 0/1 are exact in a double), so recording and the couplings
+    treat every type alike; one ``fmi2GetInteger``/``fmi2GetBoolean`` per type after each
+    step, one ``fmi2SetInteger``/``fmi2SetBoolean`` per type before it. Runs with such
+    variables step in the Python loop (the compiled helper moves Reals only).
+    """
+
+    def __init__(self, inst):
+        self.inst = inst
+        lib = ctypes.PyDLL(getattr(inst.fmu.dll, "_name", "fmu"), handle=inst.fmu.dll._handle)
+        self.lib = lib
+        self.reads, self.writes = [], []
+
+    def _group(self, pairs):
+        by_call = {}
+        for var, pos in pairs:
+            by_call.setdefault(_TYPED_CALLS[var.type][:2], []).append((var.value_reference, pos))
+        return by_call
+
+    def outputs(self, pairs, view):
+        """Read ``(variable, position in view)`` pairs into ``view`` after each step."""
+        self.out_view = view
+        for (get, _), items in self._group(pairs).items():
+            n = len(items)
+            fn = getattr(self.lib, get)
+            fn.restype = ctypes.c_int
+            vrs = (ctypes.c_uint * n)(*[vr for vr, _ in items])
+            vals = (ctypes.c_int * n)()
+            self.reads.append((fn, vrs, ctypes.c_size_t(n), vals, [p for _, p in items], get,
+                               get == "fmi2GetBoolean"))
+
+    def inputs(self, pairs, buf_view):
+        """Set ``(variable, buffer slot)`` pairs from the exchange buffer before each step."""
+        self.buf_view = buf_view
+        for (_, set_), items in self._group(pairs).items():
+            n = len(items)
+            fn = getattr(self.lib, set_)
+            fn.restype = ctypes.c_int
+            vrs = (ctypes.c_uint * n)(*[vr for vr, _ in items])
+            vals = (ctypes.c_int * n)()
+            self.writes.append((fn, vrs, ctypes.c_size_t(n), vals, [s for _, s in items], set_))
+
+    def read(self):
+        """After a step (and after initialisation): 0, or ``(status, call)`` of a failed read."""
+        c, view = self.inst.c, self.out_view
+        for fn, vrs, n, vals, positions, name, boolean in self.reads:
+            st = fn(c, vrs, n, vals)
+            if st > 1:
+                return st, name
+            for k, p in enumerate(positions):
+                view[p] = (1.0 if vals[k] else 0.0) if boolean else vals[k]
+        return 0
+
+    def write(self):
+        """Before a step: 0, or ``(status, call)`` of a failed set."""
+        c, view = self.inst.c, self.buf_view
+        for fn, vrs, n, vals, slots, name in self.writes:
+            for k, s in enumerate(slots):
+                vals[k] = int(view[s])
+            st = fn(c, vrs, n, vals)
+            if st > 1:
+                return st, name
+        return 0
+
 
 def _doubles(arr):
     """A flat memoryview of doubles on a ctypes array: iterating and indexing it is several
@@ -237,38 +310,60 @@ class _Instance:
         self.in_names = []
         self.n_in = self.n_out = 0
         self.in_copies = self.in_scaled = ()
+        self.typed = None  # the Integer/Enumeration/Boolean/String exchange, if any
 
     def set_outputs(self, names, buf, offset, *, pending=False):
         """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``, or,
         with ``pending``, into a private array that :meth:`publish` copies into the buffer
         when the component's step has ended (Jacobi, multi-rate: see :func:`run`)."""
         self.out_names = list(names)
-        n = len(names)
-        self.n_out = n
+        variables = self.comp.variables
+        n_real = sum(variables[v].type == "Real" for v in names)
+        assert all(variables[v].type == "Real" for v in names[:n_real]), "Real outputs first"
+        n = len(names)  # the block: the Real outputs, then the Integer/Enumeration/Boolean ones
+        self.n_out = n_real
+        self.n_block = n
         self.out_off = offset
-        self.n_out_arg = ctypes.c_size_t(n)
-        self.out_vrs = (ctypes.c_uint * n)(*[self.comp.variables[v].value_reference for v in names])
+        self.n_out_arg = ctypes.c_size_t(n_real)
+        self.out_vrs = (ctypes.c_uint * n_real)(*[variables[v].value_reference for v in names[:n_real]])
         self.block_addr = ctypes.addressof(buf) + offset * 8  # this component's block of the buffer
         self.out_vals = (ctypes.c_double * n)() if pending else (ctypes.c_double * n).from_buffer(buf, offset * 8)
         self.out_view = _doubles(self.out_vals)
         self.pending = pending
         self.held = (ctypes.c_double * n)()  # outputs at the last communication point (recording)
+        typed_out = [(variables[v], k) for k, v in enumerate(names) if k >= n_real]
+        if typed_out:
+            self._typed().outputs(typed_out, self.out_view)
+
+    def _typed(self):
+        if self.typed is None:
+            self.typed = _TypedExchange(self)
+        return self.typed
 
     def publish(self):
         """Pending outputs into the exchange buffer (the step that made them has ended)."""
-        ctypes.memmove(self.block_addr, ctypes.addressof(self.out_vals), 8 * self.n_out)
+        ctypes.memmove(self.block_addr, ctypes.addressof(self.out_vals), 8 * self.n_block)
 
     def hold(self):
         """Keep the outputs at this communication point for the rows recorded mid-step."""
-        ctypes.memmove(ctypes.addressof(self.held), self.block_addr, 8 * self.n_out)
+        ctypes.memmove(ctypes.addressof(self.held), self.block_addr, 8 * self.n_block)
 
     def set_inputs(self, names, slots, buf, conversions=None):
         """Set ``names`` with one fmi2SetReal from ``buf[slots]``: straight from the buffer
         when the slots are one contiguous run (no copy), else through a private array.
+        Integer, Enumeration and Boolean inputs are set by :class:`_TypedExchange`.
 
         ``conversions`` (one ``(scale, offset)`` per input, or ``None``): a connection's
         declared unit conversion, ``input = scale * output + offset``.
         """
+        variables = self.comp.variables
+        typed = [(variables[v], s) for v, s in zip(names, slots) if variables[v].type != "Real"]
+        if typed:
+            self._typed().inputs(typed, _doubles(buf))
+            keep = [k for k, v in enumerate(names) if variables[v].type == "Real"]
+            names = [names[k] for k in keep]
+            slots = [slots[k] for k in keep]
+            conversions = [conversions[k] for k in keep] if conversions else None
         self.in_names = list(names)
         n = len(names)
         self.n_in = n
@@ -605,8 +700,11 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     names = ["time"] + [f"{c}.{v}" for c, v in scenario.record]
     mem_names = names if kept_names is None else ["time", *kept_names]
     units = {"time": "s"}
+    types = {}
     for c, v in scenario.record:
-        units[f"{c}.{v}"] = scenario.component(c).variables[v].unit or ""
+        var = scenario.component(c).variables[v]
+        units[f"{c}.{v}"] = var.unit or ""
+        types[f"{c}.{v}"] = var.type
     run_info = {
         "scenario": str(Path(scenario.path).resolve()),
         "name": scenario.name,
@@ -626,7 +724,7 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     if out_dir is not None:
         try:
             write_json(out_dir / "run.json", run_info)
-            writer = SignalWriter(out_dir / "signals.csv", names, units)
+            writer = SignalWriter(out_dir / "signals.csv", names, units, types)
         except OSError as exc:
             raise OutputError(describe_os_error(exc)) from None
 
@@ -673,7 +771,8 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
         stop = _STOP
         t_arg = ctypes.c_double(t0)
         view = _doubles(buf)
-        native = _native.step_function() if NATIVE else None
+        # the compiled helper moves Reals only: a run with other types steps in Python
+        native = _native.step_function() if NATIVE and not any(i.typed for i in instances) else None
         if native:
             comps, keep = _native_plan(instances)
             n_comps, j_arg, jac_arg = ctypes.c_size_t(len(instances)), ctypes.c_long(0), ctypes.c_int(jacobi)
@@ -684,15 +783,15 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                      i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
                      i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
                      i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view,
-                     i.in_scaled)
+                     i.in_scaled, i.typed)
                     for i in instances]
         run_info["native_step"] = bool(native)
         # multi-rate (see run): Jacobi components with pending outputs publish them when
         # their step has ended; Gauss-Seidel ones hold their outputs at each communication
         # point for the rows recorded in mid-step
-        publishers = tuple((i.ratio, i.publish) for i in instances if i.ratio > 1 and i.n_out and i.pending)
-        holders = tuple((i.ratio, i.hold, ctypes.addressof(i.held), 8 * i.out_off, 8 * i.n_out)
-                        for i in instances if i.ratio > 1 and i.n_out and not i.pending)
+        publishers = tuple((i.ratio, i.publish) for i in instances if i.ratio > 1 and i.n_block and i.pending)
+        holders = tuple((i.ratio, i.hold, ctypes.addressof(i.held), 8 * i.out_off, 8 * i.n_block)
+                        for i in instances if i.ratio > 1 and i.n_block and not i.pending)
         for j in range(n_steps + 1):
             t = t0 + j * base
             t_arg.value = t
@@ -746,6 +845,9 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                             in_view[k] = view[i]
                         for k, i, a, b in e[19]:
                             in_view[k] = a * view[i] + b
+                    if e[20] is not None and e[20].writes:
+                        _typed_status(e[1], e[20].write(), t, j, logger)
+                    if e[5]:
                         st = e[3](e[2], e[4], e[6], e[7])
                         if st > 1:
                             raise RunFault(e[1].name, None, t, j, _fault_detail(e[1], "fmi2SetReal", st, logger))
@@ -753,9 +855,11 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
             else:
                 steps = plan
             for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
-                    get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled in steps:
+                    get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled, typed in steps:
                 if ratio != 1 and j % ratio:
                     continue
+                if typed is not None and typed.writes and not jacobi:
+                    _typed_status(inst, typed.write(), t, j, logger)
                 if n_in and not jacobi:
                     for k, i in copies:
                         in_view[k] = view[i]
@@ -774,6 +878,8 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                     s = sum(out_view)
                     if s - s != 0.0:
                         _check_finite(inst, t + h, j)
+                if typed is not None and typed.reads:
+                    _typed_status(inst, typed.read(), t + h, j, logger)
             if show:
                 bar.update(j)
         bar.close()
@@ -807,7 +913,7 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                 fault = OutputError(error)
 
     data = np.concatenate(kept) if kept else np.empty((0, len(mem_names)))
-    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data),
+    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data, types),
                        units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
                        wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
     if fault is None:
@@ -993,10 +1099,15 @@ def _wire(instances, scenario, jacobi=False):
     by_name = {i.name: i for i in instances}
     needed = {i.name: [] for i in instances}
     runs = {}  # destination -> (source, start index in the source's list)
+
+    def real(comp, var):
+        return by_name[comp].comp.variables[var].type == "Real"
+
     for inst in instances:
         cons = [con for con in scenario.connections if con.dst == inst.name]
         srcs = {con.src for con in cons}
-        if len(srcs) == 1 and not any(_conversion(con) != (1.0, 0.0) for con in cons):
+        if len(srcs) == 1 and not any(_conversion(con) != (1.0, 0.0) for con in cons) \
+                and all(real(con.src, con.src_var) for con in cons):
             src = srcs.pop()
             want = [con.src_var for con in cons]
             have = needed[src]
@@ -1011,11 +1122,17 @@ def _wire(instances, scenario, jacobi=False):
     for c, v in scenario.record:
         if v not in needed[c]:
             needed[c].append(v)
+    for name, have in needed.items():  # each block: the Real outputs, then the others
+        have.sort(key=lambda v, name=name: not real(name, v))  # stable: runs stay contiguous
+    for dst, (src, _) in list(runs.items()):
+        want = [con.src_var for con in scenario.connections if con.dst == dst]
+        have = needed[src]
+        runs[dst] = (src, next(k for k in range(len(have) - len(want) + 1) if have[k:k + len(want)] == want))
     buf = (ctypes.c_double * (1 + sum(len(v) for v in needed.values())))()
     offset = 1
     for inst in instances:
         inst.set_outputs(needed[inst.name], buf, offset, pending=jacobi and inst.ratio > 1)
-        offset += inst.n_out
+        offset += inst.n_block
     for inst in instances:
         cons = [con for con in scenario.connections if con.dst == inst.name]
         if inst.name in runs:
@@ -1126,7 +1243,16 @@ def _check_finite(inst, t, j):
             raise RunFault(inst.name, name, t, j, f"non-finite value {v!r}")
 
 
+def _typed_status(inst, result, t, j, logger):
+    """Raise the RunFault for a failed typed get/set (``result`` from :class:`_TypedExchange`)."""
+    if result:
+        status, call = result
+        raise RunFault(inst.name, None, t, j, _fault_detail(inst, call, status, logger))
+
+
 def _get_outputs(inst, t, j, logger):
+    if inst.typed is not None and inst.typed.reads:
+        _typed_status(inst, inst.typed.read(), t, j, logger)
     vals = inst.out_vals
     st = inst.get_real(inst.c, inst.out_vrs, inst.n_out_arg, vals)
     if st > 1:

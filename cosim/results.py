@@ -58,9 +58,15 @@ class RunResult:
         return self.signals[name]
 
 
-def structured(names, rows):
-    """A structured array with one float64 field per name from a 2-D array of rows."""
-    dtype = np.dtype([(n, "f8") for n in names])
+#: numpy field type of a recorded variable, by FMI type
+FIELD_TYPES = {"Real": "f8", "Integer": "i4", "Enumeration": "i4", "Boolean": "?"}
+
+
+def structured(names, rows, types=None):
+    """A structured array with one field per name from a 2-D array of rows: float64, or by
+    ``types`` (``{name: FMI type}``) int32 for Integer and Enumeration, bool for Boolean."""
+    types = types or {}
+    dtype = np.dtype([(n, FIELD_TYPES.get(types.get(n, "Real"), "f8")) for n in names])
     out = np.empty(rows.shape[0], dtype=dtype)
     for i, n in enumerate(names):
         out[n] = rows[:, i]
@@ -70,17 +76,28 @@ def structured(names, rows):
 class SignalWriter:
     """Writes ``signals.csv`` incrementally: header first, then blocks of rows."""
 
-    def __init__(self, path, names, units):
+    def __init__(self, path, names, units, types=None):
         self.path = Path(path)
         self._f = open(self.path, "w", encoding="utf-8", newline="\n")
         header = ",".join(f"{n} [{units.get(n) or '1'}]" for n in names)
         self._f.write(header + "\n")
         self._f.flush()
+        types = types or {}
+        # Integer, Enumeration and Boolean columns are written as integers (Booleans 0/1)
+        self._formats = None
+        if any(types.get(n, "Real") != "Real" for n in names):
+            self._formats = [(lambda v: repr(float(v))) if types.get(n, "Real") == "Real"
+                             else (lambda v: str(int(v))) for n in names]
 
     def write(self, rows):
         if len(rows):
+            if self._formats is None:
+                text = "\n".join(",".join(repr(float(v)) for v in row) for row in rows)
+            else:
+                fmts = self._formats
+                text = "\n".join(",".join(f(v) for f, v in zip(fmts, row)) for row in rows)
             with self._named_errors():
-                self._f.write("\n".join(",".join(repr(float(v)) for v in row) for row in rows) + "\n")
+                self._f.write(text + "\n")
                 self._f.flush()
 
     def close(self):

@@ -75,6 +75,8 @@ from . import metrics as _metrics
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+#: output types that can be recorded (a column of signals.csv; a String cannot)
+RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean")
 #: the range of an FMI 2.0 Integer (``fmi2Integer`` is a 32-bit signed int)
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 
@@ -561,7 +563,7 @@ def _expand(name, variables):
 def _typed(value, var, chk, key):
     if var.type == "Real":
         return chk.number(value, key)
-    if var.type == "Integer":
+    if var.type in ("Integer", "Enumeration"):  # an Enumeration is an Integer in FMI 2
         return chk.fmi_integer(value, key)
     if var.type == "Boolean":
         if not isinstance(value, bool):
@@ -569,7 +571,7 @@ def _typed(value, var, chk, key):
         return value
     if var.type == "String":
         return chk.string(value, key)
-    chk.fail(key, f"expected a Real, Integer, Boolean or String variable, '{var.name}' is "
+    chk.fail(key, f"expected a Real, Integer, Enumeration, Boolean or String variable, '{var.name}' is "
                   f"{var.type} (not supported)")
 
 
@@ -705,8 +707,11 @@ def _read_connections(doc, comps, chk):
                 chk.fail(f"{key}.from", f"expected an output, '{src}.{s}' is {sv.causality}")
             if dv.causality != "input":
                 chk.fail(f"{key}.to", f"expected an input, '{dst}.{d}' is {dv.causality}")
-            if sv.type != "Real" or dv.type != "Real":
-                chk.fail(key, f"expected Real-to-Real connections, got {sv.type} -> {dv.type}")
+            if sv.type != dv.type:
+                chk.fail(key, f"expected both ends of one type, '{src}.{s}' is {sv.type} and "
+                              f"'{dst}.{d}' is {dv.type}")
+            if converted and sv.type != "Real":
+                chk.fail(key, f"expected scale/offset only on a Real connection, '{src}.{s}' is {sv.type}")
             if not converted:
                 _check_units(f"{src}.{s}", sv, f"{dst}.{d}", dv, key, chk)
             if (dst, d) in driven:
@@ -778,9 +783,9 @@ def _read_recording(doc, comps, chk):
         comp, elems = _split_ref(ref, comps, chk, f"recording.signals[{i}]")
         for el in elems:
             var = comps[comp].variables[el]
-            if var.causality != "output" or var.type != "Real":
-                chk.fail(f"recording.signals[{i}]", f"expected a Real output, '{comp}.{el}' is "
-                                                    f"{var.type} {var.causality}")
+            if var.causality != "output" or var.type not in RECORDABLE_TYPES:
+                chk.fail(f"recording.signals[{i}]", f"expected a Real, Integer, Enumeration or Boolean "
+                                                    f"output, '{comp}.{el}' is {var.type} {var.causality}")
             if (comp, el) not in record:
                 record.append((comp, el))
     decimation = chk.integer(rec.get("decimation", 1), "recording.decimation", minimum=1)

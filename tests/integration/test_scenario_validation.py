@@ -274,9 +274,10 @@ CASES = {
     "not_a_zip": (_plant("{fakes}/not_zip.fmu"), "components.plant.fmu", "not a zip file"),
     "fmu_a_folder": (_plant("{fakes}/folder.fmu"), "components.plant.fmu", "is a directory"),
     "fmu_a_fifo": (_plant("{fakes}/fifo.fmu"), "components.plant.fmu", "is not a regular file"),
+    # an Enumeration is set as an Integer (FMI 2): a name is not a value
     "enumeration_parameter": (_plant("{fakes}/Extra.fmu").replace('fmu = "{fakes}/Extra.fmu"',
-                                                                  'fmu = "{fakes}/Extra.fmu"\nparameters = { mode = 2 }'),
-                              "components.plant.parameters.mode", "'mode' is Enumeration (not supported)"),
+                                                                  'fmu = "{fakes}/Extra.fmu"\nparameters = { mode = "fast" }'),
+                              "components.plant.parameters.mode", "expected an integer"),
     # 8. control characters
     "nul_in_fmu": (_plant("a\\u0000b.fmu"), "components.plant.fmu",
                    "expected text without control characters, got 'a\\x00b.fmu'"),
