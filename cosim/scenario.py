@@ -710,6 +710,10 @@ def _read_connections(doc, comps, chk):
             if sv.type != dv.type:
                 chk.fail(key, f"expected both ends of one type, '{src}.{s}' is {sv.type} and "
                               f"'{dst}.{d}' is {dv.type}")
+            if sv.type == "String":
+                chk.fail(key, f"expected a Real, Integer, Enumeration or Boolean connection, "
+                              f"'{src}.{s}' -> '{dst}.{d}' is String (String connections are not "
+                              "supported yet; set the input's start value instead)")
             if converted and sv.type != "Real":
                 chk.fail(key, f"expected scale/offset only on a Real connection, '{src}.{s}' is {sv.type}")
             if not converted:
