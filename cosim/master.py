@@ -809,11 +809,11 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                         publish()
             if j % dec == 0 or j == n_steps or stop:
                 view[0] = t
-                row_addr = rows_addr + r * row_bytes
-                memmove(row_addr, buf_addr, row_bytes)
-                for ratio, _, held, off, nbytes in holders:
-                    if j % ratio:  # in mid-step: its outputs at its last communication point
-                        memmove(row_addr + off, held, nbytes)
+                memmove(rows_addr + r * row_bytes, buf_addr, row_bytes)
+                if holders:
+                    for ratio, _, held, off, nbytes in holders:
+                        if j % ratio:  # in mid-step: its outputs at its last communication point
+                            memmove(rows_addr + r * row_bytes + off, held, nbytes)
                 r += 1
                 n_rows += 1
                 if r == block:
@@ -825,9 +825,10 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
                 break
             if stop:  # after recording t_j: an interrupted run's last row is where it stopped
                 raise KeyboardInterrupt
-            for ratio, hold, *_ in holders:
-                if j % ratio == 0:
-                    hold()
+            if holders:
+                for ratio, hold, *_ in holders:
+                    if j % ratio == 0:
+                        hold()
             if native:
                 j_arg.value = j
                 code = native(comps, n_comps, t_arg, j_arg, jac_arg, buf, status_ref)
