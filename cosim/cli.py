@@ -110,12 +110,31 @@ def _build(fmu_dir):
 
 
 def _fmu_dir_built(args):
-    """Build what is missing or stale into ``--fmu-dir`` (or the default); return it."""
+    """Build what is missing or stale into ``--fmu-dir`` (or the default); return it. A
+    scenario whose components all name ``.fmu`` files builds nothing."""
     from .build import default_fmu_dir
 
     fmu_dir = args.fmu_dir or default_fmu_dir()
-    _build(fmu_dir)
+    if _names_project_fmus(getattr(args, "scenario", None)):
+        _build(fmu_dir)
     return fmu_dir
+
+
+def _names_project_fmus(scenario_path):
+    """False only when the scenario file reads and every component's ``fmu`` is a path to
+    a ``.fmu`` file (an unreadable file builds: loading it then says what is wrong)."""
+    if scenario_path is None:
+        return True
+    from .errors import ScenarioError
+    from .scenario import _Checker, parse_toml, read_input_file
+
+    try:
+        chk = _Checker(scenario_path)
+        doc = parse_toml(read_input_file(scenario_path, chk), chk)
+        comps = doc["components"].values()
+        return not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith(".fmu") for c in comps)
+    except (ScenarioError, KeyError, AttributeError, TypeError):
+        return True
 
 
 def _main(args):

@@ -75,6 +75,8 @@ def _ecos(ssp_path, exp, signals):
                 sim.set_bool(ident, value)
             elif isinstance(value, int):
                 sim.set_integer(ident, value)
+            elif isinstance(value, str):
+                sim.set_string(ident, value)
             else:
                 sim.set_real(ident, float(value))
         sim.init(exp["start"])

@@ -13,6 +13,7 @@ import time
 import pytest
 
 from cosim.cli import main
+from c_fmus import c_fmus  # noqa: F401 - the fixture
 from cosim.outdir import OWNED
 
 ONE = """
@@ -338,3 +339,15 @@ def test_a_metric_the_data_do_not_allow_is_null_with_its_reason(one, fmu_dir, tm
     run = json.loads((tmp_path / "o" / "run.json").read_text())
     assert res.completed and res.metrics == {"peak": None}
     assert run["metric_errors"] == {"peak": "ValueError: values outside 1-4"}
+
+
+def test_a_scenario_of_external_fmus_builds_none_of_ours(c_fmus, tmp_path, capsys):
+    """A scenario that names only .fmu files (here one written in C) builds nothing into the
+    FMU folder (it built all 12 of the project's FMUs before)."""
+    scn = tmp_path / "ext.toml"
+    scn.write_text(f'[experiment]\nstop = 0.05\nbase_step = 0.01\n[components.counter]\n'
+                   f'fmu = "{c_fmus["Counter"]}"\n[recording]\nsignals = ["counter.n"]\n')
+    fmus = tmp_path / "fmus"
+    code, out, err = cli(capsys, "run", scn, "--out", tmp_path / "o", "--fmu-dir", fmus)
+    assert code == 0 and err == [] and not fmus.exists()
+    assert (tmp_path / "o" / "signals.csv").read_text().splitlines()[1:3] == ["0.0,0", "0.01,1"]
