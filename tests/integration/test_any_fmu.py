@@ -1,0 +1,461 @@
+"""The master's FMI features on FMUs that are not pythonfmu's: the C test FMUs of
+``tests/c_fmus.py`` (Types, Counter, Terminator, Faulty, Feedthrough), named in the
+scenarios by path, run through ``cosim.run`` and ``cosim run`` (``cosim.cli.main``), and
+compared with ``fmpy.simulate_fmu`` of the same FMU (same start, stop and step,
+``output_interval`` = step) and, where the semantics coincide, with libcosim on the
+scenario exported as SSP.
+
+What the comparisons show (the numbers are asserted below):
+
+* Real signals: with a step that is a binary fraction (0.125 s) every time is exact and
+  cosim, fmpy and libcosim agree bit for bit. With 0.1 s they differ by one ulp: the
+  master calls ``fmi2DoStep(t0 + j*T, T)``, so an FMU that counts time as
+  ``currentCommunicationPoint + communicationStepSize`` (Counter, Terminator) reaches
+  ``fl(fl(j*T) + T)``, fmpy passes ``h = fl((j+1)*T) - t`` and reaches ``fl((j+1)*T)``,
+  libcosim counts nanoseconds; e.g. Counter.t after the step from 0.5 s is 0.6 under cosim
+  and 0.6000000000000001 under fmpy (the row time of both is 0.6000000000000001).
+* fmpy's ``simulate_fmu`` rows follow the FMU alone; cosim's Gauss-Seidel rows of a
+  source equal them, Jacobi ones are libcosim's (an output reaches the next component one
+  step later).
+* Terminator: fmpy ends with a row at t_end (0.55 s, its LastSuccessfulTime); cosim ends
+  at the last communication point before it (0.5 s) and names the component in run.json.
+* The SSP export refuses a multi-rate scenario (one line, exit 2), so multi-rate runs are
+  compared with fmpy only.
+
+Never ``fmpy.simulate_fmu(..., logger=...)`` (see tests/integration/test_c_fmus_build.py).
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+from c_fmus import c_fmus  # noqa: F401  (the session fixture)
+from cosim.cli import main
+from cosim.errors import RunFault, ScenarioError
+
+# ---- helpers --------------------------------------------------------------------------
+
+
+def _toml(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in value.items()) + " }"
+    return "[" + ", ".join(_toml(v) for v in value) + "]"
+
+
+def scenario(tmp_path, components, connections=(), record=(), *, start=0.0, stop=1.0, base=0.1,
+             coupling=None, events=(), name="any_fmu", file="scenario.toml"):
+    """Write a scenario file: ``components`` {name: (fmu path, step, {key: table})},
+    ``connections`` ("a.y", "b.u") pairs, ``events`` (time, {"c.v": value}) pairs."""
+    lines = ["[experiment]", f"name = {_toml(name)}", f"start = {start!r}", f"stop = {stop!r}",
+             f"base_step = {base!r}"]
+    if coupling:
+        lines.append(f"coupling = {_toml(coupling)}")
+    for cname, (fmu, step, tables) in components.items():
+        lines += [f"[components.{cname}]", f"fmu = {_toml(str(fmu))}", f"step = {step!r}"]
+        lines += [f"{k} = {_toml(v)}" for k, v in (tables or {}).items()]
+    for src, dst in connections:
+        lines += ["[[connections]]", f"from = {_toml(src)}", f"to = {_toml(dst)}"]
+    for at, sets in events:
+        lines += ["[[events]]", f"at = {at!r}", f"set = {_toml(sets)}"]
+    lines += ["[recording]", f"signals = {_toml(list(record))}"]
+    path = tmp_path / file
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def fmpy_run(fmu, *, start=0.0, stop=1.0, step=0.1, **kw):
+    """``fmpy.simulate_fmu`` with rows at every step (never with ``logger=``)."""
+    from fmpy import simulate_fmu
+
+    return simulate_fmu(str(fmu), start_time=start, stop_time=stop, step_size=step, output_interval=step,
+                        timeout=30, **kw)
+
+
+def cli(capsys, *args):
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_cli(capsys, path, out, fmu_dir, *extra):
+    return cli(capsys, "run", path, "--out", out, "--fmu-dir", fmu_dir, "--no-figures", *extra)
+
+
+def csv_rows(path):
+    """``signals.csv`` as (header cells, rows of cell strings)."""
+    lines = Path(path).read_text().splitlines()
+    return lines[0].split(","), [line.split(",") for line in lines[1:]]
+
+
+def times(start, base, n):
+    return [start + j * base for j in range(n)]
+
+
+def libcosim_rows(scn, tmp_path, signals, fmu_dir):
+    """libcosim's run of ``scn`` exported as SSP: one row per step, stamped t_1..t_n."""
+    from cosim.crossrun import run_libcosim
+    from cosim.ssp import export_ssp
+
+    ssp = export_ssp(scn, tmp_path / "x.ssp", fmu_dir=fmu_dir)
+    return run_libcosim(ssp, scn, signals)
+
+
+def max_diff(a, b):
+    return float(np.max(np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))))
+
+
+# ---- 1. Real signals: Counter.t -> ft1.u -> ft2.u --------------------------------------
+
+
+def _chain(tmp_path, c, base, stop, coupling=None):
+    return scenario(tmp_path, {"cnt": (c["Counter"], base, None), "ft1": (c["Feedthrough"], base, None),
+                               "ft2": (c["Feedthrough"], base, None)},
+                    [("cnt.t", "ft1.u"), ("ft1.y", "ft2.u")], ["cnt.t", "ft1.y", "ft2.y"],
+                    base=base, stop=stop, coupling=coupling)
+
+
+def test_real_chain_equals_fmpys_run_of_the_source_bit_for_bit(c_fmus, tmp_path, stepping):
+    scn = cosim.load_scenario(_chain(tmp_path, c_fmus, 0.125, 2.0))
+    got = cosim.run(scn).signals
+    ref = fmpy_run(c_fmus["Counter"], stop=2.0, step=0.125)
+    assert len(got) == len(ref) == 17
+    assert got["time"].tolist() == ref["time"].tolist() == [j * 0.125 for j in range(17)]
+    for s in ("cnt.t", "ft1.y", "ft2.y"):  # Gauss-Seidel: the chain passes the latest output on
+        assert got[s].tolist() == ref["t"].tolist(), s
+
+
+def test_real_chain_with_a_step_of_0_1_differs_from_fmpy_by_one_ulp(c_fmus, tmp_path, stepping):
+    scn = cosim.load_scenario(_chain(tmp_path, c_fmus, 0.1, 1.0))
+    got = cosim.run(scn).signals
+    ref = fmpy_run(c_fmus["Counter"], stop=1.0, step=0.1)
+    assert got["time"].tolist() == ref["time"].tolist() == times(0.0, 0.1, 11)
+    # the FMU reaches currentCommunicationPoint + communicationStepSize = fl(fl((j-1)*T) + T)
+    reached = [0.0] + [(j - 1) * 0.1 + 0.1 for j in range(1, 11)]
+    for s in ("cnt.t", "ft1.y", "ft2.y"):
+        assert got[s].tolist() == reached, s
+    diff = np.abs(got["cnt.t"] - ref["t"])
+    assert np.all(diff <= np.spacing(ref["t"])), diff
+    assert got["cnt.t"][6] == 0.6 and ref["t"][6] == 0.6000000000000001  # the one ulp, measured
+
+
+@pytest.mark.parametrize("base, stop, tol", [(0.125, 2.0, 0.0), (0.1, 1.0, 1.2e-16)])
+def test_real_chain_jacobi_agrees_with_libcosim(c_fmus, tmp_path, fmu_dir, base, stop, tol):
+    scn = cosim.load_scenario(_chain(tmp_path, c_fmus, base, stop, coupling="jacobi"))
+    got = cosim.run(scn).signals
+    n = scn.n_steps
+    # Jacobi: every link adds one communication step
+    assert got["ft1.y"][1:].tolist() == got["cnt.t"][:-1].tolist()
+    assert got["ft2.y"][2:].tolist() == got["cnt.t"][:-2].tolist()
+    assert got["ft1.y"][0] == got["ft2.y"][0] == got["ft2.y"][1] == 0.0
+    lc = libcosim_rows(scn, tmp_path, ["cnt.t", "ft1.y", "ft2.y"], fmu_dir)
+    assert len(lc) == n
+    assert lc["time"].tolist() == got["time"][1:].tolist()
+    for s in ("cnt.t", "ft1.y", "ft2.y"):
+        assert max_diff(lc[s], got[s][1:]) <= tol, s
+
+
+def test_real_chain_through_the_cli_writes_the_exact_values(c_fmus, tmp_path, fmu_dir, capsys):
+    path = _chain(tmp_path, c_fmus, 0.1, 1.0)
+    code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
+    assert (code, err) == (0, "")
+    header, rows = csv_rows(tmp_path / "out" / "signals.csv")
+    assert header == ["time [s]", "cnt.t [s]", "ft1.y [1]", "ft2.y [1]"]
+    ref = cosim.run(cosim.load_scenario(path)).signals
+    assert [[float(v) for v in r] for r in rows] == [list(r) for r in ref.tolist()]
+    info = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert info["completed"] is True and info["steps_done"] == 10 and "ended_by" not in info
+
+
+# ---- 2. Initialisation in dependency order; a feed-through ring is refused -------------
+
+
+@pytest.mark.parametrize("declared", [("src", "a", "b"), ("b", "a", "src")], ids=["in-order", "reversed"])
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_a_feedthrough_chain_starts_from_the_sources_initial_output(c_fmus, tmp_path, declared, coupling,
+                                                                    stepping):
+    fmus = {"src": c_fmus["Counter"], "a": c_fmus["Feedthrough"], "b": c_fmus["Feedthrough"]}
+    cons = [("src.t", "a.u"), ("a.y", "b.u")]
+    if declared[0] == "b":
+        cons.reverse()  # the connections in the wrong order too
+    path = scenario(tmp_path, {n: (fmus[n], 0.1, None) for n in declared}, cons,
+                    ["src.t", "a.y", "b.y"], start=1.0, stop=2.0, coupling=coupling)
+    got = cosim.run(cosim.load_scenario(path)).signals
+    # Counter.t starts at the start time 1.0: the whole chain has it at t = 0 (not 0.0)
+    assert got[0].tolist() == (1.0, 1.0, 1.0, 1.0)
+    src = got["src.t"].tolist()
+    assert src == [1.0] + [1.0 + (j - 1) * 0.1 + 0.1 for j in range(1, 11)]
+    ref = fmpy_run(c_fmus["Counter"], start=1.0, stop=2.0, step=0.1)
+    assert ref["t"][0] == 1.0 and max_diff(src, ref["t"]) <= 2.3e-16
+    lag_a, lag_b = {("gauss-seidel", "src"): (0, 0), ("gauss-seidel", "b"): (1, 2),
+                    ("jacobi", "src"): (1, 2), ("jacobi", "b"): (1, 2)}[(coupling, declared[0])]
+    # Gauss-Seidel in declaration order b, a, src: each reads its source before it stepped
+    assert got["a.y"].tolist() == [1.0] * lag_a + src[:len(src) - lag_a]
+    assert got["b.y"].tolist() == [1.0] * lag_b + src[:len(src) - lag_b]
+
+
+def test_the_initial_chain_agrees_with_libcosim(c_fmus, tmp_path, fmu_dir):
+    path = scenario(tmp_path, {"b": (c_fmus["Feedthrough"], 0.125, None), "a": (c_fmus["Feedthrough"], 0.125, None),
+                               "src": (c_fmus["Counter"], 0.125, None)},
+                    [("a.y", "b.u"), ("src.t", "a.u")], ["src.t", "a.y", "b.y"], start=1.0, stop=2.0,
+                    base=0.125, coupling="jacobi")
+    scn = cosim.load_scenario(path)
+    got = cosim.run(scn).signals
+    lc = libcosim_rows(scn, tmp_path, ["src.t", "a.y", "b.y"], fmu_dir)
+    # b.y after the first step is a.y's initial output, i.e. Counter's start time 1.0
+    assert lc["b.y"][0] == got["b.y"][1] == 1.0
+    for s in ("src.t", "a.y", "b.y"):
+        assert max_diff(lc[s], got[s][1:]) == 0.0, s
+
+
+def _ring(tmp_path, c):
+    return scenario(tmp_path, {"a": (c["Feedthrough"], 0.1, None), "b": (c["Feedthrough"], 0.1, None)},
+                    [("a.y", "b.u"), ("b.y", "a.u")], ["a.y", "b.y"])
+
+
+def test_a_feedthrough_ring_is_refused_at_run_start(c_fmus, tmp_path):
+    scn = cosim.load_scenario(_ring(tmp_path, c_fmus))  # the files are fine: loads
+    with pytest.raises(ScenarioError) as exc:
+        cosim.run(scn)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    assert exc.value.key == "connections"
+    assert "loop of direct feed-through" in msg and "a.y -> b.y -> a.y" in msg
+
+
+def test_a_feedthrough_ring_is_bad_input_for_the_cli(c_fmus, tmp_path, fmu_dir, capsys):
+    path = _ring(tmp_path, c_fmus)
+    code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith(f"cosim: error: {path}: connections: ")
+    assert "loop of direct feed-through" in err and "a.y -> b.y -> a.y" in err
+    assert not (tmp_path / "out" / "metrics.json").exists()
+
+
+# ---- 3. Terminator: the FMU ends the simulation itself --------------------------------
+
+
+def _terminator(tmp_path, c, stop=1.0, t_end=0.55, extra=None):
+    comps = {"term": (c["Terminator"], 0.1, {"parameters": {"t_end": t_end}})}
+    cons, rec = [], ["term.x"]
+    if extra:
+        comps["ft"] = (c["Feedthrough"], extra, None)
+        cons, rec = [("term.x", "ft.u")], ["term.x", "ft.y"]
+        comps["term"] = (c["Terminator"], 0.2, {"parameters": {"t_end": t_end}})
+    return scenario(tmp_path, comps, cons, rec, stop=stop)
+
+
+def test_terminator_ends_the_cli_run_normally(c_fmus, tmp_path, fmu_dir, capsys, stepping):
+    code, out, err = run_cli(capsys, _terminator(tmp_path, c_fmus), tmp_path / "out", fmu_dir)
+    assert (code, err) == (0, "")
+    assert "5 steps" in out
+    info = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert info["completed"] is True and info["error"] is None
+    assert info["steps_done"] == 5 and info["end_time"] == 0.5
+    assert info["ended_by"].startswith("term ended the simulation at t = 0.55 s")
+    header, rows = csv_rows(tmp_path / "out" / "signals.csv")
+    assert header == ["time [s]", "term.x [s]"]
+    want = times(0.0, 0.1, 6)  # the last communication point before t_end = 0.55
+    assert [float(r[0]) for r in rows] == want
+    assert [float(r[1]) for r in rows] == [0.0] + [(j - 1) * 0.1 + 0.1 for j in range(1, 6)]
+    assert json.loads((tmp_path / "out" / "metrics.json").read_text()) == {}
+    # fmpy ends with a row at t_end itself (the FMU's LastSuccessfulTime): one row more
+    ref = fmpy_run(c_fmus["Terminator"], stop=1.0, step=0.1)
+    assert ref["time"].tolist() == want + [0.55] and ref["x"][-1] == 0.55
+    assert [float(r[1]) for r in rows] == ref["x"][:6].tolist()
+
+
+def test_terminator_twice_in_one_process_through_the_api(c_fmus, tmp_path, stepping):
+    scn = cosim.load_scenario(_terminator(tmp_path, c_fmus))
+    first = cosim.run(scn)
+    second = cosim.run(scn)  # the instance went back to the pool after fmi2Terminated
+    for res in (first, second):
+        assert res.completed and res.error is None and res.steps_done == 5
+        assert res.signals["time"].tolist() == times(0.0, 0.1, 6)
+    assert second.signals.tolist() == first.signals.tolist()
+
+
+def test_terminator_t_end_on_a_communication_point_and_after_stop(c_fmus, tmp_path):
+    at = cosim.run(cosim.load_scenario(_terminator(tmp_path, c_fmus, t_end=0.5)))
+    assert at.completed and at.signals["time"].tolist() == times(0.0, 0.1, 6)
+    assert at.signals["term.x"][-1] == 0.5
+    after = cosim.run(cosim.load_scenario(_terminator(tmp_path, c_fmus, t_end=1.5)), out_dir=tmp_path / "o")
+    assert after.completed and len(after.signals) == 11
+    assert "ended_by" not in json.loads((tmp_path / "o" / "run.json").read_text())
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_terminator_at_a_slower_rate_ends_the_run_at_its_step(c_fmus, tmp_path, coupling):
+    # Terminator at 0.2 s: its step from 0.4 s would end at 0.6 > 0.55, so the run ends at
+    # t = 0.4 s although the Feedthrough (0.1 s) could go on
+    path = _terminator(tmp_path, c_fmus, extra=0.1)
+    res = cosim.run(cosim.load_scenario(path), coupling=coupling, out_dir=tmp_path / "o")
+    assert res.completed and res.steps_done == 4
+    assert res.signals["time"].tolist() == times(0.0, 0.1, 5)
+    x = [0.0, 0.0, 0.2, 0.2, 0.4]
+    assert res.signals["term.x"].tolist() == x
+    info = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert info["end_time"] == 0.4 and info["ended_by"].startswith("term ")
+
+
+# ---- 4. Faulty: the six fail kinds ----------------------------------------------------
+
+FAULTS = {  # kind: (status text, time of the fault, extra words)
+    1: ("fmi2DoStep returned Discard", 0.5, ()),
+    2: ("fmi2DoStep returned Error", 0.5, ()),
+    3: ("fmi2DoStep returned Fatal", 0.5, ()),
+    4: ("non-finite value nan", 0.6, ("f.y",)),
+    6: ("fmi2DoStep returned Pending", 0.5, ("asynchronous", "not support")),
+}
+
+
+def _faulty(tmp_path, c, kind):
+    return scenario(tmp_path, {"src": (c["Counter"], 0.1, None),
+                               "f": (c["Faulty"], 0.1, {"parameters": {"fail_kind": kind, "fail_at": 0.5}})},
+                    [("src.t", "f.u")], ["src.t", "f.y"], name=f"faulty{kind}")
+
+
+@pytest.mark.parametrize("kind", sorted(FAULTS))
+def test_faulty_is_a_fault_for_the_cli(c_fmus, tmp_path, fmu_dir, capsys, kind, stepping):
+    status, at, words = FAULTS[kind]
+    code, out, err = run_cli(capsys, _faulty(tmp_path, c_fmus, kind), tmp_path / "out", fmu_dir)
+    assert code == 1 and out == ""
+    assert err.count("\n") == 1
+    assert err.startswith(f"cosim: error: run stopped at t = {at:g} s (step 5): f")
+    assert status in err and all(w in err for w in words)
+    info = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert info["completed"] is False and info["steps_done"] == 5 and "ended_by" not in info
+    assert info["error"] == err[len("cosim: error: "):].rstrip("\n")
+    header, rows = csv_rows(tmp_path / "out" / "signals.csv")
+    assert header == ["time [s]", "src.t [s]", "f.y [1]"]
+    want = times(0.0, 0.1, 6)  # the rows before the fault: 0 .. 0.5 s
+    assert [float(r[0]) for r in rows] == want
+    assert [float(r[2]) for r in rows] == [float(r[1]) for r in rows]  # y = u = Counter.t
+    assert not (tmp_path / "out" / "metrics.json").exists()
+
+
+@pytest.mark.parametrize("kind", sorted(FAULTS))
+def test_faulty_raises_runfault_with_the_rows_so_far(c_fmus, tmp_path, kind, stepping):
+    status, at, _ = FAULTS[kind]
+    scn = cosim.load_scenario(_faulty(tmp_path, c_fmus, kind))
+    with pytest.raises(RunFault) as exc:
+        cosim.run(scn)
+    e = exc.value
+    assert (e.component, e.time, e.step) == ("f", at, 5)
+    assert e.variable == ("y" if kind == 4 else None)
+    assert status in str(e) and "\n" not in str(e)
+    assert not e.result.completed and e.result.error == str(e)
+    assert e.result.signals["time"].tolist() == times(0.0, 0.1, 6)
+    assert e.result.signals["f.y"].tolist() == e.result.signals["src.t"].tolist()
+    # the fault does not spoil the next run in the process
+    ok = cosim.run(cosim.load_scenario(_faulty(tmp_path, c_fmus, 0)))
+    assert ok.completed and len(ok.signals) == 11
+
+
+def test_faulty_warning_runs_to_the_end(c_fmus, tmp_path, fmu_dir, capsys, stepping):
+    code, out, err = run_cli(capsys, _faulty(tmp_path, c_fmus, 5), tmp_path / "out", fmu_dir)
+    assert (code, err) == (0, "")
+    info = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert info["completed"] is True and info["steps_done"] == 10 and info["error"] is None
+    header, rows = csv_rows(tmp_path / "out" / "signals.csv")
+    assert [float(r[0]) for r in rows] == times(0.0, 0.1, 11)
+    assert [float(r[2]) for r in rows] == [float(r[1]) for r in rows]
+
+
+@pytest.mark.parametrize("kind", [0, 4, 5])
+def test_faulty_rows_before_the_fault_equal_fmpys(c_fmus, tmp_path, kind):
+    # alone, with u = 0.75: fmpy records a NaN (kind 4) and ignores a Warning (kind 5)
+    path = scenario(tmp_path, {"f": (c_fmus["Faulty"], 0.1, {"parameters": {"fail_kind": kind},
+                                                                 "inputs": {"u": 0.75}})}, [], ["f.y"])
+    ref = fmpy_run(c_fmus["Faulty"], start_values={"fail_kind": kind, "u": 0.75})
+    assert ref["time"].tolist() == times(0.0, 0.1, 11)
+    scn = cosim.load_scenario(path)
+    if kind == 4:
+        assert ref["y"][:6].tolist() == [0.75] * 6 and np.isnan(ref["y"][6:]).all()
+        with pytest.raises(RunFault) as exc:
+            cosim.run(scn)
+        got = exc.value.result.signals
+        assert got["time"].tolist() == ref["time"][:6].tolist() and got["f.y"].tolist() == ref["y"][:6].tolist()
+    else:
+        got = cosim.run(scn).signals
+        assert got["time"].tolist() == ref["time"].tolist() and got["f.y"].tolist() == ref["y"].tolist()
+
+
+@pytest.mark.parametrize("kind, fmpy_status", [(1, 3), (2, 3), (3, 4), (6, 5)])
+def test_fmpy_raises_where_cosim_reports_a_fault(c_fmus, kind, fmpy_status):
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException) as exc:  # fmpy retries a Discard: Error (stepFailed)
+        fmpy_run(c_fmus["Faulty"], start_values={"fail_kind": kind})
+    assert exc.value.status == fmpy_status
+
+
+# ---- 5. Multi-rate: Counter at 0.02 s, Feedthrough at 0.01 s ---------------------------
+
+
+def _multi_rate(tmp_path, c, counter_step=0.02, ft_step=0.01, stop=0.2):
+    return scenario(tmp_path, {"cnt": (c["Counter"], counter_step, None), "ft": (c["Feedthrough"], ft_step, None)},
+                    [("cnt.t", "ft.u")], ["cnt.t", "ft.y"], base=0.01, stop=stop)
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_multi_rate_rows_hold_the_slow_components_last_communication_point(c_fmus, tmp_path, coupling,
+                                                                           stepping):
+    scn = cosim.load_scenario(_multi_rate(tmp_path, c_fmus))
+    got = cosim.run(scn, coupling=coupling).signals
+    n = 21
+    assert got["time"].tolist() == times(0.0, 0.01, n)
+    cnt = got["cnt.t"].tolist()
+    ref = fmpy_run(c_fmus["Counter"], stop=0.2, step=0.02)  # Counter alone at its own step
+    assert len(ref) == 11
+    assert max_diff(cnt[::2], ref["t"]) <= 3.5e-17  # measured 0 or one ulp (see module doc)
+    for j in range(n):
+        k = j - j % 2  # the even base step at or before t_j: Counter's last communication point
+        assert cnt[j] == cnt[k], j
+        assert math.isclose(cnt[j], k * 0.01, rel_tol=0, abs_tol=1e-15), j
+    ft = got["ft.y"].tolist()
+    if coupling == "gauss-seidel":
+        # the Feedthrough reads Counter's latest output: after Counter's step at an even
+        # j that is t_{j+2}, so its row at odd j holds the next even point
+        want = [cnt[0]] + [cnt[j + (j % 2)] for j in range(1, n)]
+    else:
+        # Jacobi: it reads what Counter publishes at t_j, so row j holds cnt at t_{j-1}
+        want = [cnt[0]] + [cnt[j - 1] for j in range(1, n)]
+    assert ft == want
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_multi_rate_a_slow_consumer_holds_its_outputs(c_fmus, tmp_path, coupling, stepping):
+    # the other way round: Counter at 0.01 s drives a Feedthrough at 0.02 s
+    scn = cosim.load_scenario(_multi_rate(tmp_path, c_fmus, counter_step=0.01, ft_step=0.02))
+    got = cosim.run(scn, coupling=coupling).signals
+    cnt, ft = got["cnt.t"].tolist(), got["ft.y"].tolist()
+    ref = fmpy_run(c_fmus["Counter"], stop=0.2, step=0.01)
+    assert max_diff(cnt, ref["t"]) <= 3.5e-17
+    # the Feedthrough steps at even j; GS: it reads cnt after Counter's step at j (t_{j+1}),
+    # Jacobi: cnt published at t_j; its rows hold that from j + 2 to j + 3
+    lag = 1 if coupling == "gauss-seidel" else 0
+    want = [cnt[0], cnt[0]] + [cnt[(j - 2 - j % 2) + lag] for j in range(2, 21)]
+    assert ft == want
+
+
+def test_multi_rate_export_is_refused_in_one_line(c_fmus, tmp_path, fmu_dir, capsys):
+    from cosim.ssp import export_ssp
+
+    path = _multi_rate(tmp_path, c_fmus)
+    with pytest.raises(ScenarioError) as exc:
+        export_ssp(cosim.load_scenario(path), tmp_path / "x.ssp", fmu_dir=fmu_dir)
+    assert exc.value.key == "components" and "multi-rate" in str(exc.value) and "\n" not in str(exc.value)
+    code, out, err = cli(capsys, "export-ssp", path, "--out", tmp_path / "y.ssp", "--fmu-dir", fmu_dir)
+    assert code == 2 and err.count("\n") == 1 and "multi-rate" in err
+    assert not (tmp_path / "x.ssp").exists() and not (tmp_path / "y.ssp").exists()
