@@ -459,3 +459,266 @@ def test_multi_rate_export_is_refused_in_one_line(c_fmus, tmp_path, fmu_dir, cap
     code, out, err = cli(capsys, "export-ssp", path, "--out", tmp_path / "y.ssp", "--fmu-dir", fmu_dir)
     assert code == 2 and err.count("\n") == 1 and "multi-rate" in err
     assert not (tmp_path / "x.ssp").exists() and not (tmp_path / "y.ssp").exists()
+
+
+# ---- 6. Types: Integer, Boolean, Enumeration, String ------------------------------------
+
+TYPES_OUT = ["y", "count", "k_out", "b_out", "s_len", "m_out", "toggle", "y_int"]
+#: Types alone: inputs until 0.5 s and from 0.5 s (an event), as fmpy gets them as input
+BEFORE = {"k": 5, "b": True, "m": 1}
+AFTER = {"k": -4, "b": False, "m": 2}
+
+
+def _types_alone(tmp_path, c, **tables):
+    return scenario(tmp_path, {"ty": (c["Types"], 0.1, {"inputs": {**BEFORE, "u": 0.8}, **tables})}, [],
+                    [f"ty.{v}" for v in TYPES_OUT], events=[(0.5, {f"ty.{k}": v for k, v in AFTER.items()})])
+
+
+def test_types_alone_equal_fmpy_with_their_dtypes(c_fmus, tmp_path, stepping):
+    got = cosim.run(cosim.load_scenario(_types_alone(tmp_path, c_fmus))).signals
+    inp = np.array([(0.0, *BEFORE.values()), (0.5, *BEFORE.values()), (0.5, *AFTER.values()),
+                    (1.0, *AFTER.values())],
+                   dtype=[("time", "f8"), ("k", "i4"), ("b", "?"), ("m", "i4")])
+    # (u constant: fmpy interpolates a Real input linearly, 1.7 between two rows of 1.7 is
+    # 1.6999999999999997 at 0.9 s); String s: its start "abc" (fmpy warns it has no input)
+    ref = fmpy_run(c_fmus["Types"], input=inp, start_values={"u": 0.8})
+    assert got["time"].tolist() == ref["time"].tolist()
+    for v in TYPES_OUT:
+        assert got.dtype[f"ty.{v}"] == ref.dtype[v], v  # f8, int32, bool as fmpy's
+        assert got[f"ty.{v}"].tolist() == ref[v].tolist(), v
+    assert got["ty.k_out"].tolist() == [6] * 6 + [-3] * 5  # the event's values from t = 0.6 s
+    assert got["ty.m_out"].tolist() == [1] * 6 + [2] * 5
+    assert got["ty.b_out"].tolist() == [False] * 6 + [True] * 5
+    assert got["ty.count"].tolist() == list(range(10, 21))
+    assert got["ty.toggle"].tolist() == [j % 2 == 1 for j in range(11)]
+
+
+def test_types_parameters_strings_and_events_through_the_cli(c_fmus, tmp_path, fmu_dir, capsys):
+    path = scenario(tmp_path, {"ty": (c_fmus["Types"], 0.1, {
+        "parameters": {"offset_i": 7, "flag_p": False, "label": "hi", "mode_p": 1, "gain": 3.0},
+        "inputs": {"k": 5, "b": True, "m": 3, "s": "hello", "u": 0.5}})},
+        [], [f"ty.{v}" for v in TYPES_OUT],
+        events=[(0.5, {"ty.offset_i": 100, "ty.mode_p": 3, "ty.s": "ab", "ty.m": 1, "ty.b": False})])
+    code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
+    assert (code, err) == (0, "")
+    header, rows = csv_rows(tmp_path / "out" / "signals.csv")
+    assert header == ["time [s]", "ty.y [m/s]"] + [f"ty.{v} [1]" for v in TYPES_OUT[1:]]
+    assert len(rows) == 11
+    for j, r in enumerate(rows):
+        after = j >= 6
+        want = ["1.5", str(j + (100 if after else 7)), "6", "1" if after else "0", "2" if after else "5",
+                "1" if after else "3", "1" if j % 2 else "0", "1"]
+        assert r[1:] == want, (j, r)
+    res = cosim.run(cosim.load_scenario(path))
+    assert [[float(v) for v in r] for r in rows] == [[float(v) for v in r] for r in res.signals.tolist()]
+    assert res.signals.dtype["ty.count"] == np.int32 and res.signals.dtype["ty.b_out"] == np.bool_
+    assert res.signals.dtype["ty.m_out"] == np.int32
+    assert res.units["ty.y"] == "m/s"
+
+
+def _typed_chain(tmp_path, c, base=0.1, coupling=None, start_n=0, declared=("cnt", "a", "b"), events=True):
+    fmus = {"cnt": (c["Counter"], base, {"parameters": {"start_n": start_n}}),
+            "a": (c["Types"], base, {"inputs": {"m": 1}}), "b": (c["Types"], base, None)}
+    return scenario(tmp_path, {n: fmus[n] for n in declared},
+                    [("cnt.n", "a.k"), ("cnt.even", "a.b"), ("a.k_out", "b.k"), ("a.b_out", "b.b"),
+                     ("a.m_out", "b.m")],
+                    ["cnt.n", "cnt.even", "a.k_out", "a.b_out", "b.k_out", "b.b_out", "a.m_out", "b.m_out"],
+                    base=base, coupling=coupling, events=[(0.5, {"a.m": 2})] if events else ())
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_integer_boolean_and_enumeration_connections(c_fmus, tmp_path, coupling, stepping):
+    got = cosim.run(cosim.load_scenario(_typed_chain(tmp_path, c_fmus, coupling=coupling))).signals
+    n = list(range(11))
+    assert got["cnt.n"].tolist() == n and got["cnt.even"].tolist() == [j % 2 == 0 for j in n]
+    lag = 0 if coupling == "gauss-seidel" else 1  # per link
+
+    def back(col, j):
+        return got[col][max(j - lag, 0)]
+
+    for j in n:
+        assert got["a.k_out"][j] == back("cnt.n", j) + 1, j
+        assert got["b.k_out"][j] == back("a.k_out", j) + 1, j
+        assert got["a.b_out"][j] == (not back("cnt.even", j)), j
+        assert got["b.b_out"][j] == (not back("a.b_out", j)), j
+        assert got["a.m_out"][j] == (1 if j <= 5 else 2), j  # the event at 0.5 s: Enumeration as integer
+        assert got["b.m_out"][j] == back("a.m_out", j), j
+    if coupling == "gauss-seidel":
+        assert got["b.k_out"].tolist() == [j + 2 for j in n]
+    else:
+        assert got["b.k_out"].tolist() == [2, 2] + [j for j in n[2:]]
+        assert got["b.m_out"].tolist() == [1] * 7 + [2] * 4
+
+
+def test_typed_initialisation_follows_the_dependencies(c_fmus, tmp_path, stepping):
+    path = _typed_chain(tmp_path, c_fmus, start_n=41, declared=("b", "a", "cnt"))
+    got = cosim.run(cosim.load_scenario(path), coupling="jacobi").signals
+    # Counter.n starts at start_n = 41: a.k_out = 42 and b.k_out = 43 at t = 0
+    assert got[0].tolist() == (0.0, 41, False, 42, True, 43, False, 1, 1)
+
+
+_LIBCOSIM_TYPED = r"""
+import json, os, sys
+from libcosimpy.CosimEnums import CosimVariableType as T
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+log_output_level(CosimLogLevel.ERROR)
+ssp, n, signals = sys.argv[1], int(sys.argv[2]), sys.argv[3].split(",")
+ex = CosimExecution.from_ssp_file(ssp)
+obs = CosimObserver.create_last_value()
+ex.add_observer(obs)
+index = {i.name.decode(): i.index for i in ex.slave_infos()}
+plan = []
+for name in signals:
+    comp, var = name.split(".", 1)
+    v = {v.name.decode(): v for v in ex.slave_variables(index[comp])}[var]
+    plan.append((index[comp], v.reference, T(v.type)))
+get = {T.REAL: obs.last_real_values, T.INTEGER: obs.last_integer_values, T.BOOLEAN: obs.last_boolean_values}
+rows = []
+for k in range(n):
+    assert ex.step()
+    rows.append([get[t](s, [r])[0] for s, r, t in plan])
+sys.stdout.write(json.dumps(rows))
+sys.stdout.flush()
+os._exit(0)
+"""
+
+
+def libcosim_typed(ssp, n, signals):
+    """libcosim's values of Real, Integer and Boolean signals after each of ``n`` steps (a
+    child process, as cosim.crossrun does; its runners read Real values only)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", _LIBCOSIM_TYPED, str(ssp), str(n), ",".join(signals)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout)
+
+
+def test_integer_and_boolean_connections_agree_with_libcosim(c_fmus, tmp_path, fmu_dir):
+    from cosim.ssp import export_ssp
+
+    path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.125, {"parameters": {"start_n": 3}}),
+                               "a": (c_fmus["Types"], 0.125, None), "b": (c_fmus["Types"], 0.125, None)},
+                    [("cnt.n", "a.k"), ("cnt.even", "a.b"), ("a.k_out", "b.k"), ("a.b_out", "b.b")],
+                    ["cnt.n", "cnt.even", "a.k_out", "a.b_out", "b.k_out", "b.b_out", "b.y"],
+                    base=0.125, coupling="jacobi")
+    scn = cosim.load_scenario(path)
+    got = cosim.run(scn).signals
+    signals = list(got.dtype.names[1:])
+    lc = libcosim_typed(export_ssp(scn, tmp_path / "x.ssp", fmu_dir=fmu_dir), scn.n_steps, signals)
+    assert len(lc) == 8
+    for k, row in enumerate(lc):  # libcosim's row k: after step k, cosim's row k + 1
+        assert row == list(got[k + 1].tolist()[1:]), k
+    assert lc[0][:5] == [4, True, 4, True, 5]  # n after one step; a read n = 3, odd (Jacobi)
+
+
+def test_a_ring_through_an_output_without_feedthrough_runs(c_fmus, tmp_path, stepping):
+    # b.count depends on no input, so a.k_out -> b.k, b.count -> a.k is no algebraic loop
+    path = scenario(tmp_path, {"a": (c_fmus["Types"], 0.1, None), "b": (c_fmus["Types"], 0.1, None)},
+                    [("a.k_out", "b.k"), ("b.count", "a.k")], ["a.k_out", "b.k_out", "b.count"])
+    got = cosim.run(cosim.load_scenario(path)).signals
+    # initialisation: b.count = offset_i = 10 -> a.k -> a.k_out = 11 -> b.k -> b.k_out = 12
+    assert got[0].tolist() == (0.0, 11, 12, 10)
+    assert got["b.count"].tolist() == list(range(10, 21))
+    assert got["a.k_out"].tolist() == [11] + [c + 1 for c in got["b.count"][:-1].tolist()]
+    assert got["b.k_out"].tolist() == [k + 1 for k in got["a.k_out"].tolist()]
+
+
+def test_an_integer_feedthrough_ring_is_refused(c_fmus, tmp_path):
+    path = scenario(tmp_path, {"a": (c_fmus["Types"], 0.1, None), "b": (c_fmus["Types"], 0.1, None)},
+                    [("a.k_out", "b.k"), ("b.k_out", "a.k")], ["a.k_out"])
+    with pytest.raises(ScenarioError) as exc:
+        cosim.run(cosim.load_scenario(path))
+    assert "loop of direct feed-through" in str(exc.value) and "a.k_out -> b.k_out -> a.k_out" in str(exc.value)
+
+
+@pytest.mark.parametrize("src, dst, types", [
+    ("cnt.t", "a.k", ("Real", "Integer")),
+    ("a.count", "ft.u", ("Integer", "Real")),
+    ("cnt.even", "a.k", ("Boolean", "Integer")),
+    ("cnt.n", "a.b", ("Integer", "Boolean")),
+    ("cnt.n", "a.m", ("Integer", "Enumeration")),
+    ("a.m_out", "b.k", ("Enumeration", "Integer")),
+    ("a.b_out", "ft.u", ("Boolean", "Real")),
+])
+def test_a_connection_between_types_is_refused_at_load(c_fmus, tmp_path, src, dst, types):
+    path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.1, None), "a": (c_fmus["Types"], 0.1, None),
+                               "b": (c_fmus["Types"], 0.1, None), "ft": (c_fmus["Feedthrough"], 0.1, None)},
+                    [(src, dst)], [])
+    with pytest.raises(ScenarioError) as exc:
+        cosim.load_scenario(path)
+    msg = str(exc.value)
+    assert "\n" not in msg and exc.value.key == "connections[0]"
+    assert f"'{src}' is {types[0]}" in msg and f"'{dst}' is {types[1]}" in msg
+
+
+def test_a_real_to_integer_connection_is_bad_input_for_the_cli(c_fmus, tmp_path, fmu_dir, capsys):
+    path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.1, None), "a": (c_fmus["Types"], 0.1, None)},
+                    [("cnt.t", "a.k")], ["a.k_out"])
+    code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(f"cosim: error: {path}: connections[0]: ") and "Real" in err and "Integer" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_scale_on_an_integer_connection_is_refused(c_fmus, tmp_path):
+    path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.1, None), "a": (c_fmus["Types"], 0.1, None)},
+                    [("cnt.n", "a.k")], [])
+    path.write_text(path.read_text().replace('to = "a.k"', 'to = "a.k"\nscale = 2.0'))
+    with pytest.raises(ScenarioError, match=r"scale/offset only on a Real connection"):
+        cosim.load_scenario(path)
+
+
+def test_units_come_from_the_declared_types(c_fmus, tmp_path):
+    comps = {"a": (c_fmus["Types"], 0.1, None), "b": (c_fmus["Types"], 0.1, None)}
+    path = scenario(tmp_path, comps, [("a.y", "b.u")], ["a.y", "b.y"])
+    with pytest.raises(ScenarioError) as exc:  # m/s into m without a conversion
+        cosim.load_scenario(path)
+    assert "m/s" in str(exc.value) and "\n" not in str(exc.value)
+    path.write_text(path.read_text().replace('to = "b.u"', 'to = "b.u"\nscale = 0.5'))
+    scn = cosim.load_scenario(path)
+    assert scn.component("b").variables["u"].unit == "m" and scn.component("a").variables["y"].unit == "m/s"
+    res = cosim.run(scn, out_dir=tmp_path / "out")
+    assert res.units == {"time": "s", "a.y": "m/s", "b.y": "m/s"}
+    header, rows = csv_rows(tmp_path / "out" / "signals.csv")
+    assert header == ["time [s]", "a.y [m/s]", "b.y [m/s]"]
+    assert rows[0][1:] == ["2.5", "2.5"]  # a.y = 2 * 1.25; b.u = 0.5 * 2.5; b.y = 2 * 1.25
+
+
+@pytest.mark.parametrize("tables", [{"inputs": {"m": 7}}, {"parameters": {"mode_p": 0}}])
+def test_an_enumeration_value_outside_its_items_is_refused_in_one_line(c_fmus, tmp_path, tables):
+    path = scenario(tmp_path, {"ty": (c_fmus["Types"], 0.1, tables)}, [], ["ty.m_out"])
+    name, value = next(iter(next(iter(tables.values())).items()))
+    with pytest.raises((ScenarioError, RunFault)) as exc:  # at load, or by the FMU at t = 0
+        cosim.run(cosim.load_scenario(path))
+    msg = str(exc.value)
+    assert "\n" not in msg and name in msg and str(value) in msg
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_multi_rate_typed_signals(c_fmus, tmp_path, coupling, stepping):
+    # Counter at 0.02 s drives a Types at 0.01 s, which drives a Types at 0.02 s
+    path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.02, None), "fast": (c_fmus["Types"], 0.01, None),
+                               "slow": (c_fmus["Types"], 0.02, None)},
+                    [("cnt.n", "fast.k"), ("cnt.even", "fast.b"), ("fast.k_out", "slow.k")],
+                    ["cnt.n", "cnt.even", "fast.k_out", "fast.b_out", "fast.count", "slow.k_out", "slow.count"],
+                    base=0.01, stop=0.2)
+    got = cosim.run(cosim.load_scenario(path), coupling=coupling).signals
+    r = range(21)
+    assert got["cnt.n"].tolist() == [j // 2 for j in r]  # held between its communication points
+    assert got["cnt.even"].tolist() == [(j // 2) % 2 == 0 for j in r]
+    assert got["fast.count"].tolist() == [10 + j for j in r]
+    assert got["slow.count"].tolist() == [10 + j // 2 for j in r]
+    n = got["cnt.n"].tolist()
+    if coupling == "gauss-seidel":
+        fast_in = [n[0]] + [n[j + (j % 2)] for j in r[1:]]  # the latest n, as for Reals
+    else:
+        fast_in = [n[0]] + [n[j - 1] for j in r[1:]]
+    assert got["fast.k_out"].tolist() == [k + 1 for k in fast_in]
+    assert got["fast.b_out"].tolist() == [not (k % 2 == 0) for k in fast_in]
+    k = got["fast.k_out"].tolist()
+    lag = 1 if coupling == "gauss-seidel" else 0
+    assert got["slow.k_out"].tolist() == [k[0] + 1] * 2 + [k[(j - 2 - j % 2) + lag] + 1 for j in r[2:]]
