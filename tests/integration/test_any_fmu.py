@@ -722,3 +722,52 @@ def test_multi_rate_typed_signals(c_fmus, tmp_path, coupling, stepping):
     k = got["fast.k_out"].tolist()
     lag = 1 if coupling == "gauss-seidel" else 0
     assert got["slow.k_out"].tolist() == [k[0] + 1] * 2 + [k[(j - 2 - j % 2) + lag] + 1 for j in r[2:]]
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_real_with_a_conversion_and_typed_inputs_from_one_source(c_fmus, tmp_path, coupling, stepping):
+    # b gets a Real (scaled) and Integer, Boolean, Enumeration inputs from a: no contiguous run
+    path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.125, None), "a": (c_fmus["Types"], 0.125, None),
+                               "b": (c_fmus["Types"], 0.125, None)},
+                    [("cnt.t", "a.u"), ("cnt.n", "a.k"), ("cnt.even", "a.b"), ("a.k_out", "b.k"), ("a.y", "b.u"),
+                     ("a.b_out", "b.b"), ("a.m_out", "b.m")],
+                    ["cnt.t", "cnt.n", "a.y", "a.k_out", "b.y", "b.k_out", "b.b_out", "b.m_out"], base=0.125)
+    text = path.read_text().replace('to = "a.u"', 'to = "a.u"\nscale = 1.0')
+    path.write_text(text.replace('to = "b.u"', 'to = "b.u"\nscale = 0.5'))
+    got = cosim.run(cosim.load_scenario(path), coupling=coupling).signals
+    lag = 0 if coupling == "gauss-seidel" else 1
+    t = [j * 0.125 for j in range(9)]
+    assert got["cnt.t"].tolist() == t and got["cnt.n"].tolist() == list(range(9))
+    a_in = [t[max(j - lag, 0)] for j in range(9)]
+    assert got["a.y"].tolist() == [2 * u for u in a_in]  # gain 2
+    assert got["b.y"].tolist() == [2 * 0.5 * got["a.y"][max(j - lag, 0)] for j in range(9)]
+    assert got["b.k_out"].tolist() == [got["a.k_out"][max(j - lag, 0)] + 1 for j in range(9)]
+    assert got["b.b_out"].tolist() == [got["cnt.n"][max(j - 2 * lag, 0)] % 2 == 0 for j in range(9)]
+    assert got["b.m_out"].tolist() == [3] * 9  # a's m start (fast) passed on
+
+
+def _metric(tmp_path, c, start_n, kind, window):
+    path = scenario(tmp_path, {"cnt": (c["Counter"], 0.1, {"parameters": {"start_n": start_n}})}, [], ["cnt.n"])
+    path.write_text(path.read_text() + f'[[metrics]]\nname = "m"\nkind = "{kind}"\nsignals = ["cnt.n"]\n'
+                                       f"window = {window!r}\n")
+    return cosim.run(cosim.load_scenario(path)).metrics["m"]
+
+
+# Wrong today: the metrics square and take |.| of an Integer column in its int32 dtype, so
+# rms of n = 100000..100010 is 37564.15 (n**2 wraps around) and max_abs of n = -2**31 is
+# 2147483647 (abs(-2**31) wraps to -2**31); metrics.compute should work in float64.
+@pytest.mark.xfail(strict=True, reason="types: issue 12, landing")
+def test_rms_of_an_integer_signal_does_not_overflow(c_fmus, tmp_path):
+    want = math.sqrt(sum(float(n) ** 2 for n in range(100000, 100011)) / 11)
+    assert math.isclose(_metric(tmp_path, c_fmus, 100000, "rms", [0.0, 1.0]), want, rel_tol=1e-12)
+
+
+@pytest.mark.xfail(strict=True, reason="types: issue 12, landing")
+def test_max_abs_of_the_smallest_integer(c_fmus, tmp_path):
+    assert _metric(tmp_path, c_fmus, -2 ** 31, "max_abs", [0.0, 0.1]) == 2.0 ** 31
+
+
+def test_mean_and_rms_of_small_integers_and_booleans(c_fmus, tmp_path):
+    assert _metric(tmp_path, c_fmus, 5, "mean", [0.0, 1.0]) == 10.0
+    assert math.isclose(_metric(tmp_path, c_fmus, 5, "rms", [0.0, 1.0]),
+                        math.sqrt(sum(n * n for n in range(5, 16)) / 11), rel_tol=1e-12)
