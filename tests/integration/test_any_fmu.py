@@ -21,6 +21,11 @@ What the comparisons show (the numbers are asserted below):
   at the last communication point before it (0.5 s) and names the component in run.json.
 * The SSP export refuses a multi-rate scenario (one line, exit 2), so multi-rate runs are
   compared with fmpy only.
+* Types: Integer and Boolean connections agree with libcosim exactly (read with its
+  integer and boolean observers: ``cosim.crossrun``'s runners read Reals only); libcosim
+  ignores FMI 2.0 Enumeration variables, so Enumeration connections are compared with
+  fmpy (``input=``) only. A Real input that fmpy gets as ``input=`` is interpolated
+  (1.7 between two rows of 1.7 is 1.6999999999999997), so the Real input stays constant.
 
 Never ``fmpy.simulate_fmu(..., logger=...)`` (see tests/integration/test_c_fmus_build.py).
 """
