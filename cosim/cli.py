@@ -179,7 +179,8 @@ def _main(args):
         result = run(scenario, out_dir=out, coupling=args.coupling, progress=True,
                      figures=not args.no_figures, keep_signals=False,
                      size_check=not args.no_size_check)
-        print(f"{scenario.name}: {result.steps_done} steps in {result.wall_time:.2f} s -> {out}")
+        ended = f" ({result.ended_by})" if result.ended_by else ""
+        print(f"{scenario.name}: {result.steps_done} steps in {result.wall_time:.2f} s{ended} -> {out}")
         for k, v in result.metrics.items():
             print(f"  {k} = {v}")
         return 0

@@ -106,6 +106,16 @@ class _Logger:
         lst.append((status, text.strip()))
         del lst[:-20]
 
+    def warnings(self, names):
+        """``{instance: [message, ...]}`` of the Warning-status messages kept (the last 20
+        messages per instance are kept)."""
+        out = {}
+        for name in names:
+            texts = [" ".join(text.split()) for status, text in self.messages.get(name, []) if status == 1 and text]
+            if texts:
+                out[name] = texts
+        return out
+
     def ended_with_error(self, name):
         """True when the instance's last message has status Error or Fatal: a Discard with
         ``fmi2Terminated`` is then a fault, not a normal end (pythonfmu reports every failed
@@ -580,6 +590,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         raise CosimError(f"--coupling: expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
     kept_names = None if keep_signals else signals_used(scenario)
     unzipped = {c.name: _extract(c.fmu_path) for c in scenario.components}  # before any output
+    init_order = initialisation_order(scenario)  # a feed-through loop: refused before any output
     # from here until the files are in place, SIGINT (and the CLI's SIGTERM) only request a
     # stop: the run stops between two steps, and a request while the results are written
     # leaves them whole
@@ -587,11 +598,12 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         if out_dir is None:
             if size_check:
                 check_size(scenario, None, kept_names)
-            return _run(scenario, coupling, unzipped, None, progress, figures, kept_names)
-        return _run_into(scenario, coupling, unzipped, out_dir, progress, figures, kept_names, size_check)
+            return _run(scenario, coupling, unzipped, init_order, None, progress, figures, kept_names)
+        return _run_into(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names,
+                         size_check)
 
 
-def _run_into(scenario, coupling, unzipped, out_dir, progress, figures, kept_names, size_check):
+def _run_into(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names, size_check):
     """:func:`_run` through an :class:`~cosim.outdir.OutputFolder` at ``out_dir``."""
     expected = list(RESULT_FILES) + ([f"{f['name']}.png" for f in scenario.figures] if figures else [])
     with OutputFolder(out_dir, expected=expected, kind="run") as folder:
@@ -599,7 +611,7 @@ def _run_into(scenario, coupling, unzipped, out_dir, progress, figures, kept_nam
             check_size(scenario, folder.path, kept_names)
         result = None
         try:
-            result = _run(scenario, coupling, unzipped, folder.staging, progress, figures, kept_names)
+            result = _run(scenario, coupling, unzipped, init_order, folder.staging, progress, figures, kept_names)
         except RunFault as exc:
             result = exc.result
             raise
@@ -688,7 +700,7 @@ def check_size(scenario, out_dir, kept_names=None):
 _NOT_ENDED = "the run did not end (the process was killed, or run.json could not be rewritten)"
 
 
-def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
+def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names):
     """Run ``scenario`` (its FMUs extracted in ``unzipped``) writing into ``out_dir`` (a
     staging folder, or ``None``)."""
     writer = None
@@ -737,7 +749,6 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     j = 0
     error = None
     fault = None
-    init_order = initialisation_order(scenario)  # before any FMU is instantiated
     try:
         for comp in scenario.components:
             instances.append(_acquire(comp, unzipped[comp.name]))
@@ -917,12 +928,16 @@ def _run(scenario, coupling, unzipped, out_dir, progress, figures, kept_names):
     result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data, types),
                        units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
                        wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
+    result.ended_by = run_info.get("ended_by")
     if fault is None:
         result.metrics, metric_errors = _compute_metrics(scenario, result.signals)
         if metric_errors:
             run_info["metric_errors"] = metric_errors
     run_info.update(completed=result.completed, steps_done=result.steps_done,
                     wall_time_s=round(result.wall_time, 4), error=error)
+    warnings = logger.warnings([c.name for c in scenario.components])
+    if warnings:
+        run_info["fmu_warnings"] = warnings
     if out_dir is not None:
         fault = _write_results(result, run_info, out_dir, figures, fault)
     if isinstance(fault, RunFault):
@@ -940,6 +955,9 @@ def _compute_metrics(scenario, signals):
     kind accepts) is ``None``, with its reason in the second dict (``run.json``'s
     ``metric_errors``), instead of losing the run to a traceback."""
     values, errors = {}, {}
+    if any(signals.dtype[n] != np.float64 for n in signals.dtype.names):
+        # Integer and Boolean columns in float64 (squares and |x| of int32 would overflow)
+        signals = signals.astype([(n, "f8") for n in signals.dtype.names])
     for m in scenario.metrics:
         try:
             values[m["name"]] = _metrics.compute(m, signals)

@@ -41,6 +41,8 @@ class RunResult:
         False when the run stopped on a fault or an interruption.
     error : str or None
         The fault's message.
+    ended_by : str or None
+        Why the run ended before its stop time without a fault (an FMU ended it).
     """
 
     scenario: object
@@ -53,6 +55,7 @@ class RunResult:
     error: str | None = None
     metrics: dict = field(default_factory=dict)
     out_dir: Path | None = None
+    ended_by: str | None = None
 
     def __getitem__(self, name):
         return self.signals[name]

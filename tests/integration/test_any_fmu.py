@@ -244,7 +244,7 @@ def test_a_feedthrough_ring_is_bad_input_for_the_cli(c_fmus, tmp_path, fmu_dir, 
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith(f"cosim: error: {path}: connections: ")
     assert "loop of direct feed-through" in err and "a.y -> b.y -> a.y" in err
-    assert not (tmp_path / "out" / "metrics.json").exists()
+    assert not (tmp_path / "out").exists()  # refused before the output folder is opened
 
 
 # ---- 3. Terminator: the FMU ends the simulation itself --------------------------------
@@ -372,6 +372,7 @@ def test_faulty_warning_runs_to_the_end(c_fmus, tmp_path, fmu_dir, capsys, stepp
     assert (code, err) == (0, "")
     info = json.loads((tmp_path / "out" / "run.json").read_text())
     assert info["completed"] is True and info["steps_done"] == 10 and info["error"] is None
+    assert list(info["fmu_warnings"]) == ["f"] and len(info["fmu_warnings"]["f"]) == 1  # the warning, kept
     header, rows = csv_rows(tmp_path / "out" / "signals.csv")
     assert [float(r[0]) for r in rows] == times(0.0, 0.1, 11)
     assert [float(r[2]) for r in rows] == [float(r[1]) for r in rows]
@@ -761,13 +762,11 @@ def _metric(tmp_path, c, start_n, kind, window):
 # Wrong today: the metrics square and take |.| of an Integer column in its int32 dtype, so
 # rms of n = 100000..100010 is 37564.15 (n**2 wraps around) and max_abs of n = -2**31 is
 # 2147483647 (abs(-2**31) wraps to -2**31); metrics.compute should work in float64.
-@pytest.mark.xfail(strict=True, reason="types: issue 12, landing")
 def test_rms_of_an_integer_signal_does_not_overflow(c_fmus, tmp_path):
     want = math.sqrt(sum(float(n) ** 2 for n in range(100000, 100011)) / 11)
     assert math.isclose(_metric(tmp_path, c_fmus, 100000, "rms", [0.0, 1.0]), want, rel_tol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="types: issue 12, landing")
 def test_max_abs_of_the_smallest_integer(c_fmus, tmp_path):
     assert _metric(tmp_path, c_fmus, -2 ** 31, "max_abs", [0.0, 0.1]) == 2.0 ** 31
 
