@@ -647,7 +647,7 @@ def _start_local_cluster(workers):
     try:
         with _sigint_ignored_in_children():
             return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                dashboard_address=None, silence_logs=50)
+                                dashboard_address=":0", silence_logs=50)  # ":0": a free port (None meant 8787)
     except Exception as exc:
         raise CosimError(f"cannot start a dask LocalCluster of {workers} workers: "
                          f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None

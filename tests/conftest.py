@@ -22,6 +22,15 @@ SYSTEM_LIBRARIES = {
 }
 
 
+def default_sigint():
+    """``preexec_fn`` for a child the test will Ctrl-C: SIGINT as a terminal gives it (a
+    shell's background job, such as a CI runner's, starts its children with SIGINT ignored,
+    and Python then leaves it ignored)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def require_system_library(soname):
     """Skip the calling test unless the shared library ``soname`` loads."""
     try:

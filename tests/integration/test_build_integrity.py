@@ -21,6 +21,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from conftest import default_sigint
 
 from cosim import build as cbuild
 from cosim.build import BuildError, build_all, fmu_problem, stale_slaves, validate_all
@@ -417,7 +418,8 @@ def test_interrupted_validation(fmu_dir, capsys, monkeypatch):
 def _sigint_build(folder, cwd):
     """Start ``python -m cosim build --force``, SIGINT it once its first FMU exists."""
     proc = subprocess.Popen([sys.executable, "-m", "cosim", "build", "--fmu-dir", str(folder), "--force"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd,
+                            preexec_fn=default_sigint)
     try:
         wait_for(lambda: proc.poll() is not None or any(folder.glob("*.fmu")), what="the first FMU")
         proc.send_signal(signal.SIGINT)

@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+from conftest import default_sigint
 
 from cosim.cli import main
 from c_fmus import c_fmus  # noqa: F401 - the fixture
@@ -170,9 +171,25 @@ def test_run_json_holds_absolute_paths(one, fmu_dir, tmp_path, capsys, monkeypat
     assert all(os.path.isabs(p) and os.path.isfile(p) for p in run["fmus"].values())
 
 
+_SPAWNED = []
+
+
+@pytest.fixture(autouse=True)
+def _no_process_left():
+    """A child a failed test left running is killed (it would load the machine)."""
+    yield
+    while _SPAWNED:
+        proc = _SPAWNED.pop()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 def _spawn(args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "cosim", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", *map(str, args)], preexec_fn=default_sigint,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+    _SPAWNED.append(proc)
+    return proc
 
 
 def _wait_stepping(out, proc, rows=1):

@@ -10,6 +10,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from conftest import default_sigint
 
 import cosim
 
@@ -38,7 +39,7 @@ def test_signal_leaves_flushed_incomplete_results(sig, fmu_dir, tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "cosim", "run", str(_long_run(tmp_path)),
                              "--out", str(out), "--fmu-dir", str(fmu_dir), "--no-figures"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     deadline = time.time() + 120
     while time.time() < deadline:  # wait until the run is stepping: rows are being flushed
         csv = _staged_signals(out)
