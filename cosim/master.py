@@ -700,24 +700,20 @@ def check_size(scenario, out_dir, kept_names=None):
 _NOT_ENDED = "the run did not end (the process was killed, or run.json could not be rewritten)"
 
 
-def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names):
-    """Run ``scenario`` (its FMUs extracted in ``unzipped``) writing into ``out_dir`` (a
-    staging folder, or ``None``)."""
-    writer = None
-    logger = _logger()
-    for c in scenario.components:
-        logger.messages.pop(c.name, None)
-    instances = []
-    wall0 = _time.perf_counter()
+def _columns(scenario):
+    """The recorded columns: names (time first), units and FMI types by name."""
     names = ["time"] + [f"{c}.{v}" for c, v in scenario.record]
-    mem_names = names if kept_names is None else ["time", *kept_names]
-    units = {"time": "s"}
-    types = {}
+    units, types = {"time": "s"}, {}
     for c, v in scenario.record:
         var = scenario.component(c).variables[v]
         units[f"{c}.{v}"] = var.unit or ""
         types[f"{c}.{v}"] = var.type
-    run_info = {
+    return names, units, types
+
+
+def _run_info(scenario, coupling):
+    """``run.json`` as written when the run begins (it says the run did not end)."""
+    return {
         "scenario": str(Path(scenario.path).resolve()),
         "name": scenario.name,
         "coupling": coupling,
@@ -733,6 +729,20 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         "wall_time_s": None,
         "error": _NOT_ENDED,
     }
+
+
+def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names):
+    """Run ``scenario`` (its FMUs extracted in ``unzipped``) writing into ``out_dir`` (a
+    staging folder, or ``None``)."""
+    writer = None
+    logger = _logger()
+    for c in scenario.components:
+        logger.messages.pop(c.name, None)
+    instances = []
+    wall0 = _time.perf_counter()
+    names, units, types = _columns(scenario)
+    mem_names = names if kept_names is None else ["time", *kept_names]
+    run_info = _run_info(scenario, coupling)
     if out_dir is not None:
         try:
             write_json(out_dir / "run.json", run_info)
@@ -789,20 +799,10 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
             n_comps, j_arg, jac_arg = ctypes.c_size_t(len(instances)), ctypes.c_long(0), ctypes.c_int(jacobi)
             status = ctypes.c_int(0)
             status_ref = ctypes.byref(status)
-        else:  # per component: everything one step needs, bound once
-            plan = [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in,
-                     i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
-                     i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
-                     i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view,
-                     i.in_scaled, i.typed)
-                    for i in instances]
+        else:
+            plan = _python_plan(instances)
         run_info["native_step"] = bool(native)
-        # multi-rate (see run): Jacobi components with pending outputs publish them when
-        # their step has ended; Gauss-Seidel ones hold their outputs at each communication
-        # point for the rows recorded in mid-step
-        publishers = tuple((i.ratio, i.publish) for i in instances if i.ratio > 1 and i.n_block and i.pending)
-        holders = tuple((i.ratio, i.hold, ctypes.addressof(i.held), 8 * i.out_off, 8 * i.n_block)
-                        for i in instances if i.ratio > 1 and i.n_block and not i.pending)
+        publishers, holders = _multirate_plan(instances)
         for j in range(n_steps + 1):
             t = t0 + j * base
             t_arg.value = t
@@ -928,13 +928,19 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
     result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data, types),
                        units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
                        wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
+    return _finish(result, run_info, fault, logger, out_dir, figures)
+
+
+def _finish(result, run_info, fault, logger, out_dir, figures):
+    """Metrics, the final ``run.json`` and the files; raise the run's fault, else return."""
+    scenario = result.scenario
     result.ended_by = run_info.get("ended_by")
     if fault is None:
         result.metrics, metric_errors = _compute_metrics(scenario, result.signals)
         if metric_errors:
             run_info["metric_errors"] = metric_errors
     run_info.update(completed=result.completed, steps_done=result.steps_done,
-                    wall_time_s=round(result.wall_time, 4), error=error)
+                    wall_time_s=round(result.wall_time, 4), error=result.error)
     warnings = logger.warnings([c.name for c in scenario.components])
     if warnings:
         run_info["fmu_warnings"] = warnings
@@ -1162,6 +1168,27 @@ def _wire(instances, scenario, jacobi=False):
         inst.set_inputs([con.dst_var for con in cons], slots, buf, [_conversion(con) for con in cons])
     rec_cols = [0] + [by_name[c].out_off + needed[c].index(v) for c, v in scenario.record]
     return buf, rec_cols
+
+
+def _python_plan(instances):
+    """Per component, everything one step of the Python loop needs, bound once (a tuple)."""
+    return [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in,
+             i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
+             i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
+             i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view,
+             i.in_scaled, i.typed)
+            for i in instances]
+
+
+def _multirate_plan(instances):
+    """(publishers, holders) of the components slower than the base step (see :func:`run`):
+    under Jacobi their pending outputs are published when their step has ended; under
+    Gauss-Seidel their outputs are held at each communication point for the rows recorded
+    in mid-step. Both empty in a single-rate run."""
+    publishers = tuple((i.ratio, i.publish) for i in instances if i.ratio > 1 and i.n_block and i.pending)
+    holders = tuple((i.ratio, i.hold, ctypes.addressof(i.held), 8 * i.out_off, 8 * i.n_block)
+                    for i in instances if i.ratio > 1 and i.n_block and not i.pending)
+    return publishers, holders
 
 
 def _conversion(con):
