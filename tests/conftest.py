@@ -16,6 +16,18 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 
+#: the AUV loop's wiring (plant -> controller -> plant) for the scenario texts of the tests
+AUV_CONNECTIONS = """[[connections]]
+from = "plant.xi"
+to = "controller.xi"
+[[connections]]
+from = "plant.omega"
+to = "controller.omega"
+[[connections]]
+from = "controller.tau"
+to = "plant.tau"
+"""
+
 #: shared libraries that cross-run tools need and pip cannot install: soname -> how to get it
 SYSTEM_LIBRARIES = {
     "libtbb.so.12": "Debian's libtbb12 (ecospy loads libtbb.so.12): apt-get install -y libtbb12",

@@ -16,6 +16,7 @@ import cosim
 from cosim.cli import main
 from cosim.errors import ScenarioError
 from cosim.scenario import MAX_TOML_DEPTH, _Checker, _is_path_name, parse_toml, read_input_file
+from conftest import AUV_CONNECTIONS
 
 BASE = """
 [experiment]
@@ -29,16 +30,7 @@ fmu = "AuvAttitudeController"
 [components.plant]
 fmu = "AuvPlant"
 
-[[connections]]
-from = "plant.xi"
-to = "controller.xi"
-[[connections]]
-from = "plant.omega"
-to = "controller.omega"
-[[connections]]
-from = "controller.tau"
-to = "plant.tau"
-
+""" + AUV_CONNECTIONS + """
 [recording]
 signals = ["plant.xi_true", "controller.tau"]
 """

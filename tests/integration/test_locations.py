@@ -12,6 +12,7 @@ import cosim
 from cosim import locations
 from cosim.cli import main
 from cosim.errors import CosimError
+from conftest import AUV_CONNECTIONS
 
 SCENARIO = """
 [experiment]
@@ -24,16 +25,7 @@ fmu = "AuvAttitudeController"
 [components.plant]
 fmu = "AuvPlant"
 
-[[connections]]
-from = "plant.xi"
-to = "controller.xi"
-[[connections]]
-from = "plant.omega"
-to = "controller.omega"
-[[connections]]
-from = "controller.tau"
-to = "plant.tau"
-
+""" + AUV_CONNECTIONS + """
 [recording]
 signals = ["plant.xi_true"]
 """

@@ -12,6 +12,7 @@ import cosim
 from cosim.cli import main
 from cosim.errors import ScenarioError
 from cosim.scenario import with_values
+from conftest import AUV_CONNECTIONS
 
 BASE = """
 [experiment]
@@ -27,16 +28,7 @@ k1 = 3.2
 [components.plant]
 fmu = "AuvPlant"
 
-[[connections]]
-from = "plant.xi"
-to = "controller.xi"
-[[connections]]
-from = "plant.omega"
-to = "controller.omega"
-[[connections]]
-from = "controller.tau"
-to = "plant.tau"
-
+""" + AUV_CONNECTIONS + """
 [recording]
 signals = ["plant.xi_true"]
 """

@@ -14,6 +14,7 @@ import pytest
 import cosim
 from cosim.cli import main
 from cosim.outdir import OWNED, OutputBusy, OutputFolder
+from conftest import AUV_CONNECTIONS
 
 SCENARIO = """
 [experiment]
@@ -26,16 +27,7 @@ fmu = "AuvAttitudeController"
 [components.plant]
 fmu = "AuvPlant"
 
-[[connections]]
-from = "plant.xi"
-to = "controller.xi"
-[[connections]]
-from = "plant.omega"
-to = "controller.omega"
-[[connections]]
-from = "controller.tau"
-to = "plant.tau"
-
+""" + AUV_CONNECTIONS + """
 [recording]
 signals = ["plant.xi_true", "controller.tau"]
 
