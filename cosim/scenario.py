@@ -113,6 +113,7 @@ class Variable:
     variability: str
     unit: str | None
     start: object
+    items: tuple = ()  # an Enumeration's ``(value, name)`` items, from its declared type
 
 
 @dataclass(frozen=True)
@@ -541,11 +542,20 @@ def _read_variables(fmu_path, chk, key):
     _check_binary(md, fmu_path, chk, key)
     variables = {
         v.name: Variable(
-            v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start
+            v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start, _items(v)
         )
         for v in md.modelVariables
     }
     return md, variables
+
+
+def _items(v):
+    """``((value, name), ...)`` of an Enumeration variable's declared type, else ``()``."""
+    items = getattr(getattr(v, "declaredType", None), "items", None) if v.type == "Enumeration" else None
+    try:
+        return tuple((int(i.value), i.name) for i in items or ())
+    except (TypeError, ValueError):
+        return ()
 
 
 def _expand(name, variables):
@@ -564,7 +574,11 @@ def _typed(value, var, chk, key):
     if var.type == "Real":
         return chk.number(value, key)
     if var.type in ("Integer", "Enumeration"):  # an Enumeration is an Integer in FMI 2
-        return chk.fmi_integer(value, key)
+        value = chk.fmi_integer(value, key)
+        if var.items and value not in {v for v, _ in var.items}:
+            listed = ", ".join(f"{v} {n}" for v, n in var.items)
+            chk.fail(key, f"expected one of the items of Enumeration variable {var.name} ({listed}), got {value}")
+        return value
     if var.type == "Boolean":
         if not isinstance(value, bool):
             chk.fail(key, f"expected true or false for Boolean variable {var.name}, got {value!r}")

@@ -698,10 +698,11 @@ def test_units_come_from_the_declared_types(c_fmus, tmp_path):
 def test_an_enumeration_value_outside_its_items_is_refused_in_one_line(c_fmus, tmp_path, tables):
     path = scenario(tmp_path, {"ty": (c_fmus["Types"], 0.1, tables)}, [], ["ty.m_out"])
     name, value = next(iter(next(iter(tables.values())).items()))
-    with pytest.raises((ScenarioError, RunFault)) as exc:  # at load, or by the FMU at t = 0
-        cosim.run(cosim.load_scenario(path))
+    with pytest.raises(ScenarioError) as exc:  # at load, from the declared type's items
+        cosim.load_scenario(path)
     msg = str(exc.value)
     assert "\n" not in msg and name in msg and str(value) in msg
+    assert "expected one of the items of Enumeration variable" in msg and "(1 off, 2 slow, 3 fast)" in msg
 
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
