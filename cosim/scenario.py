@@ -53,6 +53,21 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     name = "attitude"             # unique; the file name attitude.png
     ...
 
+    [[checks]]                    # see cosim.checks for the kinds, their keys and formulas
+    metric = "error_leso_on"      # a bound on a metric above ...
+    max = 0.002
+    [[checks]]
+    signals = ["controller.tau"]  # ... on signals in a window ...
+    window = [0.0, 70.0]
+    min = -1.0
+    max = 1.0
+    [[checks]]
+    signals = ["plant.xi_true[1]"]   # ... or "settles within 3 s to +-5 %"
+    reference = 0.0
+    since = 30.0
+    settles_within = 3.0
+    tolerance = 0.005             # or percent = 5.0 (of |reference|)
+
 Integer values (parameters, inputs, events) must lie in the FMI Integer range
 ``[-2**31, 2**31 - 1]``. No key or string may hold control characters (line breaks and
 tabs are allowed in the free texts ``description``, ``title``, ``xlabel``, ``ylabel`` and
@@ -71,6 +86,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
+from . import checks as _checks
 from . import metrics as _metrics
 from .errors import ScenarioError
 
@@ -80,7 +96,8 @@ RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean")
 #: the range of an FMI 2.0 Integer (``fmi2Integer`` is a 32-bit signed int)
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 
-_TOP_KEYS = {"experiment", "components", "connections", "events", "recording", "metrics", "figures"}
+_TOP_KEYS = {"experiment", "components", "connections", "events", "recording", "metrics", "figures",
+             "checks"}
 _EXPERIMENT_KEYS = {"name", "description", "start", "stop", "base_step", "coupling", "order"}
 _COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs"}
 _CONNECTION_KEYS = {"from", "to", "scale", "offset"}
@@ -181,6 +198,7 @@ class Scenario:
     metrics: tuple
     figures: tuple
     source: dict = field(repr=False, default_factory=dict)
+    checks: tuple = ()  # the [[checks]] specs (cosim.checks.check_spec)
 
     def component(self, name):
         return next(c for c in self.components if c.name == name)
@@ -857,6 +875,23 @@ def _read_figures(doc, recorded, chk):
     return figures
 
 
+def _read_checks(doc, recorded, metric_specs, exp, decimation, chk):
+    """The ``[[checks]]`` specs, checked by :func:`cosim.checks.check_spec`; unique names."""
+    metrics = {m["name"]: m for m in metric_specs}
+    specs = []
+    names = {}
+    for key, c in chk.tables(doc, "checks"):
+        spec = _checks.check_spec(c, key, recorded, metrics, chk, start=exp.start, stop=exp.stop)
+        if spec["kind"] != "metric":
+            _check_samples(spec, key, exp, decimation, chk)
+        if spec["name"] in names:
+            chk.fail(f"{key}.name", f"expected unique check names, '{spec['name']}' is also "
+                                    f"{names[spec['name']]}'s name (give one a 'name')")
+        names[spec["name"]] = key
+        specs.append(spec)
+    return specs
+
+
 def load_scenario(path, *, fmu_dir=None):
     """Read, check and return a :class:`Scenario`.
 
@@ -888,9 +923,11 @@ def load_scenario(path, *, fmu_dir=None):
     recorded = {f"{c}.{v}" for c, v in record}
     metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
     figures = _read_figures(doc, recorded, chk)
+    checks = _read_checks(doc, recorded, metric_specs, exp, decimation, chk)
     return Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,
                     exp.coupling, tuple(components), tuple(connections), tuple(events),
-                    tuple(record), decimation, tuple(metric_specs), tuple(figures), doc)
+                    tuple(record), decimation, tuple(metric_specs), tuple(figures), doc,
+                    checks=tuple(checks))
 
 
 def with_values(scenario, values, *, source=None, key="parameters"):

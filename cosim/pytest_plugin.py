@@ -1,0 +1,293 @@
+"""pytest plugin: orchestrated runs as tests (registered through the ``pytest11`` entry point).
+
+With the project installed, pytest loads this module in every session; it costs nothing
+until a test uses :func:`cosim_run` or ``--cosim-scenarios`` collects a scenario (only then
+are the FMUs built).
+
+Fixtures
+--------
+``cosim_run(scenario, *, set=None, coupling=None)``
+    Runs a scenario (a path or a :class:`~cosim.scenario.Scenario`) in a folder of its own
+    and returns a :class:`ScenarioRun` (signals, metrics, ``run.json``). ``set`` overrides
+    parameters and input start values, ``{"controller.omega_o": 3.0}``
+    (:func:`cosim.scenario.with_values`). A faulted run raises :class:`~cosim.errors.RunFault`.
+``cosim_fmu_dir``
+    The folder of the project's FMUs, built once per test session: into
+    ``<basetemp>/cosim-fmus``, and with pytest-xdist into the folder above the workers'
+    base temps, which every worker of the session shares. :func:`cosim.build.build_all`
+    holds a file lock on the folder and records what it built, so the first worker builds
+    and the others wait, then find every FMU up to date (pytest-xdist's "session-scoped
+    fixtures executed once" pattern, with the build's own lock).
+
+Options
+-------
+``--cosim-scenarios DIR``
+    Collect every scenario file (``*.toml``) under DIR that has ``[[checks]]``: one test
+    item per check (:mod:`cosim.checks`); the checks of one file share one run (with
+    pytest-xdist, ``--dist loadfile`` keeps them on one worker, else each worker that gets
+    some of them runs the scenario once). Given without test paths, only DIR is collected.
+``--cosim-keep``
+    Keep each run's folder, with its figures (under pytest's base temp, kept for the last
+    three sessions, or the ``--basetemp`` you give); a failure names it.
+``--cosim-fmu-dir DIR``
+    Build (and update) the FMUs in DIR instead of a session folder.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+#: stash keys: the session's FMU folder and ``--cosim-scenarios`` folders (on the config),
+#: the run folders a test made (on its item)
+_FMU_DIR = pytest.StashKey[Path]()
+_DIRS = pytest.StashKey[list]()
+_ITEM_RUNS = pytest.StashKey[list]()
+
+
+@dataclass(frozen=True)
+class ScenarioRun:
+    """One run made by the plugin.
+
+    Attributes
+    ----------
+    result : cosim.results.RunResult
+    run_info : dict
+        The run's ``run.json``.
+    folder : Path
+        The run's folder (``signals.csv``, ``metrics.json``, ``run.json``, with
+        ``--cosim-keep`` also the figures); removed after the test unless kept.
+    """
+
+    result: object
+    run_info: dict
+    folder: Path
+
+    @property
+    def signals(self):
+        """The recorded signals: a numpy structured array with ``time`` and one field per
+        ``component.variable``."""
+        return self.result.signals
+
+    @property
+    def metrics(self):
+        """The scenario's metrics by name."""
+        return self.result.metrics
+
+    def __getitem__(self, name):
+        return self.result.signals[name]
+
+
+def pytest_addoption(parser):
+    group = parser.getgroup("cosim", "adrc-cosim orchestrated runs")
+    group.addoption("--cosim-scenarios", action="append", default=[], metavar="DIR",
+                    help="collect the [[checks]] of every scenario file under DIR as test items "
+                         "(repeatable)")
+    group.addoption("--cosim-keep", action="store_true", default=False,
+                    help="keep each run's folder, with its figures; a failure names it")
+    group.addoption("--cosim-fmu-dir", default=None, metavar="DIR",
+                    help="build and use the FMUs in DIR (default: one folder per test session)")
+
+
+def _scenario_dirs(config):
+    """The ``--cosim-scenarios`` folders, absolute; a missing one is a usage error."""
+    dirs = []
+    for given in config.getoption("cosim_scenarios"):
+        folder = Path(given).expanduser().resolve()
+        if not folder.is_dir():
+            raise pytest.UsageError(f"--cosim-scenarios: expected a folder, {given!r} is not one")
+        dirs.append(folder)
+    return dirs
+
+
+def pytest_configure(config):
+    """Add the ``--cosim-scenarios`` folders to what is collected (instead of the default
+    test paths when no test path was given)."""
+    dirs = config.stash[_DIRS] = _scenario_dirs(config)
+    if not dirs:
+        return
+    given = [str(d) for d in dirs]
+    if config.args_source != pytest.Config.ArgsSource.ARGS:
+        config.args = given
+    else:
+        config.args = list(config.args) + [d for d in given if d not in config.args]
+
+
+def session_fmu_dir(config):
+    """The session's FMU folder, built on first use (see the module docstring)."""
+    if _FMU_DIR in config.stash:
+        return config.stash[_FMU_DIR]
+    from .build import build_all
+
+    given = config.getoption("cosim_fmu_dir")
+    if given:
+        folder = Path(given).expanduser().resolve()
+    else:
+        base = config._tmp_path_factory.getbasetemp()
+        if os.environ.get("PYTEST_XDIST_WORKER"):
+            base = base.parent  # shared by the workers of this session
+        folder = base / "cosim-fmus"
+    build_all(folder)
+    config.stash[_FMU_DIR] = folder
+    return folder
+
+
+def _run_folder(config, name):
+    """A new folder for one run, under the session's base temp."""
+    return config._tmp_path_factory.mktemp(f"cosim-run-{name}", numbered=True)
+
+
+def _run(config, scenario, *, coupling=None, made=None):
+    """Run ``scenario`` into a new folder (appended to the list ``made``, before the run);
+    a :class:`ScenarioRun`."""
+    import json
+
+    from .master import run
+
+    folder = _run_folder(config, scenario.name)
+    if made is not None:
+        made.append(folder)
+    result = run(scenario, out_dir=folder, coupling=coupling, figures=config.getoption("cosim_keep"))
+    run_info = json.loads((folder / "run.json").read_text())
+    return ScenarioRun(result, run_info, folder)
+
+
+def _discard(config, folder):
+    """Remove a run's folder unless ``--cosim-keep``."""
+    if not config.getoption("cosim_keep"):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def cosim_fmu_dir(pytestconfig):
+    """The project's FMUs, built once per test session (shared by pytest-xdist workers)."""
+    return session_fmu_dir(pytestconfig)
+
+
+@pytest.fixture
+def cosim_run(request, pytestconfig):
+    """Run a scenario in a folder of its own; returns a :class:`ScenarioRun`.
+
+    ``cosim_run(scenario, *, set=None, coupling=None)``: ``scenario`` is a path or a
+    :class:`~cosim.scenario.Scenario`; ``set`` overrides parameters and input start values
+    by ``"component.variable"``; ``coupling`` overrides the scenario's coupling.
+    """
+    from .scenario import load_scenario, with_values
+
+    runs = request.node.stash.setdefault(_ITEM_RUNS, [])
+
+    def _cosim_run(scenario, *, set=None, coupling=None):  # noqa: A002 - the documented keyword
+        if not hasattr(scenario, "components"):
+            scenario = load_scenario(scenario, fmu_dir=request.getfixturevalue("cosim_fmu_dir"))
+        if set:
+            scenario = with_values(scenario, set, key="set")
+        return _run(pytestconfig, scenario, coupling=coupling, made=runs)
+
+    yield _cosim_run
+    for folder in runs:
+        _discard(pytestconfig, folder)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With ``--cosim-keep``, a failed test's report names the run folders it made."""
+    report = yield
+    runs = item.stash.get(_ITEM_RUNS, None)
+    if report.failed and runs and item.config.getoption("cosim_keep"):
+        report.sections.append(("cosim runs kept", "\n".join(str(f) for f in runs)))
+    return report
+
+
+def _has_checks(path):
+    """Whether the TOML file has ``[[checks]]`` (a file that is not TOML: True, so that
+    its collection reports why)."""
+    try:
+        return "checks" in tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+        return True
+
+
+def pytest_collect_file(file_path, parent):
+    dirs = parent.config.stash.get(_DIRS, [])
+    if file_path.suffix != ".toml" or not dirs:
+        return None
+    resolved = file_path.resolve()
+    if not any(resolved.is_relative_to(d) for d in dirs) or not _has_checks(resolved):
+        return None
+    return ScenarioFile.from_parent(parent, path=file_path)
+
+
+
+class CheckFailed(AssertionError):
+    """A check did not hold; the message is the report."""
+
+
+class ScenarioFile(pytest.File):
+    """A scenario file: one :class:`CheckItem` per ``[[checks]]`` table; they share one run."""
+
+    def collect(self):
+        from .scenario import load_scenario
+
+        self.scenario = load_scenario(self.path, fmu_dir=session_fmu_dir(self.config))
+        self._run = None
+        for spec in self.scenario.checks:
+            yield CheckItem.from_parent(self, name=spec["name"], spec=spec)
+
+    def scenario_run(self):
+        """The run of this file's scenario (made by its first item; a fault is kept)."""
+        if self._run is None:
+            from .errors import RunFault
+
+            try:
+                self._run = _run(self.config, self.scenario, made=self.stash.setdefault(_ITEM_RUNS, []))
+            except RunFault as exc:
+                self._run = ScenarioRun(exc.result, {}, exc.result.out_dir)
+        return self._run
+
+    def teardown(self):
+        for folder in self.stash.get(_ITEM_RUNS, []):
+            _discard(self.config, folder)
+
+    def repr_failure(self, excinfo):
+        from .errors import CosimError
+
+        if isinstance(excinfo.value, CosimError):
+            return str(excinfo.value)
+        return super().repr_failure(excinfo)
+
+
+class CheckItem(pytest.Item):
+    """One ``[[checks]]`` table of a scenario, evaluated on the scenario's run."""
+
+    def __init__(self, *, spec, **kwargs):
+        super().__init__(**kwargs)
+        self.spec = spec
+
+    def runtest(self):
+        from .checks import evaluate
+
+        done = self.parent.scenario_run()
+        outcome = evaluate(self.spec, done.result)
+        if not outcome.passed:
+            lines = [f"check {self.name!r} ({self.spec['kind']} check) does not hold",
+                     f"  measured: {outcome.measured}",
+                     f"  bound:    {outcome.bound}",
+                     f"  window:   {outcome.window}",
+                     f"  scenario: {self.path}"]
+            if self.config.getoption("cosim_keep"):
+                lines.append(f"  run kept in: {done.folder}")
+            raise CheckFailed("\n".join(lines))
+
+    def repr_failure(self, excinfo):
+        from .errors import CosimError
+
+        if isinstance(excinfo.value, (CheckFailed, CosimError)):
+            return str(excinfo.value)
+        return super().repr_failure(excinfo)
+
+    def reportinfo(self):
+        return self.path, 0, f"{self.path.name}: check {self.name}"
