@@ -86,11 +86,10 @@ def _kind(spec, key, chk):
         chk.keys(spec, CHECK_KEYS, key)
         chk.fail(key, "expected a check: a key 'metric' (metric bound), 'settles_within' "
                       "(settling) or 'signals' (signal bound)")
-    chk.keys(spec, CHECK_KEYS, key)
     for k in spec:
         if k not in allowed:
-            chk.fail(f"{key}.{k}", f"not a key of a {kind} check (expected one of: "
-                                   f"{', '.join(sorted(allowed))})")
+            what = f"not a key of a {kind} check" if k in CHECK_KEYS else "unknown key"
+            chk.fail(f"{key}.{k}", f"{what} (expected one of: {', '.join(sorted(allowed))})")
     return kind
 
 
