@@ -22,10 +22,11 @@ Fixtures
 Options
 -------
 ``--cosim-scenarios DIR``
-    Collect every scenario file (``*.toml``) under DIR that has ``[[checks]]``: one test
-    item per check (:mod:`cosim.checks`); the checks of one file share one run (with
-    pytest-xdist, ``--dist loadfile`` keeps them on one worker, else each worker that gets
-    some of them runs the scenario once). Given without test paths, only DIR is collected.
+    Collect every scenario file (``*.toml``) under DIR (or the file DIR) that has
+    ``[[checks]]`` (other TOML files are left alone): one test item per check
+    (:mod:`cosim.checks`). The checks of one file share one run, also across
+    pytest-xdist workers (:func:`_shared_run`; ``--dist loadfile`` also keeps them on one
+    worker). Given without test paths, only DIR is collected.
 ``--cosim-keep``
     Keep each run's folder, with its figures (under pytest's base temp, kept for the last
     three sessions, or the ``--basetemp`` you give); a failure names it.
@@ -34,7 +35,6 @@ Options
 """
 from __future__ import annotations
 
-import os
 import shutil
 import tomllib
 from dataclasses import dataclass
@@ -85,8 +85,8 @@ class ScenarioRun:
 def pytest_addoption(parser):
     group = parser.getgroup("cosim", "adrc-cosim orchestrated runs")
     group.addoption("--cosim-scenarios", action="append", default=[], metavar="DIR",
-                    help="collect the [[checks]] of every scenario file under DIR as test items "
-                         "(repeatable)")
+                    help="collect the [[checks]] of every scenario file under DIR (or of the "
+                         "file DIR) as test items (repeatable)")
     group.addoption("--cosim-keep", action="store_true", default=False,
                     help="keep each run's folder, with its figures; a failure names it")
     group.addoption("--cosim-fmu-dir", default=None, metavar="DIR",
@@ -94,12 +94,13 @@ def pytest_addoption(parser):
 
 
 def _scenario_dirs(config):
-    """The ``--cosim-scenarios`` folders, absolute; a missing one is a usage error."""
+    """The ``--cosim-scenarios`` folders (or files), absolute; a missing one is a usage error."""
     dirs = []
     for given in config.getoption("cosim_scenarios"):
         folder = Path(given).expanduser().resolve()
-        if not folder.is_dir():
-            raise pytest.UsageError(f"--cosim-scenarios: expected a folder, {given!r} is not one")
+        if not folder.exists():
+            raise pytest.UsageError(f"--cosim-scenarios: expected a folder or a scenario file, "
+                                    f"{given!r} does not exist")
         dirs.append(folder)
     return dirs
 
@@ -128,7 +129,7 @@ def session_fmu_dir(config):
         folder = Path(given).expanduser().resolve()
     else:
         base = config._tmp_path_factory.getbasetemp()
-        if os.environ.get("PYTEST_XDIST_WORKER"):
+        if hasattr(config, "workerinput"):  # a pytest-xdist worker
             base = base.parent  # shared by the workers of this session
         folder = base / "cosim-fmus"
     build_all(folder)
@@ -154,6 +155,47 @@ def _run(config, scenario, *, coupling=None, made=None):
     result = run(scenario, out_dir=folder, coupling=coupling, figures=config.getoption("cosim_keep"))
     run_info = json.loads((folder / "run.json").read_text())
     return ScenarioRun(result, run_info, folder)
+
+
+def _read_run(scenario, folder):
+    """The :class:`ScenarioRun` another worker wrote into ``folder`` (``signals.csv`` holds
+    each value's ``repr``, so the signals and metrics read back are the run's own bits)."""
+    import json
+
+    from .results import RunResult, read_signals
+
+    info = json.loads((folder / "run.json").read_text())
+    metrics_file = folder / "metrics.json"
+    metrics = json.loads(metrics_file.read_text()) if metrics_file.is_file() else {}
+    result = RunResult(scenario, info["coupling"], read_signals(folder / "signals.csv"), {},
+                       info["completed"], info["steps_done"], info["wall_time_s"], error=info["error"],
+                       metrics=metrics, out_dir=folder, ended_by=info.get("ended_by"))
+    return ScenarioRun(result, info, folder)
+
+
+def _shared_run(config, scenario):
+    """With pytest-xdist: the run of a scenario file, made once for all the workers of the
+    session. The first worker to lock ``<shared>/cosim-runs/<name>-<hash>.lock`` runs it into
+    the folder beside the lock; the others wait for the lock and read the folder. The folder
+    stays (in the session's base temp) for any worker that comes later."""
+    import fcntl
+    import hashlib
+
+    from .errors import RunFault
+    from .master import run
+
+    digest = hashlib.sha256(str(scenario.path.resolve()).encode()).hexdigest()[:16]
+    runs = config._tmp_path_factory.getbasetemp().parent / "cosim-runs"
+    runs.mkdir(exist_ok=True)
+    folder = runs / f"{scenario.name}-{digest}"
+    with open(runs / f"{folder.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (folder / "run.json").is_file():
+            try:
+                run(scenario, out_dir=folder, figures=config.getoption("cosim_keep"))
+            except RunFault:
+                pass  # recorded in run.json, read below
+        return _read_run(scenario, folder)
 
 
 def _discard(config, folder):
@@ -222,6 +264,14 @@ def pytest_collect_file(file_path, parent):
 
 
 
+def _has_flock():
+    try:
+        import fcntl  # noqa: F401 - POSIX only
+    except ImportError:  # pragma: no cover - Windows: each worker runs the scenario itself
+        return False
+    return True
+
+
 class CheckFailed(AssertionError):
     """A check did not hold; the message is the report."""
 
@@ -238,17 +288,24 @@ class ScenarioFile(pytest.File):
             yield CheckItem.from_parent(self, name=spec["name"], spec=spec)
 
     def scenario_run(self):
-        """The run of this file's scenario (made by its first item; a fault is kept)."""
+        """The run of this file's scenario, made for its first item (a faulted run too);
+        with pytest-xdist shared by the workers (:func:`_shared_run`)."""
         if self._run is None:
-            from .errors import RunFault
-
-            try:
-                self._run = _run(self.config, self.scenario, made=self.stash.setdefault(_ITEM_RUNS, []))
-            except RunFault as exc:
-                self._run = ScenarioRun(exc.result, {}, exc.result.out_dir)
+            if hasattr(self.config, "workerinput") and _has_flock():
+                self._run = _shared_run(self.config, self.scenario)
+            else:
+                self._run = self._own_run()
         return self._run
 
-    def teardown(self):
+    def _own_run(self):
+        from .errors import RunFault
+
+        try:
+            return _run(self.config, self.scenario, made=self.stash.setdefault(_ITEM_RUNS, []))
+        except RunFault as exc:
+            return ScenarioRun(exc.result, {}, exc.result.out_dir)
+
+    def teardown(self):  # a shared run's folder is not in the list: other workers read it
         for folder in self.stash.get(_ITEM_RUNS, []):
             _discard(self.config, folder)
 

@@ -102,6 +102,22 @@ def test_a_failing_check_names_value_bound_window_file_and_kept_folder(tmp_path)
     assert (folder / "run.json").is_file() and list(folder.glob("*.png"))
 
 
+def test_xdist_workers_share_each_scenario_run(tmp_path):
+    """Under ``-n 2`` (default scheduling, which splits a file's checks between the
+    workers) each scenario file is run once: into the session's shared ``cosim-runs``."""
+    checks = "".join(f'\n[[checks]]\nname = "tau_{i}"\nsignals = ["controller.tau[{i}]"]\nmin = -0.2\nmax = 0.2\n'
+                     for i in (1, 2, 3))
+    for name in ("one", "two"):
+        text = TRANSITION.read_text().replace('name = "transition_leso_on"', f'name = "{name}"')
+        _write(tmp_path, f"mine/{name}.toml", text + checks)
+    proc = _pytest(tmp_path, "--cosim-scenarios", "mine", "--cosim-keep", "-n", "2", "-p", "xdist")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "10 passed" in proc.stdout  # 2 x (2 shipped + 3 added) checks
+    shared = sorted(p.parent.name for p in (tmp_path / "basetemp").rglob("run.json"))
+    assert [n.rsplit("-", 1)[0] for n in shared] == ["one", "two"]
+    assert all((tmp_path / "basetemp" / "cosim-runs" / n).is_dir() for n in shared)
+
+
 def test_a_bad_check_is_a_one_line_collection_error(tmp_path):
     _write(tmp_path, "mine/bad.toml", TRANSITION.read_text() + '\n[[checks]]\nmetric = "error"\nmaxx = 1.0\n')
     proc = _pytest(tmp_path, "--cosim-scenarios", "mine")
@@ -114,7 +130,7 @@ def test_a_bad_check_is_a_one_line_collection_error(tmp_path):
 def test_a_missing_scenario_folder_is_a_usage_error(tmp_path):
     proc = _pytest(tmp_path, "--cosim-scenarios", "nowhere")
     assert proc.returncode == 4
-    assert "--cosim-scenarios: expected a folder, 'nowhere' is not one" in proc.stderr
+    assert "--cosim-scenarios: expected a folder or a scenario file, 'nowhere' does not exist" in proc.stderr
 
 
 USER_TESTS = f"""
