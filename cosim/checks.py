@@ -38,6 +38,7 @@ signal with ``_bounds`` or ``_settles``); it names the pytest item.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +50,8 @@ _METRIC_KEYS = {"name", "metric"} | _BOUND_KEYS
 _SIGNAL_KEYS = {"name", "signals", "window"} | _BOUND_KEYS
 _SETTLING_KEYS = {"name", "signals", "reference", "settles_within", "percent", "tolerance", "since",
                   "window"}
+#: a check's name names a pytest item (``file.toml::name``)
+_NAME_RE = re.compile(r"[A-Za-z0-9_.+\-\[\]]{1,100}")
 #: the keys any check may have (an unknown key is refused naming these)
 CHECK_KEYS = _METRIC_KEYS | _SIGNAL_KEYS | _SETTLING_KEYS
 
@@ -178,6 +181,14 @@ def default_name(spec):
     return f"{first}_{'settles' if 'settles_within' in spec else 'bounds'}"
 
 
+def _name(spec, key, chk):
+    name = chk.string(spec.get("name", default_name(spec)), f"{key}.name")
+    if not _NAME_RE.fullmatch(name):
+        chk.fail(f"{key}.name", f"expected at most 100 letters, digits and '_.+-[]' (the name of a "
+                                f"test item), got {name!r}")
+    return name
+
+
 def check_spec(spec, key, recorded, metrics, chk, *, start, stop):
     """Check one ``[[checks]]`` table; returns it as a plain dict with ``kind`` and ``name``.
 
@@ -198,7 +209,7 @@ def check_spec(spec, key, recorded, metrics, chk, *, start, stop):
     """
     chk.table(spec, key)
     kind = _kind(spec, key, chk)
-    out = {"kind": kind, "name": chk.string(spec.get("name", default_name(spec)), f"{key}.name")}
+    out = {"kind": kind, "name": _name(spec, key, chk)}
     out["min"], out["max"] = _bounds(spec, key, chk, required=kind != "settling")
     if kind == "metric":
         name = chk.string(spec["metric"], f"{key}.metric")

@@ -66,6 +66,8 @@ BAD = {
                                     "checks[0].since: expected a time in the window"),
     "duplicate_name": (_checks('metric = "peak"\nmax = 1.0', 'metric = "peak"\nmin = 0.0'),
                        "checks[1].name: expected unique check names, 'peak' is also checks[0]'s name"),
+    "name_with_a_space": (_checks('name = "my check"\nmetric = "peak"\nmax = 1.0'),
+                          "checks[0].name: expected at most 100 letters, digits"),
     "not_an_array": (BASE + "\n[checks]\nmetric = \"peak\"\n", "checks: expected an array of tables"),
 }
 
