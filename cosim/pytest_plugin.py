@@ -234,14 +234,14 @@ def cosim_run(request, pytestconfig):
         _discard(pytestconfig, folder)
 
 
-@pytest.hookimpl(wrapper=True)
+@pytest.hookimpl(hookwrapper=True)  # the old style: pytest 7 with pluggy < 1.2 has no wrapper=True
 def pytest_runtest_makereport(item, call):
     """With ``--cosim-keep``, a failed test's report names the run folders it made."""
-    report = yield
+    outcome = yield
+    report = outcome.get_result()
     runs = item.stash.get(_ITEM_RUNS, None)
     if report.failed and runs and item.config.getoption("cosim_keep"):
         report.sections.append(("cosim runs kept", "\n".join(str(f) for f in runs)))
-    return report
 
 
 def _has_checks(path):
