@@ -11,7 +11,6 @@ from pathlib import Path
 
 from .errors import CosimError
 
-PAPERS = ("auv", "agv", "manipulator")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -93,12 +92,15 @@ def _parser():
                                     "reproduction.json, report.md and the figures into --out.")
     rp.add_argument("--out", type=_path, default=None,
                     help="output directory (default <results>/reproduction: see cosim.locations)")
-    rp.add_argument("--only", choices=PAPERS, action="append", default=None,
+    from .report import paper_names
+
+    rp.add_argument("--only", choices=paper_names(), action="append", default=None,
                     help="only this paper's claims (repeatable)")
     rp.add_argument("--sweeps", action="store_true",
                     help="also run the shipped sweeps (scenarios/sweeps/) and add them as "
                          "'beyond the paper' sections")
-    rp.add_argument("--workers", type=int, default=2, help="sweep workers (with --sweeps)")
+    rp.add_argument("--workers", type=int, default=2,
+                    help="processes for the runs, the report sections and the sweeps (default 2)")
     fmu_dir(rp)
     return p
 
@@ -223,8 +225,9 @@ def _main(args):
         out = args.out or default_results_dir() / "reproduction"
         claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=True,
                            sweeps=args.sweeps, workers=args.workers)
-        held = sum(1 for c in claims if c["holds"])
-        print(f"{held} of {len(claims)} claims hold -> {out / 'report.md'}")
+        from .claims import count_line
+
+        print(f"{count_line(c['status'] for c in claims)} -> {out / 'report.md'}")
         return 0
     raise AssertionError(args.verb)  # pragma: no cover
 

@@ -277,14 +277,18 @@ def cross_correlation_lag(t, signal, reference, window, max_lag):
 
 
 def _load_kind_modules():
-    """Import ``cosim/metrics_*.py``: each registers its kinds with :func:`register_kind`."""
+    """Import ``cosim/metrics_*.py`` and the modules of ``cosim/papers/``: each registers
+    its kinds with :func:`register_kind`."""
     import importlib
     import pkgutil
     from pathlib import Path
 
-    for info in pkgutil.iter_modules([str(Path(__file__).parent)]):
+    here = Path(__file__).parent
+    for info in pkgutil.iter_modules([str(here)]):
         if info.name.startswith("metrics_"):
             importlib.import_module(f"{__package__}.{info.name}")
+    for info in pkgutil.iter_modules([str(here / "papers")]):
+        importlib.import_module(f"{__package__}.papers.{info.name}")
 
 
 _load_kind_modules()

@@ -8,7 +8,7 @@ import pytest
 
 from cosim import metrics
 from cosim.errors import ScenarioError
-from cosim.metrics_manipulator import (
+from cosim.papers._manipulator_metrics import (
     cpe_rms_mm,
     curvature_projection_error,
     nearest_side,

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .claims import Claim, metric
-from .metrics_manipulator import curvature_projection_error, polar_errors, rectangle_sides
+from ..claims import Claim, metric
+from ._manipulator_metrics import curvature_projection_error, polar_errors, rectangle_sides
 
 _E1P, _E1A, _E2P, _E2A = ("manipulator/e1_pid", "manipulator/e1_adrc",
                           "manipulator/e2_pid", "manipulator/e2_adrc")

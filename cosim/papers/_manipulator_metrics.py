@@ -1,4 +1,4 @@
-r"""Path metrics of paper B (2-DOF manipulator): CPE, polar errors, saturation fraction.
+r"""Path metrics of paper B (2-DOF manipulator): CPE, polar errors, saturation, control energy.
 
 Pure numpy functions (tested on constructed paths) and the metric kinds that scenario
 files use (registered with :func:`cosim.metrics.register_kind`).
@@ -42,12 +42,19 @@ Metric kinds
 ``saturation_fraction``
     ``signals = [u]`` (one or more: the fraction over all of them), ``window``; optional
     ``limit`` (default 12) and ``tolerance`` (default 1e-6).
+``point_distance``
+    ``signals = [x, y]``, ``reference = [x_r, y_r]``, ``window``; optional ``statistic`` =
+    ``"max"`` (default) or ``"rms"`` of :math:`|p - p_r|`, in mm (e.g. the reference
+    trajectory of the IK against the designed one, paper Fig. 4).
+``control_energy``
+    ``signals = [u_1, ...]``, ``window``: :math:`\int \sum_i u_i^2\,dt` (V^2 s), the sum
+    over the samples times their spacing (the inputs are held over each sample).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .metrics import register_kind
+from ..metrics import register_kind
 
 __all__ = [
     "rectangle_sides",
@@ -57,6 +64,8 @@ __all__ = [
     "cpe_rms_mm",
     "polar_errors",
     "saturation_fraction",
+    "control_energy",
+    "corner_mask",
 ]
 
 
@@ -138,6 +147,22 @@ def saturation_fraction(u, limit=12.0, tolerance=1e-6):
     """Fraction of the samples of ``u`` (any shape) with ``|u| >= limit - tolerance``."""
     u = np.asarray(u, dtype=float)
     return float(np.mean(np.abs(u) >= limit - tolerance)) if u.size else None
+
+
+def control_energy(t, u):
+    r""":math:`\int \sum_i u_i^2 dt` of the held samples ``u`` (rows: time) at times ``t``."""
+    t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float).reshape(len(t), -1)
+    if t.size < 2:
+        return None
+    dt = np.diff(t)
+    return float(np.sum((u[:-1] ** 2).sum(axis=1) * dt))
+
+
+def corner_mask(t, section_time, blend_time):
+    """True for the samples in an LSPB blend: within ``blend_time`` of a section boundary
+    (a corner of the rectangle), False on the constant-speed straight part of a side."""
+    phase = np.mod(np.asarray(t, dtype=float) + 1e-9, section_time)
+    return (phase < blend_time) | (phase > section_time - blend_time)
 
 
 # --- metric kinds --------------------------------------------------------------------------
@@ -227,6 +252,30 @@ def _saturation(spec, data):
     return saturation_fraction(u, spec.get("limit", 12.0), spec.get("tolerance", 1e-6))
 
 
+def _check_distance(spec, key, chk):
+    _check_xy(spec, key, chk, (2,))
+    _choice(spec, key, "statistic", ("max", "rms"), chk)
+
+
+def _distance(spec, data):
+    sel = _window(data, spec["window"])
+    if not np.any(sel):
+        return None
+    (xs, ys), (xr, yr) = spec["signals"], spec["reference"]
+    d = np.hypot(data[xs][sel] - data[xr][sel], data[ys][sel] - data[yr][sel])
+    return float(1e3 * (np.max(d) if spec.get("statistic", "max") == "max" else np.sqrt(np.mean(d * d))))
+
+
+def _energy(spec, data):
+    sel = _window(data, spec["window"])
+    if np.count_nonzero(sel) < 2:
+        return None
+    return control_energy(data["time"][sel], np.stack([data[s][sel] for s in spec["signals"]], axis=1))
+
+
+register_kind("point_distance", required={"signals", "reference", "window"},
+              optional={"statistic"}, compute=_distance, check=_check_distance)
+register_kind("control_energy", required={"signals", "window"}, compute=_energy)
 register_kind("cpe", required={"signals", "reference", "rectangle", "window"},
               optional={"statistic"}, compute=_cpe, check=_check_cpe)
 register_kind("polar_error", required={"signals", "reference", "centre", "window"},

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .claims import Claim, metric, within
-from .plots import overlay
+from ..claims import Claim, metric, within
+from ..plots import overlay
 
 CLAIMS = [
     Claim("auv.hover.error_leso_off", 0.02, "1", "auv/hover.toml", metric("auv/hover", "error_leso_off"),
