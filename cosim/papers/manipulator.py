@@ -1,13 +1,21 @@
-"""Paper B (2-DOF manipulator PM2R, ADRC against PID): the ``manipulator.*`` claims and the
-manipulator part of the report.
+"""Paper B (2-DOF manipulator PM2R, decentralized ADRC against PID): the ``manipulator.*``
+claims, the measured rows and the manipulator part of the report.
 
 Every CPE is measured on the true end-effector position of the plant against the side of
 the designed point of the same sample (the paper's same-side rule, see
-:mod:`cosim.metrics_manipulator`), over cycles 2-3 (6-18 s): the first cycle holds the
-approach from the rest point (0, -0.43) m, 0.25 m from the path, which the paper also
+:mod:`cosim.papers._manipulator_metrics`), over cycles 2-3 (6-18 s): the first cycle holds
+the approach from the rest point (0, -0.43) m, 0.25 m from the path, which the paper also
 leaves out ("neglecting the transitional state"). The plant parameters were fixed before
 any controller run (plants_fmu/models/manipulator.py); the controllers use the paper's
 gains (Tables 2 and 3).
+
+Controlled angle: the claims run on scenarios that control the **joint** angles q_j
+(``scenarios/manipulator/e?_*.toml``); the paper controls the **motor-shaft** angles
+q_m,j = q_j/eta_j (sec. 3.2, eq. 14, eq. 21), which ``e?_*_motor.toml`` do with the same
+gains. Both are run; the motor-angle results are measured rows and a report table.
+
+Cause of the E1 ranking: ``benchmarks/manipulator_cause_study.py`` (re-runs, figures,
+``benchmarks/cause_study/manipulator_cause_study.md``).
 """
 from __future__ import annotations
 
@@ -15,66 +23,236 @@ from pathlib import Path
 
 import numpy as np
 
-from ..claims import Claim, metric
-from ._manipulator_metrics import curvature_projection_error, polar_errors, rectangle_sides
+from ..claims import Claim, Measured, metric
+from ._manipulator_metrics import corner_mask, curvature_projection_error, polar_errors, rectangle_sides
 
 _E1P, _E1A, _E2P, _E2A = ("manipulator/e1_pid", "manipulator/e1_adrc",
                           "manipulator/e2_pid", "manipulator/e2_adrc")
+_MOTOR = {k: f"{k}_motor" for k in (_E1P, _E1A, _E2P, _E2A)}
 
 _WINDOW = "over 6-18 s (cycles 2-3; the first cycle holds the approach from the rest point)"
-_GAINS = ("the true joint input gains of the plant at q = (0, 0) are b = (6.9, 32) rad/s^2/V "
-          "in E1 and (6.6, 16) in E2 (plants_fmu/models/manipulator.py: no plausible drive "
-          "that can hold the E2 payload gives b_2 near 2), against the paper's b_hat = 2")
+_JOINT = "joint angles controlled (the paper: motor angles, see the motor-angle table)"
+_RESERVE = ("following the E2 trajectory exactly needs a peak of 10.9 V (joint 1) and 10.5 V "
+            "(joint 2) of the 12 V (rigid-body inverse dynamics along the exact IK: the drives "
+            "are sized for 1.5 x the peak E2 torque, a choice made before any run), so the PID's "
+            "voltage meets the limit only in the approach from the rest point; see the "
+            "drive-margin sweep (scenarios/sweeps/manipulator_drive_margin.toml)")
 
 
-def _claim_value(ctx, cid):
+def _value(ctx, cid):
     return ctx.claims.get(cid)
 
 
+def _lt(limit):
+    return lambda v, _: v is not None and v < limit
+
+
+def _le(limit):
+    return lambda v, _: v is not None and v <= limit
+
+
+def _gt(limit):
+    return lambda v, _: v is not None and v > limit
+
+
+def _ratio(num, den):
+    """``measure``: metric ``num`` over metric ``den`` (``(scenario, name)`` pairs)."""
+    def measure(ms):
+        a, b = ms[num[0]][num[1]], ms[den[0]][den[1]]
+        return None if a is None or not b else a / b
+    return measure
+
+
+def _max_abs(scenario, name):
+    """``measure``: max |.| of a ``[min, max]`` range metric."""
+    def measure(ms):
+        v = ms[scenario][name]
+        return None if v is None else max(abs(v[0]), abs(v[1]))
+    return measure
+
+
+def _last_of_range(scenario, name):
+    def measure(ms):
+        v = ms[scenario][name]
+        return None if v is None else v[1]
+    return measure
+
+
+def _inside(lo, hi):
+    return lambda v, _: v is not None and lo <= v[0] and v[1] <= hi
+
+
+_TUNNEL = ("both controllers guaranteed that CPE was within ± 10 mm tunnel for each sample of "
+           "the experiment")
+_MODULUS_E1 = ("Neglecting the transitional state, both: ADRC and PID do not exceed ±1×10^-2 m "
+               "deviation from the designed trajectory. The modulus error, shown on Fig. 8, "
+               "confirm this characteristic.")
+
 CLAIMS = [
-    Claim("manipulator.E1.cpe_rms_mm.pid", 4.86, "mm", f"{_E1P}.toml", metric(_E1P, "cpe_rms_mm"),
-          lambda v, _: v is not None and v < 10.0, "< 10",
-          f"CPE_RMS of the PID run, {_WINDOW}, true end-effector position against the designed "
-          "rectangle side of the same sample."),
-    Claim("manipulator.E1.cpe_rms_mm.adrc", 3.55, "mm", f"{_E1A}.toml", metric(_E1A, "cpe_rms_mm"),
-          lambda v, ctx: v is not None and _claim_value(ctx, "manipulator.E1.cpe_rms_mm.pid") is not None
+    Claim(id="manipulator.E1.cpe_max_mm.pid", statement=_TUNNEL, source="Sec. 7.1, Fig. 7",
+          paper=10.0, unit="mm", scenario=f"{_E1P}.toml", measure=metric(_E1P, "cpe_max_mm"),
+          holds=_le(10.0), rule="<= 10 mm",
+          method=f"max CPE of the PID run, {_WINDOW}; {_JOINT}.",
+          why_not=("the PID's CPE exceeds 10 mm only in the blends at the corners of the "
+                   "rectangle, where the reference turns through 90 degrees in T/24 = 0.25 s "
+                   "(see the cause study's per-segment breakdown).")),
+    Claim(id="manipulator.E1.cpe_max_mm.adrc", statement=_TUNNEL, source="Sec. 7.1, Fig. 7",
+          paper=10.0, unit="mm", scenario=f"{_E1A}.toml", measure=metric(_E1A, "cpe_max_mm"),
+          holds=_le(10.0), rule="<= 10 mm",
+          method=f"max CPE of the ADRC run, {_WINDOW}; {_JOINT}.",
+          why_not=("the ADRC's closed loop, the PD s^2 + 4 s + 150 on the compensated double "
+                   "integrator (12 rad/s, damping 0.16, no acceleration feed-forward), lags "
+                   "the reference and overshoots in each corner blend; the cause study breaks "
+                   "the CPE down by joint and segment and shows its dependence on omega_o and kd.")),
+    Claim(id="manipulator.E1.cpe_rms_mm.pid", statement="For the PID it is equal 4.86 mm",
+          source="Sec. 7.1", paper=4.86, unit="mm", scenario=f"{_E1P}.toml",
+          measure=metric(_E1P, "cpe_rms_mm"), holds=_lt(10.0), rule="< 10 mm (inside the paper's tunnel)",
+          method=f"CPE_RMS of the PID run, {_WINDOW}, true end-effector position against the "
+                 f"designed rectangle side of the same sample; {_JOINT}."),
+    Claim(id="manipulator.E1.cpe_rms_mm.adrc",
+          statement="ADRC seems to be more efficient, what is proven by the CPE_RMS values. "
+                    "For the PID it is equal 4.86 mm and for ADRC it is 3.55 mm.",
+          source="Sec. 7.1", paper=3.55, unit="mm", scenario=f"{_E1A}.toml",
+          measure=metric(_E1A, "cpe_rms_mm"),
+          holds=lambda v, ctx: v is not None and _value(ctx, "manipulator.E1.cpe_rms_mm.pid") is not None
           and v < ctx.claims["manipulator.E1.cpe_rms_mm.pid"],
-          "< manipulator.E1.cpe_rms_mm.pid",
-          f"CPE_RMS of the ADRC run (backward-Euler LESO, PD on the measured angle), {_WINDOW}.",
-          why_not=(f"on this plant the PID tracks better in E1: {_GAINS}. The PID's stiffness "
-                   "kp*b (kp = 150 V/rad) gives joint loops of about 32 and 69 rad/s, while the "
-                   "ADRC's closed loop is set by its PD on the compensated double integrator, "
-                   "s^2 + 4 s + 150 (12 rad/s, damping 0.16, no acceleration feed-forward), "
-                   "and its 9-12.5 rad/s observer is not faster than that loop: the ADRC lags "
-                   "most in the LSPB blends at the corners.")),
-    Claim("manipulator.E2.cpe_rms_mm.pid", 47.12, "mm", f"{_E2P}.toml", metric(_E2P, "cpe_rms_mm"),
-          lambda v, ctx: v is not None and _claim_value(ctx, "manipulator.E1.cpe_rms_mm.pid") is not None
+          rule="< manipulator.E1.cpe_rms_mm.pid",
+          method=f"CPE_RMS of the ADRC run (backward-Euler LESO, PD on the measured angle), {_WINDOW}; {_JOINT}.",
+          why_not=("the PID's stiffness kp*b (kp = 150 V/rad on joint gains b of 7 and 32 "
+                   "rad/s^2/V) gives joint loops of about 32 and 69 rad/s, while the ADRC's "
+                   "loop is the PD s^2 + 4 s + 150 (12 rad/s, damping 0.16) on the compensated "
+                   "plant; the ranking fails without friction, with triple friction and with "
+                   "4-8x rotor inertia, and on the motor angles the PID's lead is larger still "
+                   "(cause study: benchmarks/cause_study/manipulator_cause_study.md).")),
+    Claim(id="manipulator.E1.e_rho_max_m.pid", statement=_MODULUS_E1, source="Sec. 7.1, Fig. 8",
+          paper=0.01, unit="m", scenario=f"{_E1P}.toml", measure=_max_abs(_E1P, "e_rho_range_m"),
+          holds=_le(0.01), rule="max |e_rho| <= 0.01 m",
+          method=f"max |e_rho| (e_rho = rho_d - rho about (0.25, 0) m), PID, {_WINDOW}.",
+          why_not="the PID's modulus error peaks in the corner blends, as its CPE does."),
+    Claim(id="manipulator.E1.e_rho_max_m.adrc", statement=_MODULUS_E1, source="Sec. 7.1, Fig. 8",
+          paper=0.01, unit="m", scenario=f"{_E1A}.toml", measure=_max_abs(_E1A, "e_rho_range_m"),
+          holds=_le(0.01), rule="max |e_rho| <= 0.01 m",
+          method=f"max |e_rho|, ADRC, {_WINDOW}.",
+          why_not="the ADRC's corner overshoot (see manipulator.E1.cpe_max_mm.adrc)."),
+    Claim(id="manipulator.E1.energy_ratio_adrc_pid",
+          statement="control methods were first tuned and tested to give similar results in terms "
+                    "of tracking quality and energy efficiency (experiment E1)",
+          source="Sec. 8; Sec. 6 (E1)", paper="similar energy", unit="1",
+          scenario=f"{_E1A}.toml", measure=_ratio((_E1A, "control_energy_v2s"), (_E1P, "control_energy_v2s")),
+          holds=lambda v, _: v is not None and 2.0 / 3.0 <= v <= 1.5, rule="in [2/3, 1.5]",
+          method="int(u_1^2 + u_2^2) dt of the ADRC run over that of the PID run, 6-18 s (both "
+                 "with the paper's gains); 'similar' read as within a factor 1.5.",
+          why_not="the two controllers do not spend a similar control energy on this plant."),
+    Claim(id="manipulator.fig4.reference_gap_mm",
+          statement="Two different trajectories must be distinguished: the designed trajectory "
+                    "[...] and the reference trajectory (i.e. the result of inverse kinematics "
+                    "process). Comparison between the designed trajectory and the reference "
+                    "trajectory is presented on Fig. 4.",
+          source="Sec. 5, Fig. 4a", paper="the reference leaves the rest point and joins the designed path",
+          unit="mm", scenario=f"{_E1A}.toml", measure=metric(_E1A, "reference_gap_max_mm"),
+          holds=lambda v, ctx: v is not None and v < 1.0
+          and ctx.metrics[_E1A]["reference_gap_max_mm_first_section"] > 100.0,
+          rule="max gap < 1 mm over 6-18 s, and > 100 mm in the first section",
+          method="distance between the direct kinematics of the IK's q_d (the reference "
+                 "trajectory) and the designed point of the same sample; the figure "
+                 "manipulator_fig4_reference.png draws both."),
+    Claim(id="manipulator.E2.cpe_rms_mm.pid", statement="For the PID it is equal to 47.12 mm",
+          source="Sec. 7.2, Fig. 12", paper=47.12, unit="mm", scenario=f"{_E2P}.toml",
+          measure=metric(_E2P, "cpe_rms_mm"),
+          holds=lambda v, ctx: v is not None and _value(ctx, "manipulator.E1.cpe_rms_mm.pid") is not None
           and v > 2.0 * ctx.claims["manipulator.E1.cpe_rms_mm.pid"],
-          "> 2 x manipulator.E1.cpe_rms_mm.pid",
-          f"CPE_RMS of the PID run with the 0.2 kg payload, no retuning, {_WINDOW}.",
+          rule="> 2 x manipulator.E1.cpe_rms_mm.pid",
+          method=f"CPE_RMS of the PID run with the 0.2 kg payload, no retuning, {_WINDOW}.",
           why_not=("the payload raises the joint-2 inertia about the elbow 3.8-fold and its "
-                   "gravity torque 5-fold; the PID's error grows, but on this plant by less "
-                   "than a factor 2.")),
-    Claim("manipulator.E2.cpe_rms_mm.adrc", 9.06, "mm", f"{_E2A}.toml", metric(_E2A, "cpe_rms_mm"),
-          lambda v, ctx: v is not None and _claim_value(ctx, "manipulator.E2.cpe_rms_mm.pid") is not None
+                   f"gravity torque 5-fold and the PID's error grows, but less than 2x: {_RESERVE}.")),
+    Claim(id="manipulator.E2.cpe_max_mm.pid",
+          statement="CPE for PID controller, which maximum value reached more than 80 mm",
+          source="Sec. 7.2, Fig. 12", paper=80.0, unit="mm", scenario=f"{_E2P}.toml",
+          measure=metric(_E2P, "cpe_max_mm"), holds=_gt(80.0), rule="> 80 mm",
+          method=f"max CPE of the PID run with the payload, {_WINDOW}.",
+          why_not=f"the PID does not break down on this plant: {_RESERVE}."),
+    Claim(id="manipulator.E2.cpe_max_ratio.pid",
+          statement="(the value increased eight times in relation to E1)", source="Sec. 7.2, Fig. 12",
+          paper=8.0, unit="1", scenario=f"{_E2P}.toml",
+          measure=_ratio((_E2P, "cpe_max_mm"), (_E1P, "cpe_max_mm")),
+          holds=lambda v, _: v is not None and 4.0 <= v <= 12.0, rule="in [4, 12] (8 within 50 %)",
+          method="max CPE of the E2 PID run over that of the E1 PID run, both over 6-18 s.",
+          why_not=f"the PID's error only doubles with the payload: {_RESERVE}."),
+    Claim(id="manipulator.E2.cpe_max_ratio.adrc",
+          statement="ADRC managed to keep the shape of the path sufficiently, as the maximum "
+                    "absolute value of CPE increased only two times with the reference to E1",
+          source="Sec. 7.2, Fig. 12", paper=2.0, unit="1", scenario=f"{_E2A}.toml",
+          measure=_ratio((_E2A, "cpe_max_mm"), (_E1A, "cpe_max_mm")),
+          holds=lambda v, _: v is not None and 1.0 <= v <= 3.0, rule="in [1, 3] (2 within 50 %)",
+          method="max CPE of the E2 ADRC run over that of the E1 ADRC run, both over 6-18 s.",
+          why_not="the ADRC's maximum CPE grows by less than the paper's factor 2."),
+    Claim(id="manipulator.E2.cpe_rms_mm.adrc", statement="and for ADRC it is 9.06 mm",
+          source="Sec. 7.2, Fig. 12", paper=9.06, unit="mm", scenario=f"{_E2A}.toml",
+          measure=metric(_E2A, "cpe_rms_mm"),
+          holds=lambda v, ctx: v is not None and _value(ctx, "manipulator.E2.cpe_rms_mm.pid") is not None
           and v < 0.5 * ctx.claims["manipulator.E2.cpe_rms_mm.pid"],
-          "< 0.5 x manipulator.E2.cpe_rms_mm.pid",
-          f"CPE_RMS of the ADRC run with the 0.2 kg payload, no retuning, {_WINDOW}.",
+          rule="< 0.5 x manipulator.E2.cpe_rms_mm.pid",
+          method=f"CPE_RMS of the ADRC run with the 0.2 kg payload, no retuning, {_WINDOW}.",
           why_not=("the direction of the paper's result holds (the payload worsens the ADRC "
-                   "much less than the PID, and in E2 the ADRC is the more accurate), but not "
-                   "its size: the PID on this plant does not break down (its joint-2 voltage "
-                   "saturates in the approach only, not 'most of the time'), because the "
-                   f"joint-2 drive, sized for 1.5 x the E2 torque, has reserve; {_GAINS}.")),
-    Claim("manipulator.E2.pid_u2_saturated_fraction", None, "1", f"{_E2P}.toml",
-          metric(_E2P, "u2_saturated_fraction"), lambda v, _: v is not None, "measured",
-          "fraction of the 1.1 ms samples of the whole 18 s run with abs(u_2) >= 12 V - 1e-6 V "
-          "(PID joint 2, E2); the paper saw it saturated most of the time, here it saturates "
-          "only briefly, when the reference leaves the singular start (metric "
-          "u2_saturated_fraction_after_6s gives the fraction after the first cycle)."),
-    Claim("manipulator.E2.adrc_phase_error_rad", [-0.2, 0.11], "rad", f"{_E2A}.toml",
-          metric(_E2A, "e_phi_range_rad"), lambda v, _: v is not None, "measured",
-          "[min, max] of e_phi = phi_d - phi about (0.25, 0) m (continuous atan2), ADRC with "
-          "the payload, after the first cycle (6-18 s)."),
+                   "less than the PID, and in E2 the ADRC is the more accurate), but not its "
+                   f"size: {_RESERVE}.")),
+    Claim(id="manipulator.E2.e_rho_max_m.pid",
+          statement="The maximum value of modulus error for PID controller is greater than 1×10^-1 m.",
+          source="Sec. 7.2, Fig. 13", paper=0.1, unit="m", scenario=f"{_E2P}.toml",
+          measure=_max_abs(_E2P, "e_rho_range_m"), holds=_gt(0.1), rule="max |e_rho| > 0.1 m",
+          method=f"max |e_rho|, PID with the payload, {_WINDOW}.",
+          why_not=f"the PID does not break down on this plant: {_RESERVE}."),
+    Claim(id="manipulator.E2.pid_third_cycle",
+          statement="The phase error shows that the PID control system did not perform the whole third cycle.",
+          source="Sec. 7.2, Fig. 14", paper="third cycle not completed", unit="rad", scenario=f"{_E2P}.toml",
+          measure=_last_of_range(_E2P, "e_phi_end_rad"), holds=_gt(0.1),
+          rule="e_phi > 0.1 rad at the end of the third cycle",
+          method="largest e_phi = phi_d - phi over the last 0.1 s of the run (17.9-18 s): how far "
+                 "behind the designed point the PID ends; 0.1 rad is 1.6 % of a cycle.",
+          why_not=f"the PID ends the third cycle with the designed point: {_RESERVE}."),
+    Claim(id="manipulator.E2.pid_u2_saturated_fraction",
+          statement="This phenomenon, in case of PID results, was setting the control signal at the "
+                    "saturation level for most of the experiment time.",
+          source="Sec. 7.2, Fig. 15 (joint 2)", paper="most of the time", unit="1", scenario=f"{_E2P}.toml",
+          measure=metric(_E2P, "u2_saturated_fraction"), holds=_gt(0.5), rule="> 0.5",
+          method="fraction of the 1.1 ms samples of the whole 18 s run with |u_2| >= 12 V - 1e-6 V "
+                 "(PID, joint 2, E2).",
+          why_not=f"the joint-2 voltage saturates only in the approach from the rest point: {_RESERVE}."),
+    Claim(id="manipulator.E2.adrc_phase_error_rad",
+          statement="The same graph presents that ADRC phase error is in the range of "
+                    "(φmin = -0.2 rad, φmax = 0.11 rad).",
+          source="Sec. 7.2, Fig. 14", paper=[-0.2, 0.11], unit="rad", scenario=f"{_E2A}.toml",
+          measure=metric(_E2A, "e_phi_range_rad"), holds=_inside(-0.2, 0.11),
+          rule="[min, max] inside [-0.2, 0.11]",
+          method="[min, max] of e_phi = phi_d - phi about (0.25, 0) m (continuous atan2), ADRC "
+                 "with the payload, 6-18 s.",
+          why_not=("the ADRC lags by up to 0.12 rad in the corner blends, 0.01 rad beyond the "
+                   "paper's upper bound; its lower bound is well inside.")),
+]
+
+
+def _motor_row(key, name, what, unit):
+    exp, ctrl = key.split("/")[1].split("_")
+    return Measured(id=f"manipulator.{exp.upper()}.motor_angle.{name}.{ctrl}",
+                    what=f"{what}, motor-shaft angles controlled (as in the paper), paper's gains",
+                    unit=unit, scenario=f"{_MOTOR[key]}.toml", measure=metric(_MOTOR[key], name),
+                    method=f"as for the joint-angle row, on scenarios/{_MOTOR[key]}.toml")
+
+
+MEASURED = [
+    Measured(id="manipulator.E2.pid_u2_saturated_fraction_after_6s",
+             what="fraction of samples with PID joint-2 voltage at the 12 V limit after the first cycle",
+             unit="1", scenario=f"{_E2P}.toml", measure=metric(_E2P, "u2_saturated_fraction_after_6s"),
+             method="|u_2| >= 12 V - 1e-6 V over 6-18 s."),
+    Measured(id="manipulator.E1.control_energy_v2s.pid", what="control energy of the PID in E1", unit="V^2 s",
+             scenario=f"{_E1P}.toml", measure=metric(_E1P, "control_energy_v2s"),
+             method="int(u_1^2 + u_2^2) dt over 6-18 s."),
+    Measured(id="manipulator.E1.control_energy_v2s.adrc", what="control energy of the ADRC in E1", unit="V^2 s",
+             scenario=f"{_E1A}.toml", measure=metric(_E1A, "control_energy_v2s"),
+             method="int(u_1^2 + u_2^2) dt over 6-18 s."),
+    *[_motor_row(k, "cpe_rms_mm", "CPE_RMS", "mm") for k in (_E1P, _E1A, _E2P, _E2A)],
+    *[_motor_row(k, "u1_saturated_fraction", "fraction of samples with u_1 at the limit", "1")
+      for k in (_E1A, _E2A)],
 ]
 
 
@@ -83,7 +261,10 @@ _TITLES = {
     _E1A: "E1 (no payload), ADRC (Table 3)",
     _E2P: "E2 (0.2 kg payload), PID, no retuning",
     _E2A: "E2 (0.2 kg payload), ADRC, no retuning",
+    **{_MOTOR[k]: f"{t}, motor-shaft angles controlled" for k, t in (
+        (_E1P, "E1, PID"), (_E1A, "E1, ADRC"), (_E2P, "E2, PID"), (_E2A, "E2, ADRC"))},
 }
+_CAUSE_STUDY = "benchmarks/cause_study/manipulator_cause_study.md"
 _RECT = ((0.25, 0.0), (0.15, 0.5))
 _FIGS = {"e1": ("6", "7", "8", "9", "10"), "e2": ("11", "12", "13", "14", "15")}
 
@@ -221,13 +402,65 @@ def _plant_lines(results):
     return lines
 
 
+def _reference_figure(out_dir, res):
+    """Paper Fig. 4a: the designed trajectory against the reference (direct kinematics of
+    the IK's q_d), first cycle, with the rest point the reference starts from."""
+    plt = _mpl()
+    s = res.signals
+    first = s["time"] <= 6.0
+    fig, ax = plt.subplots(figsize=(5.2, 6.4))
+    ax.plot(s["trajectory.x_d"][first], s["trajectory.y_d"][first], "k-", linewidth=1.6, label="designed")
+    ax.plot(s["trajectory.x_ik"][first], s["trajectory.y_ik"][first], "C1--", linewidth=1.0,
+            label="reference (IK, alpha = 5 1/s)")
+    ax.plot([0.0], [-0.43], "ko", markersize=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, linewidth=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title("Designed against reference trajectory, first cycle (paper Fig. 4a)", fontsize=9)
+    fig.tight_layout()
+    name = "manipulator_fig4_reference.png"
+    fig.savefig(Path(out_dir) / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
+def _angle_lines(metrics):
+    """The controlled-angle table: joint angles (the claims' runs) against motor angles."""
+    rows = [(k, _MOTOR[k]) for k in (_E1P, _E1A, _E2P, _E2A) if k in metrics and _MOTOR[k] in metrics]
+    if not rows:
+        return []
+    names = ("cpe_rms_mm", "cpe_max_mm", "u1_saturated_fraction", "u2_saturated_fraction")
+    lines = ["### Controlled angle: joint angles q_j against motor-shaft angles q_m,j = q_j/eta_j", "",
+             "The paper controls the motor-shaft angles (sec. 3.2, eq. 14: x11 = q_m1; eq. 21: the "
+             "encoder on the motor shaft). The claims above run on joint-angle scenarios "
+             "(`e?_*.toml`); `e?_*_motor.toml` feed the controllers q/eta (references, IK rates and "
+             "encoder angles scaled by 36 and 20.25) with the same gains, so a joint error of "
+             "1 mrad is 36 and 20 mrad of error at the controllers.", "",
+             "| run | angle | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
+    for joint, motor in rows:
+        for key, angle in ((joint, "joint"), (motor, "motor")):
+            lines.append(f"| {key.split('/')[1].removesuffix('_motor')} | {angle} | "
+                         + " | ".join(_fmt(metrics[key].get(n)) for n in names) + " |")
+    return lines + [""]
+
+
 def report_section(out_dir, results, metrics):
     """Markdown lines of the manipulator part of the report: figures, metrics, plant table."""
     out_dir = Path(out_dir)
     lines = []
     if not any(k.startswith("manipulator/") for k in results):
         return lines
-    lines += ["## Paper B: 2-DOF manipulator, decentralized ADRC against PID", ""]
+    lines += ["## Paper B: 2-DOF manipulator, decentralized ADRC against PID", "",
+              f"Cause study of the E1 ranking (re-runs, per-joint and per-segment CPE, ESO lag "
+              f"against the PD, omega_o and kd, drive reserve): [{_CAUSE_STUDY}]"
+              f"(../../{_CAUSE_STUDY}) in the source tree, written by "
+              "`python benchmarks/manipulator_cause_study.py`.", ""]
+    if _E1A in results and "trajectory.x_ik" in results[_E1A].signals.dtype.names:
+        name = _reference_figure(out_dir, results[_E1A])
+        lines += ["### Designed and reference trajectory (paper Fig. 4)", "", f"![{name}]({name})", ""]
+    lines += _angle_lines(metrics)
     for exp in ("e1", "e2"):
         runs = [(lab, _series(results[k])) for lab, k in (("ADRC", f"manipulator/{exp}_adrc"),
                                                            ("PID", f"manipulator/{exp}_pid"))
