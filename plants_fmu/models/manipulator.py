@@ -89,11 +89,20 @@ torque of the designed trajectory with the E2 payload (rigid-body inverse dynami
 the exact inverse kinematics of the rectangle: 1.82 N m and 0.51 N m), i.e. 2.72 N m and
 0.76 N m at the joints (0.076 and 0.038 N m at the motors).
 
-**True input gain at the controlled output.** The decentralized controllers act on the
-joint angles (the IK's references are joint angles; the encoder is read through the
-gear), so the gain the paper's :math:`\hat b` estimates is
+**Controlled angle.** The paper's controllers act on the motor-shaft angles
+:math:`q_{mj} = q_j/\eta_j` (section 3.2, eq. 14: :math:`x_{11} = q_{m1}`; eq. 21: the
+encoder on the motor shaft). This plant reports the encoder angle at the joint,
+:math:`q_{j,meas} = \eta_j\Delta n_j`; a scenario chooses what the controllers see:
+``scenarios/manipulator/e?_*.toml`` connect :math:`q_{j,meas}` and the IK's joint
+references as they are (the **joint** angles), ``e?_*_motor.toml`` scale the references,
+their rates and :math:`q_{j,meas}` by :math:`1/\eta_j` in the connections (the **motor**
+angles, :math:`\Delta n_j`: exactly the paper's encoder count). The claims run on the
+joint angles; the report shows both.
+
+**True input gain at the joint angle.** The gain a controller of the joint angle faces is
 :math:`b_j = \partial\ddot q_j/\partial u_j = [M_{tot}^{-1}]_{jj}\,k_{Ij}/(R_j\eta_j)`
-(other voltage held, other joint free). At :math:`q = (0, 0)` (:func:`input_gain`):
+(other voltage held, other joint free; at the motor angle it is :math:`b_j/\eta_j`). At
+:math:`q = (0, 0)` (:func:`input_gain`):
 
 ===========  =====================  =====================
              E1 (no payload)        E2 (0.2 kg)
@@ -103,19 +112,21 @@ joint 2      b_2 = 31.7 (27.7)      b_2 = 15.6 (7.21)
 ===========  =====================  =====================
 
 in rad/s^2 per V (in brackets: the other joint locked, :math:`k_{Ij}/(R_j\eta_jM_{jj})`).
-Against the paper's :math:`\hat b_1 = \hat b_2 = 2`: joint 1 within a factor 3.4 (E1),
-joint 2 a factor 16 (E1) and 8 (E2). Along the rectangle (q_2 in [0.62, 2.37] rad) the
-free gains are b_1 = 6.8-7.5, b_2 = 27.7-30.7 (E1) and b_1 = 4.9-6.2, b_2 = 7.2-13.1 (E2).
-The joint-2 mismatch cannot be removed by any plausible choice: :math:`12\,\mathrm V\cdot
-b_j` is the largest acceleration the drive can give the joint from rest, and it must exceed
-the gravitational angular acceleration of what the joint holds. The joint-2 stall torque
-must exceed the 0.44 N m of link 2 and the E2 payload held horizontally, and without the
-payload :math:`M_{22}` is 2.3e-3 kg m^2 here (link 2 1.05e-3, rotor 1.23e-3), so
-:math:`b_2 \ge 0.44/(12 \cdot 2.3\mathrm{e}{-3}) = 16` (joint 1 locked) even for a drive
-sized with no margin. :math:`\hat b_2 = 2` would need :math:`M_{22}` = 0.03 kg m^2, i.e.
-a rotor and gear inertia of 7.5e-5 kg m^2 behind a 0.04 N m motor, 25 times the 3e-6 of a
-28 mm motor with its gear. The values are kept as chosen (and were fixed before any
-closed-loop run); the reproduction report states the consequence.
+Along the rectangle (q_2 in [0.62, 2.37] rad) the free gains are b_1 = 6.8-7.5,
+b_2 = 27.7-30.7 (E1) and b_1 = 4.9-6.2, b_2 = 7.2-13.1 (E2). They are well above the
+paper's :math:`\hat b_1 = \hat b_2 = 2`, and no plausible drive brings :math:`b_2` near 2:
+:math:`12\,\mathrm V\cdot b_j` is the largest acceleration the drive can give the joint from
+rest, and it must exceed the gravitational angular acceleration of what the joint holds
+(the joint-2 stall torque must exceed the 0.44 N m of link 2 and the E2 payload held
+horizontally; without the payload :math:`M_{22}` is 2.3e-3 kg m^2 here, so
+:math:`b_2 \ge 0.44/(12 \cdot 2.3\mathrm{e}{-3}) = 16` with joint 1 locked, even for a drive
+sized with no margin). This mismatch is a fact of the plant, **not** the reason the ADRC
+trails the PID in E1: re-runs show the ADRC's CPE barely depends on the true gain (4x and
+8x the rotor inertia) and grows as :math:`\hat b` approaches the true :math:`b` (the paper's
+gains, kp = 150, kd = 4 and :math:`\omega_o` near the loop bandwidth without feed-forward,
+work *because* :math:`b \gg \hat b`): see ``benchmarks/manipulator_cause_study.py`` and the
+sweep ``scenarios/sweeps/manipulator_b_hat.toml``. The values are kept as chosen (and were
+fixed before any closed-loop run).
 
 Numerics
 --------
