@@ -261,9 +261,11 @@ def _summary(bd, lag, cpe, results, volts):
         f"and the PID {p['joint 2 alone rms']:.2f} mm; joint 1 alone {a['joint 1 alone rms']:.2f} against "
         f"{p['joint 1 alone rms']:.2f} mm. The PID's kp = 150 V/rad acts on joint gains b = (6.85, 31.7) "
         "rad/s^2/V, a stiff loop (about 32 and 69 rad/s); the ADRC's loop is the PD s^2 + 4 s + 150 "
-        "(12.2 rad/s, damping 0.16) on the compensated plant, and its joint-2 observer (9 rad/s) "
-        f"leaves an estimation error as large as the disturbance itself (RMS ratio "
-        f"{lag['adrc']['f_hat rms error / rms f j2']:.2f}; joint 1 {lag['adrc']['f_hat rms error / rms f j1']:.2f}).",
+        "(12.2 rad/s, damping 0.16) on the compensated plant, and its observers (12.5 and 9 rad/s) "
+        f"are no faster: the estimate f_hat lags the total disturbance it estimates by "
+        f"{lag['adrc']['f_hat lag j1 [ms]']:.0f} ms (joint 1) and {lag['adrc']['f_hat lag j2 [ms]']:.0f} ms "
+        f"(joint 2), and its RMS error is {lag['adrc']['f_hat rms error / rms f j1']:.2f} and "
+        f"{lag['adrc']['f_hat rms error / rms f j2']:.2f} times the RMS of that disturbance.",
         f"3. **omega_o and kd do not change the ranking.** omega_o x 0.5-8 gives "
         f"{min(cpe[f'adrc, omega_o x {f:g}'] for f in OMEGA_FACTORS):.2f}-"
         f"{max(cpe[f'adrc, omega_o x {f:g}'] for f in OMEGA_FACTORS):.2f} mm (best x {best_w:g}), "
@@ -277,8 +279,8 @@ def _summary(bd, lag, cpe, results, volts):
         "PD by b/b_hat.",
         f"5. **Motor angles** (the paper's choice, same gains): PID {cpe['pid, motor angles']:.2f} mm, "
         f"ADRC {cpe['adrc, motor angles']:.2f} mm with u_1 at the limit {100 * u1m:.0f} % of the time: "
-        "the motor-side gain b/eta (36 and 20.25 times the joint's) against b_hat = 2 makes the ADRC's "
-        "loop gain 36 and 20 times larger again.",
+        "there the gain the ADRC faces is b/eta, 36 and 20.25 times the joint's, against the same "
+        "b_hat = 2.",
         f"6. **Drive reserve (E2).** Following the E2 reference exactly needs {volts['E2'][0]:.1f} V "
         f"(joint 1) and {volts['E2'][1]:.1f} V (joint 2) of 12 V; in E1 {volts['E1'][0]:.1f} and "
         f"{volts['E1'][1]:.1f} V. The sweep `scenarios/sweeps/manipulator_drive_margin.toml` shows "

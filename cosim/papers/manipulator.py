@@ -32,11 +32,13 @@ _MOTOR = {k: f"{k}_motor" for k in (_E1P, _E1A, _E2P, _E2A)}
 
 _WINDOW = "over 6-18 s (cycles 2-3; the first cycle holds the approach from the rest point)"
 _JOINT = "joint angles controlled (the paper: motor angles, see the motor-angle table)"
-_RESERVE = ("following the E2 trajectory exactly needs a peak of 10.9 V (joint 1) and 10.5 V "
-            "(joint 2) of the 12 V (rigid-body inverse dynamics along the exact IK: the drives "
-            "are sized for 1.5 x the peak E2 torque, a choice made before any run), so the PID's "
-            "voltage meets the limit only in the approach from the rest point; see the "
-            "drive-margin sweep (scenarios/sweeps/manipulator_drive_margin.toml)")
+_RESERVE = ("following the E2 reference exactly needs a peak of 10.9 V (joint 1) and 10.5 V "
+            "(joint 2) of the 12 V (cause study: the plant model solved for u along q_d), since "
+            "the drives were sized, before any run, for 1.5 x the peak E2 joint torque; the PID's "
+            "joint-2 voltage meets the limit only in the first cycle (none of the samples after "
+            "6 s). With a drive margin of 1.15 instead of 1.5 the PID's E2 CPE_RMS is 37.6 mm and "
+            "its max CPE 143 mm, the ADRC's 14.1 mm (sweep "
+            "scenarios/sweeps/manipulator_drive_margin.toml)")
 
 
 def _value(ctx, cid):
@@ -100,10 +102,11 @@ CLAIMS = [
           paper=10.0, unit="mm", scenario=f"{_E1A}.toml", measure=metric(_E1A, "cpe_max_mm"),
           holds=_le(10.0), rule="<= 10 mm",
           method=f"max CPE of the ADRC run, {_WINDOW}; {_JOINT}.",
-          why_not=("the ADRC's closed loop, the PD s^2 + 4 s + 150 on the compensated double "
-                   "integrator (12 rad/s, damping 0.16, no acceleration feed-forward), lags "
-                   "the reference and overshoots in each corner blend; the cause study breaks "
-                   "the CPE down by joint and segment and shows its dependence on omega_o and kd.")),
+          why_not=("the ADRC's CPE reaches 23.1 mm in the corner blends and 16.2 mm on the "
+                   "straight parts (cause study, per-segment breakdown); its loop, the PD "
+                   "s^2 + 4 s + 150 on the compensated plant (12 rad/s, damping 0.16, no "
+                   "acceleration feed-forward), is slower than the PID's, and omega_o x 0.5-8 or "
+                   "kd = 2-24 leave its CPE_RMS at 6.3-9.7 mm.")),
     Claim(id="manipulator.E1.cpe_rms_mm.pid", statement="For the PID it is equal 4.86 mm",
           source="Sec. 7.1", paper=4.86, unit="mm", scenario=f"{_E1P}.toml",
           measure=metric(_E1P, "cpe_rms_mm"), holds=_lt(10.0), rule="< 10 mm (inside the paper's tunnel)",
@@ -128,12 +131,14 @@ CLAIMS = [
           paper=0.01, unit="m", scenario=f"{_E1P}.toml", measure=_max_abs(_E1P, "e_rho_range_m"),
           holds=_le(0.01), rule="max |e_rho| <= 0.01 m",
           method=f"max |e_rho| (e_rho = rho_d - rho about (0.25, 0) m), PID, {_WINDOW}.",
-          why_not="the PID's modulus error peaks in the corner blends, as its CPE does."),
+          why_not=("max |e_rho| is 11.9 mm, as large on the straight parts as in the corner "
+                   "blends (re-run); no single cause isolated.")),
     Claim(id="manipulator.E1.e_rho_max_m.adrc", statement=_MODULUS_E1, source="Sec. 7.1, Fig. 8",
           paper=0.01, unit="m", scenario=f"{_E1A}.toml", measure=_max_abs(_E1A, "e_rho_range_m"),
           holds=_le(0.01), rule="max |e_rho| <= 0.01 m",
           method=f"max |e_rho|, ADRC, {_WINDOW}.",
-          why_not="the ADRC's corner overshoot (see manipulator.E1.cpe_max_mm.adrc)."),
+          why_not=("max |e_rho| is 18.2 mm on the straight parts (15.4 mm in the corner blends, "
+                   "re-run); the ADRC's slower loop (see manipulator.E1.cpe_rms_mm.adrc).")),
     Claim(id="manipulator.E1.energy_ratio_adrc_pid",
           statement="control methods were first tuned and tested to give similar results in terms "
                     "of tracking quality and energy efficiency (experiment E1)",
@@ -141,8 +146,7 @@ CLAIMS = [
           scenario=f"{_E1A}.toml", measure=_ratio((_E1A, "control_energy_v2s"), (_E1P, "control_energy_v2s")),
           holds=lambda v, _: v is not None and 2.0 / 3.0 <= v <= 1.5, rule="in [2/3, 1.5]",
           method="int(u_1^2 + u_2^2) dt of the ADRC run over that of the PID run, 6-18 s (both "
-                 "with the paper's gains); 'similar' read as within a factor 1.5.",
-          why_not="the two controllers do not spend a similar control energy on this plant."),
+                 "with the paper's gains); 'similar' read as within a factor 1.5."),
     Claim(id="manipulator.fig4.reference_gap_mm",
           statement="Two different trajectories must be distinguished: the designed trajectory "
                     "[...] and the reference trajectory (i.e. the result of inverse kinematics "
@@ -184,8 +188,7 @@ CLAIMS = [
           source="Sec. 7.2, Fig. 12", paper=2.0, unit="1", scenario=f"{_E2A}.toml",
           measure=_ratio((_E2A, "cpe_max_mm"), (_E1A, "cpe_max_mm")),
           holds=lambda v, _: v is not None and 1.0 <= v <= 3.0, rule="in [1, 3] (2 within 50 %)",
-          method="max CPE of the E2 ADRC run over that of the E1 ADRC run, both over 6-18 s.",
-          why_not="the ADRC's maximum CPE grows by less than the paper's factor 2."),
+          method="max CPE of the E2 ADRC run over that of the E1 ADRC run, both over 6-18 s."),
     Claim(id="manipulator.E2.cpe_rms_mm.adrc", statement="and for ADRC it is 9.06 mm",
           source="Sec. 7.2, Fig. 12", paper=9.06, unit="mm", scenario=f"{_E2A}.toml",
           measure=metric(_E2A, "cpe_rms_mm"),
@@ -226,8 +229,9 @@ CLAIMS = [
           rule="[min, max] inside [-0.2, 0.11]",
           method="[min, max] of e_phi = phi_d - phi about (0.25, 0) m (continuous atan2), ADRC "
                  "with the payload, 6-18 s.",
-          why_not=("the ADRC lags by up to 0.12 rad in the corner blends, 0.01 rad beyond the "
-                   "paper's upper bound; its lower bound is well inside.")),
+          why_not=("the ADRC lags by up to 0.119 rad on the straight parts of the sides (0.026 rad "
+                   "in the corner blends, re-run), 0.009 rad beyond the paper's upper bound; its "
+                   "lower bound, -0.114 rad, is inside.")),
 ]
 
 

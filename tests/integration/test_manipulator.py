@@ -129,43 +129,92 @@ def test_zoh_observer_variant_runs(fmu_dir, write_scenario):
     assert res.completed and np.all(np.isfinite(res["joint2.u"]))
 
 
-CLAIM_IDS = ["manipulator.E1.cpe_rms_mm.pid", "manipulator.E1.cpe_rms_mm.adrc",
-             "manipulator.E2.cpe_rms_mm.pid", "manipulator.E2.cpe_rms_mm.adrc",
-             "manipulator.E2.pid_u2_saturated_fraction", "manipulator.E2.adrc_phase_error_rad"]
+CLAIM_IDS = ["manipulator.E1.cpe_max_mm.pid", "manipulator.E1.cpe_max_mm.adrc",
+             "manipulator.E1.cpe_rms_mm.pid", "manipulator.E1.cpe_rms_mm.adrc",
+             "manipulator.E1.e_rho_max_m.pid", "manipulator.E1.e_rho_max_m.adrc",
+             "manipulator.E1.energy_ratio_adrc_pid", "manipulator.fig4.reference_gap_mm",
+             "manipulator.E2.cpe_rms_mm.pid", "manipulator.E2.cpe_max_mm.pid",
+             "manipulator.E2.cpe_max_ratio.pid", "manipulator.E2.cpe_max_ratio.adrc",
+             "manipulator.E2.cpe_rms_mm.adrc", "manipulator.E2.e_rho_max_m.pid",
+             "manipulator.E2.pid_third_cycle", "manipulator.E2.pid_u2_saturated_fraction",
+             "manipulator.E2.adrc_phase_error_rad"]
+
+
+def _paper_like_metrics(**over):
+    """Metrics of the four runs as the paper reports them (its numbers, or values its words
+    imply), with ``over = {scenario_stem: {metric: value}}`` replacing some."""
+    run = {"cpe_max_mm": 9.0, "e_rho_range_m": [-0.008, 0.009], "control_energy_v2s": 200.0,
+           "reference_gap_max_mm": 0.1, "reference_gap_max_mm_first_section": 250.0,
+           "e_phi_range_rad": [-0.1, 0.1], "e_phi_end_rad": [0.0, 0.0], "u2_saturated_fraction": 0.1}
+    ms = {k: dict(run) for k in ("e1_pid", "e1_adrc", "e2_pid", "e2_adrc")}
+    ms["e1_pid"].update(cpe_rms_mm=4.86, cpe_max_mm=9.5)
+    ms["e1_adrc"].update(cpe_rms_mm=3.55, cpe_max_mm=8.0)
+    ms["e2_pid"].update(cpe_rms_mm=47.12, cpe_max_mm=81.0, e_rho_range_m=[-0.12, 0.05],
+                        e_phi_end_rad=[0.3, 0.5], u2_saturated_fraction=0.8)
+    ms["e2_adrc"].update(cpe_rms_mm=9.06, cpe_max_mm=16.0, e_phi_range_rad=[-0.2, 0.11])
+    for k, v in over.items():
+        ms[k].update(v)
+    return {f"manipulator/{k}": v for k, v in ms.items()}
 
 
 def test_claims_cover_every_manipulator_row():
-    from types import SimpleNamespace
-
-    from cosim.report import SCENARIO_ROOT, claims_for
+    from cosim.report import SCENARIO_ROOT, claim_rows, claims_for, measured_for
 
     claims = claims_for("manipulator")
     assert [c.id for c in claims] == CLAIM_IDS
-    assert [c.paper for c in claims] == [4.86, 3.55, 47.12, 9.06, None, [-0.2, 0.11]]
-    for c in claims:
+    for c in [*claims, *measured_for("manipulator")]:
         assert (SCENARIO_ROOT / c.scenario).is_file()
+    for c in claims:
+        assert c.statement and c.source and c.paper is not None and c.rule
+    rows = claim_rows(claims, _paper_like_metrics())
+    assert [r["status"] for r in rows] == ["reproduced"] * len(CLAIM_IDS)  # the paper's numbers hold
 
-    def evaluate(ms):
-        got, out = {}, {}
-        for c in claims:
-            v = c.measure(ms)
-            out[c.id] = c.holds(v, SimpleNamespace(claims=got, metrics=ms))
-            got[c.id] = v
-        return out
 
-    def ms(e1p, e1a, e2p, e2a):
-        base = {"u2_saturated_fraction": 0.5, "e_phi_range_rad": [-0.1, 0.1]}
-        return {k: {**base, "cpe_rms_mm": v} for k, v in (
-            ("manipulator/e1_pid", e1p), ("manipulator/e1_adrc", e1a),
-            ("manipulator/e2_pid", e2p), ("manipulator/e2_adrc", e2a))}
+@pytest.mark.parametrize("claim, stem, metric, value", [
+    ("manipulator.E1.cpe_max_mm.adrc", "e1_adrc", "cpe_max_mm", 23.1),
+    ("manipulator.E1.cpe_rms_mm.adrc", "e1_adrc", "cpe_rms_mm", 7.2),
+    ("manipulator.E1.e_rho_max_m.pid", "e1_pid", "e_rho_range_m", [-0.011, 0.0]),
+    ("manipulator.E1.energy_ratio_adrc_pid", "e1_adrc", "control_energy_v2s", 400.0),
+    ("manipulator.fig4.reference_gap_mm", "e1_adrc", "reference_gap_max_mm", 2.0),
+    ("manipulator.E2.cpe_max_mm.pid", "e2_pid", "cpe_max_mm", 22.0),
+    ("manipulator.E2.pid_third_cycle", "e2_pid", "e_phi_end_rad", [-0.01, 0.0]),
+    ("manipulator.E2.pid_u2_saturated_fraction", "e2_pid", "u2_saturated_fraction", 0.01),
+    ("manipulator.E2.adrc_phase_error_rad", "e2_adrc", "e_phi_range_rad", [-0.11, 0.12]),
+])
+def test_a_row_differs_when_its_rule_fails(claim, stem, metric, value):
+    from cosim.report import claim_rows, claims_for
 
-    assert all(evaluate(ms(4.86, 3.55, 47.12, 9.06)).values())        # the paper's numbers hold
-    bad = evaluate(ms(12.0, 13.0, 20.0, 11.0))
-    assert [bad[i] for i in CLAIM_IDS[:4]] == [False, False, False, False]
+    rows = {r["id"]: r for r in claim_rows(claims_for("manipulator"),
+                                           _paper_like_metrics(**{stem: {metric: value}}))}
+    assert rows[claim]["status"] == "differs"
+    assert "Differs:" in rows[claim]["note"]
+
+
+def test_motor_angle_scenarios_scale_by_the_gear_ratio(fmu_dir):
+    """The _motor scenarios feed q/eta (references, IK rates, encoder angles) to the joints."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu_dir / "ManipulatorPlant.fmu"), validate=False)
+    eta = {v.name: float(v.start) for v in md.modelVariables if v.name.startswith("eta[")}
+    for name in NAMES:
+        joint = cosim.load_scenario(SCENARIOS / f"{name}.toml", fmu_dir=fmu_dir)
+        motor = cosim.load_scenario(SCENARIOS / f"{name}_motor.toml", fmu_dir=fmu_dir)
+        into = {f"{c.dst}.{c.dst_var}": c.scale for c in motor.connections if c.dst.startswith("joint")}
+        assert {f"{c.dst}.{c.dst_var}" for c in joint.connections} == set(into) | {"plant.u[1]", "plant.u[2]"}
+        for var, scale in into.items():
+            j = var[len("joint")]
+            assert scale == pytest.approx(1.0 / eta[f"eta[{j}]"], rel=1e-12), var
+        assert all(c.scale == 1.0 for c in joint.connections)
+
+
+def test_motor_angle_run_differs_from_the_joint_angle_run(fmu_dir):
+    a = cosim.run(_short(cosim.load_scenario(SCENARIOS / "e1_pid.toml", fmu_dir=fmu_dir), 0.3))
+    b = cosim.run(_short(cosim.load_scenario(SCENARIOS / "e1_pid_motor.toml", fmu_dir=fmu_dir), 0.3))
+    assert np.max(np.abs(a["joint1.u"] - b["joint1.u"])) > 1.0   # 36x the error: a stiffer loop
 
 
 def test_report_section_draws_the_papers_figures(short_runs, tmp_path):
-    from cosim.claims_manipulator import report_section
+    from cosim.papers.manipulator import report_section
 
     metrics = {k: r.metrics for k, r in short_runs.items()}
     lines = report_section(tmp_path, short_runs, metrics)
@@ -174,5 +223,7 @@ def test_report_section_draws_the_papers_figures(short_runs, tmp_path):
             name = f"manipulator_{exp}_{kind}.png"
             assert (tmp_path / name).stat().st_size > 1000
             assert f"![{name}]({name})" in lines
+    assert (tmp_path / "manipulator_fig4_reference.png").stat().st_size > 1000
     text = "\n".join(lines)
     assert "Plant parameters" in text and "b_hat = 2" in text
+    assert "manipulator_cause_study.md" in text
