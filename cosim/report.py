@@ -3,9 +3,8 @@
 The papers are found, not named: every public module of :mod:`cosim.papers` (and, for a
 paper not moved there yet, a module ``cosim/claims_<paper>.py``) is one paper, its name
 the module's. A paper module exports ``CLAIMS`` (:class:`cosim.claims.Claim`),
-``MEASURED`` (:class:`cosim.claims.Measured`, optional), ``EXTRA_SCENARIOS`` (scenario
-keys its report section shows besides those of its rows, optional) and
-``report_section(out_dir, results, metrics)`` (optional).
+``MEASURED`` (:class:`cosim.claims.Measured`, optional) and
+``report_section(out_dir, results, metrics)`` (optional; it gets the runs of its rows).
 
 The output directory gets ``reproduction.json`` (one object per claim: ``id``,
 ``statement``, ``source``, ``paper``, ``measured``, ``unit``, ``rule``, ``status``,
@@ -14,8 +13,10 @@ The output directory gets ``reproduction.json`` (one object per claim: ``id``,
 comparable L``, then both tables, the papers' sections and figures) and one
 sub-directory per scenario with its run files.
 
-Speed: the scenarios run in ``workers`` processes (longest first), and each paper's
-report section is drawn in a worker as soon as that paper's runs are done.
+Speed: a run whose inputs have not changed since the previous reproduction in the same
+folder is not run again but reused (:mod:`cosim.reuse`); the others run in ``workers``
+processes (longest first), and each paper's report section is drawn in a worker as soon as
+that paper's runs are done.
 """
 from __future__ import annotations
 
@@ -29,7 +30,8 @@ from types import SimpleNamespace
 from .claims import count_line
 from .errors import CosimError, OptionError
 from .locations import scenario_root
-from .results import RESULT_FILES, clean_json, write_json
+from .results import clean_json, write_json
+from .reuse import run_files
 
 #: the shipped scenarios (a source checkout's ``scenarios/`` or the installed package data)
 SCENARIO_ROOT = scenario_root()
@@ -74,12 +76,13 @@ def measured_for(paper):
 
 
 def _scenario_keys(papers):
-    """Scenario keys (``"auv/hover"``) of the selected papers' rows and extra scenarios, in order."""
+    """Scenario keys (``"auv/hover"``) of the selected papers' rows, in order (a section that
+    shows more runs, as paper A's ``EXTRA_SCENARIOS``, runs them itself)."""
     keys = []
     for p in papers:
         mod = paper_module(p)
         rows = [*getattr(mod, "CLAIMS", ()), *getattr(mod, "MEASURED", ())]
-        for key in [r.scenario.removesuffix(".toml") for r in rows] + list(getattr(mod, "EXTRA_SCENARIOS", ())):
+        for key in [r.scenario.removesuffix(".toml") for r in rows]:
             if key not in keys:
                 keys.append(key)
     return keys
@@ -119,8 +122,7 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     # the runs, figures and report are staged and published together (cosim.outdir); the
     # sweeps go straight to OUT/sweeps/<name>, where a rerun skips their finished runs
     expected = ["reproduction.json", "measured.json", "report.md"] + [
-        f"{k}/{name}" for k, scn in loaded.items()
-        for name in (*RESULT_FILES, *(f"{f['name']}.png" for f in scn.figures))]
+        f"{k}/{name}" for k, scn in loaded.items() for name in run_files(scn)]
     with OutputFolder(out_dir, expected=expected, kind="reproduce") as folder:
         stage = folder.staging
         results, sections = _run_papers(papers, loaded, stage, workers, progress and workers == 1, out_dir)
@@ -136,10 +138,15 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
 
 # --- running -------------------------------------------------------------------------------
 
-def _run_one(key, scenario, stage, progress=False):
+def _run_one(key, scenario, stage, key_digest, progress=False):
+    """Run one scenario into ``stage/key`` and save what a later reproduction reuses."""
     from .master import run
+    from .reuse import save
 
-    return key, run(scenario, out_dir=Path(stage) / key, progress=progress)
+    res = run(scenario, out_dir=Path(stage) / key, progress=progress)
+    if res.completed:
+        save(res, Path(stage) / key, key_digest)
+    return key, res
 
 
 def _section(paper, stage, results):
@@ -174,14 +181,20 @@ def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
     remaining runs as soon as that paper's runs are done.
     """
+    from .reuse import digest, reuse
+
+    digests = {k: digest(s) for k, s in loaded.items()}
+    results = {k: r for k, r in ((k, reuse(s, k, digests[k], out_dir, Path(stage) / k))
+                                 for k, s in loaded.items()) if r is not None}
+    todo = {k: s for k, s in loaded.items() if k not in results}
     if workers == 1:
-        results = dict(_run_one(k, s, stage, progress) for k, s in loaded.items())
-        return results, dict(_section(p, stage, _of_paper(results, p)) for p in papers)
-    pending = {p: {k for k in loaded if _paper_of(k) == p} for p in papers}
-    queue = [(_section, p, stage, {}) for p in papers if not pending[p]]
-    queue += [(_run_one, k, s, stage) for k, s in
-              sorted(loaded.items(), key=lambda kv: -_cost(kv[0], kv[1], out_dir))]
-    results, sections, running = {}, {}, set()
+        results.update(_run_one(k, s, stage, digests[k], progress) for k, s in todo.items())
+        return {k: results[k] for k in loaded}, dict(_section(p, stage, _of_paper(results, p)) for p in papers)
+    pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
+    queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
+    queue += [(_run_one, k, s, stage, digests[k]) for k, s in
+              sorted(todo.items(), key=lambda kv: -_cost(kv[0], kv[1], out_dir))]
+    sections, running = {}, set()
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork")) as pool:
         while queue or running:
             while queue and len(running) < workers:
