@@ -227,7 +227,9 @@ def _main(args):
                            sweeps=args.sweeps, workers=args.workers)
         from .claims import count_line
 
-        print(f"{count_line(c['status'] for c in claims)} -> {out / 'report.md'}")
+        statuses = [c["status"] for c in claims]
+        print(f"{statuses.count('reproduced')} of {len(claims)} claims reproduced ({count_line(statuses)}) "
+              f"-> {out / 'report.md'}")
         return 0
     raise AssertionError(args.verb)  # pragma: no cover
 

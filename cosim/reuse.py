@@ -24,20 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .build import _sha256 as file_sha256
 from .outdir import read_owned
 from .results import RESULT_FILES, RunResult
 
 #: the files a reusable run adds to its folder
 REUSE_FILES = ("inputs.json", "signals.npy")
 _FORMAT = 1
-
-
-def _file_sha256(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 @lru_cache(maxsize=1)
@@ -57,7 +50,7 @@ def digest(scenario):
     h = hashlib.sha256(_engine_digest().encode())
     h.update(Path(scenario.path).read_bytes())
     for c in sorted(scenario.components, key=lambda c: c.name):
-        h.update(f"{c.name}={_file_sha256(c.fmu_path)}".encode())
+        h.update(f"{c.name}={file_sha256(c.fmu_path)}".encode())
     return h.hexdigest()
 
 

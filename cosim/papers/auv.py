@@ -15,6 +15,7 @@ import numpy as np
 from ..claims import Claim, Measured, metric, within
 from ..metrics import register_kind
 from ..plots import overlay
+from ._sections import run_lines
 
 _TAU = "controller.tau"
 
@@ -169,24 +170,7 @@ def report_section(out_dir, results, metrics):
         lines += ["## AUV transition mode: LESO on against off", "",
                   "![transition compare](auv_transition_compare.png)", ""]
     for stem, res in results.items():
-        if not stem.startswith("auv/"):
-            continue
-        lines += [f"## {_TITLES.get(stem, stem)}", "",
-                  f"Scenario `{res.scenario.path.name}`, {res.steps_done} steps, "
-                  f"coupling {res.coupling}, {res.wall_time:.2f} s wall.", ""]
-        if metrics.get(stem):
-            lines += ["| metric | value |", "|---|---|"]
-            for k, v in metrics[stem].items():
-                lines.append(f"| {k} | {_fmt(v)} |")
-            lines.append("")
-        for spec in res.scenario.figures:
-            lines += [f"![{spec['name']}]({stem}/{spec['name']}.png)", ""]
+        if stem.startswith("auv/"):
+            lines += run_lines(_TITLES.get(stem, stem), stem, res, metrics)
     return lines
 
-
-def _fmt(v):
-    if v is None:
-        return "-"
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return f"{v:.5g}" if isinstance(v, float) else str(v)

@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from ..claims import Claim, Measured, metric
-from ._manipulator_metrics import corner_mask, curvature_projection_error, polar_errors, rectangle_sides
+from ._manipulator_metrics import curvature_projection_error, polar_errors, rectangle_sides
+from ._sections import fmt, run_lines
 
 _E1P, _E1A, _E2P, _E2A = ("manipulator/e1_pid", "manipulator/e1_adrc",
                           "manipulator/e2_pid", "manipulator/e2_adrc")
@@ -369,14 +370,6 @@ def _experiment_figures(out_dir, exp, runs):
     return names
 
 
-def _fmt(v):
-    if v is None:
-        return "-"
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return f"{v:.5g}" if isinstance(v, float) else str(v)
-
-
 def _plant_lines(results):
     """The plant parameter table (from the plant FMU's modelDescription: cosim knows FMUs only
     as files) and the true input gains the plant reports, against the paper's b_hat = 2."""
@@ -446,7 +439,7 @@ def _angle_lines(metrics):
     for joint, motor in rows:
         for key, angle in ((joint, "joint"), (motor, "motor")):
             lines.append(f"| {key.split('/')[1].removesuffix('_motor')} | {angle} | "
-                         + " | ".join(_fmt(metrics[key].get(n)) for n in names) + " |")
+                         + " | ".join(fmt(metrics[key].get(n)) for n in names) + " |")
     return lines + [""]
 
 
@@ -475,15 +468,7 @@ def report_section(out_dir, results, metrics):
         lines += [f"### {exp.upper()}: {'no payload' if exp == 'e1' else '0.2 kg payload at the end effector'}", ""]
         lines += [f"![{n}]({n})" for n in names] + [""]
     for key, res in results.items():
-        if not key.startswith("manipulator/"):
-            continue
-        lines += [f"#### {_TITLES.get(key, key)}", "",
-                  f"Scenario `{res.scenario.path.name}`, {res.steps_done} steps, coupling "
-                  f"{res.coupling}, {res.wall_time:.2f} s wall.", ""]
-        if metrics.get(key):
-            lines += ["| metric | value |", "|---|---|"]
-            for k, v in metrics[key].items():
-                lines.append(f"| {k} | {_fmt(v)} |")
-            lines.append("")
+        if key.startswith("manipulator/"):
+            lines += run_lines(_TITLES.get(key, key), key, res, metrics, heading="####", figures=False)
     lines += _plant_lines(results)
     return lines
