@@ -88,8 +88,8 @@ def _parser():
     fmu_dir(sw)
 
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
-                        description="Run the paper scenarios, measure each claim of CLAIMS.md and write "
-                                    "reproduction.json, report.md and the figures into --out.")
+                        description="Run the paper scenarios, check each claim of the papers (cosim/papers/) and write "
+                                    "reproduction.json, measured.json, report.md and the figures into --out.")
     rp.add_argument("--out", type=_path, default=None,
                     help="output directory (default <results>/reproduction: see cosim.locations)")
     from .report import paper_names
