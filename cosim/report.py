@@ -177,7 +177,8 @@ def _paper_of(key):
 def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     """Run every scenario and draw every paper's section; ``(results, {paper: lines})``.
 
-    At most ``workers`` jobs are in flight; the runs go longest first, and a paper's section
+    At most ``workers`` jobs are in flight; the runs go longest first (those of a paper whose
+    section runs scenarios of its own before all others), and a paper's section
     (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
     remaining runs as soon as that paper's runs are done.
     """
@@ -192,8 +193,11 @@ def _run_papers(papers, loaded, stage, workers, progress, out_dir):
         return {k: results[k] for k in loaded}, dict(_section(p, stage, _of_paper(results, p)) for p in papers)
     pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
     queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
+    # a paper whose section runs scenarios of its own (``EXTRA_SCENARIOS``) goes first, so
+    # that its section overlaps the other papers' runs
+    heavy = {p for p in papers if getattr(paper_module(p), "EXTRA_SCENARIOS", ())}
     queue += [(_run_one, k, s, stage, digests[k]) for k, s in
-              sorted(todo.items(), key=lambda kv: -_cost(kv[0], kv[1], out_dir))]
+              sorted(todo.items(), key=lambda kv: (_paper_of(kv[0]) not in heavy, -_cost(kv[0], kv[1], out_dir)))]
     sections, running = {}, set()
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork")) as pool:
         while queue or running:
