@@ -87,10 +87,13 @@ Disturbances (uneven road, load change; seeded, deterministic)
   ``payload_time`` (raises the wheel loads and so the rolling resistance; as in the paper,
   the load change acts through friction and load torque: the payload's inertia is
   neglected).
-* Motor load torque (drive train, load handling):
-  :math:`T_{load,i}(t) = T_{load,0}\,(1 + a_{load}\,\sigma_i(t))\tanh(\omega_i r/v_s)` with
+* Motor load torque (drive train, load handling), a passive drag:
+  :math:`T_{load,i}(t) = T_{load,0}\,\max(0,\ 1 + a_{load}\,\sigma_i(t))\tanh(\omega_i r/v_s)` with
   :math:`\sigma_i(t) = \sqrt{2/n}\sum_k \sin(2\pi \nu_{ik} t + \psi_{ik})`, frequencies
-  log-uniform in ``[load_freq_min, load_freq_max]`` (same generator).
+  log-uniform in ``[load_freq_min, load_freq_max]`` (same generator). The clip at 0 keeps
+  it a drag: :math:`T_{load,i}\,\omega_i \ge 0`, so it never delivers power to a wheel
+  (without it, :math:`1 + a_{load}\sigma_i` is negative about 2 % of the time with the
+  defaults and the "drag" pushed, up to +0.077 W).
 * Bearing drag :math:`c_b\,\omega_i` and the inputs ``F_ext``, ``f_ext``.
 
 All of them are smooth functions of time and state (tanh-regularised Coulomb friction with
@@ -397,6 +400,15 @@ class AgvPlant:
         w, ph = self._load[wheel]
         return self._load_norm * sum(math.sin(a * t + b) for a, b in zip(w, ph))
 
+    def load_torque_on(self, wheel: int, t: float, v: float) -> float:
+        """Motor load torque T_load = T0 max(0, 1 + a sigma(t)) tanh(v/v_s), N*m, at wheel speed v (m/s).
+
+        Passive: ``T_load * v >= 0`` for every t, so the drag never delivers power.
+        """
+        p = self._p
+        level = max(0.0, 1.0 + p.load_amplitude * self.load_factor(wheel, t))
+        return p.load_torque * level * math.tanh(v / p.v_s)
+
     def _forces(self, t, s, uL, uR):
         """Net drive forces (G_L, G_R) of the wheels, N."""
         p = self._p
@@ -411,7 +423,7 @@ class AgvPlant:
             tm = self._kv * u - self._kw * w
             th = math.tanh(v / p.v_s)
             crr = p.c_rr * max(0.0, 1.0 + p.road_amplitude * self.road_factor(i, sw))
-            tload = p.load_torque * (1.0 + p.load_amplitude * self.load_factor(i, t)) * th
+            tload = self.load_torque_on(i, t, v)
             out.append((tm - tload - p.bearing_drag * w) / p.r - crr * N * th)
         return out[0], out[1]
 

@@ -176,6 +176,27 @@ def test_floor_and_load_profiles_have_unit_rms():
     assert plant.road_factor(0, 1.234) != plant.road_factor(1, 1.234)
 
 
+@pytest.mark.parametrize("v", [0.5, -0.5, 0.003])
+def test_the_load_torque_is_a_passive_drag_on_each_wheel(v):
+    """The load part of each wheel's force never points along the wheel's motion (power <= 0).
+
+    Measured through the force balance: forces with the default load torque minus forces
+    with none, everything else equal. The grid includes the ~2 % of instants where
+    1 + a sigma(t) < 0 (asserted), where an unclipped "drag" would push.
+    """
+    loaded = AgvPlant(params=DEFAULT)
+    unloaded = AgvPlant(params=dataclasses.replace(DEFAULT, load_torque=0.0))
+    state = np.array([0.0, 0.0, 0.0, v, 0.0, 1.0, 2.0])
+    ts = np.linspace(0.0, 600.0, 12001)
+    sig = np.array([[loaded.load_factor(w, t) for t in ts] for w in (0, 1)])
+    assert np.mean(1.0 + DEFAULT.load_amplitude * sig < 0.0) > 0.005  # the case is exercised
+    for t in ts:
+        dG = np.subtract(loaded._forces(t, state, 3.0, 3.0), unloaded._forces(t, state, 3.0, 3.0))
+        assert np.all(dG * v <= 0.0), (t, dG)
+        for w in (0, 1):
+            assert loaded.load_torque_on(w, t, v) * v >= 0.0
+
+
 def test_straight_drive_on_the_uneven_floor_produces_a_steering_disturbance():
     plant = AgvPlant(params=DEFAULT)
     fs = []
