@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from reference_loops_agv import cascade_loop, steering_loops  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios" / "agv"
-AGV_FMUS = ("AgvGuidance", "AgvPlant", "AgvSpeedController", "AgvSteeringADRC", "AgvSteeringTestPlant")
+AGV_FMUS = ("AgvGuidance", "AgvPaperPlant", "AgvPlant", "AgvSpeedController", "AgvSteeringADRC", "AgvSteeringTestPlant")
 
 
 def _short(scn, stop):
@@ -39,7 +39,7 @@ def test_agv_fmus_are_built_and_validation_clean(fmu_dir):
 # --------------------------------------------------------------------------- equivalence
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
-@pytest.mark.parametrize("name", ["tracking", "tracking_b0_plant"])
+@pytest.mark.parametrize("name", ["tracking", "tracking_vehicle"])
 def test_cascade_orchestrated_equals_monolithic(name, coupling, fmu_dir):
     scn = _short(cosim.load_scenario(SCENARIOS / f"{name}.toml", fmu_dir=fmu_dir), 4.0)
     res = cosim.run(scn, coupling=coupling)
@@ -65,7 +65,7 @@ def test_eso_test_orchestrated_equals_monolithic(coupling, fmu_dir):
 
 
 def test_couplings_differ_for_the_cascade(fmu_dir):
-    scn = _short(cosim.load_scenario(SCENARIOS / "tracking_b0_plant.toml", fmu_dir=fmu_dir), 2.0)
+    scn = _short(cosim.load_scenario(SCENARIOS / "tracking_vehicle.toml", fmu_dir=fmu_dir), 2.0)
     a = cosim.run(scn, coupling="gauss-seidel")
     b = cosim.run(scn, coupling="jacobi")
     assert np.max(np.abs(a["plant.theta"] - b["plant.theta"])) > 1e-6
@@ -112,7 +112,7 @@ def test_speed_steps_scenario(fmu_dir):
 
 
 def test_tracking_short_run(fmu_dir, tmp_path):
-    scn = _short(cosim.load_scenario(SCENARIOS / "tracking_b0_plant.toml", fmu_dir=fmu_dir), 15.0)
+    scn = _short(cosim.load_scenario(SCENARIOS / "tracking_vehicle.toml", fmu_dir=fmu_dir), 15.0)
     res = cosim.run(scn, out_dir=tmp_path, figures=False)
     assert res.completed
     # from 0.71 m off, the matched-b0 cascade closes the gap within 15 s
