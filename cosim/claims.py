@@ -29,6 +29,25 @@ class Claim:
     rule: str
     method: str = ""
     why_not: str = ""
+    statement: str = ""
+    source: str = ""
+    calibrated: bool = False
+    not_comparable: str = ""
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A number the paper does not state: measured and shown, never judged (no rule, no status).
+
+    ``measure(m)`` as for :class:`Claim`.
+    """
+
+    id: str
+    what: str
+    unit: str
+    scenario: str
+    measure: Callable
+    method: str = ""
 
 
 def _within(value, target, rel):

@@ -1,126 +1,235 @@
-"""Paper A (AGV, cascade ADRC with a VPPESO): the ``agv.*`` claims and the AGV part of the report.
+"""Paper A (AGV, cascade ADRC with a VPPESO): the ``agv.*`` claims, measured numbers and report part.
 
-Scenarios (``scenarios/agv/``): ``eso_test`` (Figs. 4-8, Table 2, and the LQ gain),
-``step`` (Figs. 9, 11), ``tracking`` (Fig. 12) measure the claims. The report also runs
-``speed_steps`` (Fig. 3), ``step_pi_disturbance`` (Fig. 10) and ``tracking_b0_plant`` (the
-cascade with b0 set to the AGV's actual steering gain; not a paper experiment) and shows
-the plant's parameter table.
+Scenarios (``scenarios/agv/``), all on the paper's own model unless said otherwise:
+``eso_test`` (Figs. 4-7: unit step disturbance, no noise; the LQ gain), ``eso_table2``
+(Table 2 under the conditions its numbers imply: the step plus heading noise and a white
+disturbance, fitted to the VPPESO row), ``step`` (Fig. 11 under those conditions),
+``tracking`` (Fig. 12 on AgvPaperPlant). The report also runs ``speed_steps`` (Fig. 3),
+``step_pi_disturbance`` (Fig. 10) and ``tracking_vehicle`` (beyond the paper: the cascade
+on a physical vehicle with b0 matched to it) and shows the plants' parameter tables.
+
+Eq. 43 is internally inconsistent with the paper's own figures: Figs. 4-5 show the poles
+moving by about 0.002 around 0.5, on top of the fixed set [0.52, 0.53, 0.51] of Fig. 7. A
+VPPESO whose poles stay within 0.002 of the fixed ones converges as the fixed ESO does, so
+the paper cannot show it "much faster" (agv.eso.faster_than_fixed; convergence at 5, 10 and
+20 % of the peak error in ``MEASURED``).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from .claims import Claim, metric
+from .claims import Claim, Measured, metric
 
 PAPER_K = (1.6188, 0.7541)
 ESO = "agv/eso_test"
+T2 = "agv/eso_table2"
+STEP = "agv/step"
+TRK = "agv/tracking"
+VEH = "agv/tracking_vehicle"
+TABLE2_VPPESO = (0.0007, 0.0386, 0.8885)
+TABLE2_VGESO = (0.0016, 0.0655, 1.0617)
+#: initial position error of the tracking runs, m (AGV at the origin, target at (0.5, 0.5))
+START_OFFSET_M = 0.7071
 
 
 def _lq_holds(v, _):
     return v is not None and len(v) == 2 and all(abs(a - b) <= 5e-4 for a, b in zip(v, PAPER_K))
 
 
+def _each_within(target, rel):
+    """Rule: a list of len(target), each element within ``rel`` of the paper's."""
+    def holds(v, _):
+        return (isinstance(v, list) and len(v) == len(target)
+                and all(abs(a - b) <= rel * abs(b) for a, b in zip(v, target)))
+    return holds
+
+
+def _each_within_factor(target, factor):
+    def holds(v, _):
+        return (isinstance(v, list) and len(v) == len(target)
+                and all(b / factor <= a <= b * factor for a, b in zip(v, target)))
+    return holds
+
+
 def _below_vgeso(v, ctx):
-    vg = ctx.metrics[ESO].get("rms_vgeso")
-    return v is not None and vg is not None and len(v) == 3 and all(a < b for a, b in zip(v, vg))
+    vg = ctx.metrics[T2].get("rms_vgeso")
+    return isinstance(v, list) and vg is not None and len(v) == 3 and all(a < b for a, b in zip(v, vg))
 
 
-def _list3(v, _):
-    return isinstance(v, list) and len(v) == 3
-
-
-def _fixed_x3_above(v, ctx):
-    vpp = ctx.claims.get("agv.eso.rms.vppeso")
-    return _list3(v, ctx) and vpp is not None and v[2] > vpp[2]
-
-
-def _converge_fixed_greater(v, ctx):
-    vpp = ctx.claims.get("agv.eso.converge_s.vppeso")
-    return v is not None and vpp is not None and v > vpp + 1e-9
-
-
-def _settling_difference(ms):
-    m = ms["agv/step"]
-    a, b = m.get("settling_vgeso"), m.get("settling_vppeso")
-    return None if a is None or b is None else a - b
+def _difference(key, minuend, subtrahend):
+    def measure(ms):
+        m = ms[key]
+        a, b = m.get(minuend), m.get(subtrahend)
+        return None if a is None or b is None else a - b
+    return measure
 
 
 CLAIMS = [
-    Claim("agv.lq_gain", list(PAPER_K), "V/rad, V.s/rad", "agv/eso_test.toml", metric(ESO, "lq_gain"),
-          _lq_holds, "each element within 5e-4",
-          "K of discrete_lqr on the forward-Euler model A0 = [[1, T], [0, 1]], B0 = [0, b0 T] with "
-          "T = 0.01 s, b0 T = 1, Q = diag(10, 2), R = 1, read from the steering FMU's K outputs."),
-    Claim("agv.eso.rms.vppeso", [0.0007, 0.0386, 0.8885], "rad, rad/s, rad/s2", "agv/eso_test.toml",
-          metric(ESO, "rms_vppeso"), _below_vgeso, "elementwise below agv.eso.rms.vgeso",
-          "RMS of x_hat - [theta, theta_dot, f_total] over the 2 s ESO test: the paper's steering "
-          "model (b = b0 = 100) under the LQ ADRC holding theta_ref = 0, unit step disturbance at "
-          "t = 0 when the estimation starts. The paper's RMS window is not given (its x3 value of "
-          "0.89 suggests a window of a few samples after the step), so only the ranking compares."),
-    Claim("agv.eso.rms.vgeso", [0.0016, 0.0655, 1.0617], "rad, rad/s, rad/s2", "agv/eso_test.toml",
-          metric(ESO, "rms_vgeso"), _list3, "measured (list of 3)",
-          "Same, for the VGESO: the time-varying-gain ESO of Guo & Zhao (our reading of ref. "
-          "[16]), gain scale r(t) = min(e^(5t), 48) rad/s, so its gain is still low when the "
-          "disturbance arrives at t = 0; that ramp is the whole difference (after 0.77 s it is a "
-          "fixed ESO with a triple pole at 0.52, which a later disturbance step would find as "
-          "good as the others)."),
-    Claim("agv.eso.rms.fixed", None, "rad, rad/s, rad/s2", "agv/eso_test.toml", metric(ESO, "rms_fixed"),
-          _fixed_x3_above, "measured (list of 3); x3 entry above VPPESO's",
-          "Same, for the fixed poles [0.52, 0.53, 0.51] (the VPPESO's poles at zero error). The "
-          "two observers differ only by the schedule, which moves the poles by about 0.002: the "
-          "x3 entry is above the VPPESO's, but only in the third significant digit."),
-    Claim("agv.eso.converge_s.vppeso", 0.1, "s", "agv/eso_test.toml", metric(ESO, "converge_vppeso"),
-          lambda v, _: v is not None and v <= 0.1 + 1e-9, "<= 0.1 s",
-          "Time from the disturbance step (t = 0) until every estimation error abs(x_hat_i - x_i) "
-          "stays within 5 % of its own peak, on the 0.01 s sample grid.",
-          why_not="the slowest error (x2) settles to 5 % of its peak only after more than ten "
-                  "samples: poles near 0.5 shrink an error by about half per sample with a "
-                  "polynomial tail, and eq. 43 (as reconstructed) moves the poles by only about "
-                  "0.002, so the VPPESO converges as the fixed-pole ESO does."),
-    Claim("agv.eso.converge_s.fixed", None, "s", "agv/eso_test.toml", metric(ESO, "converge_fixed"),
-          _converge_fixed_greater, "greater than the VPPESO value",
-          "Same, for the fixed-pole ESO.",
-          why_not="the VPPESO's poles never leave the fixed poles by more than about 0.002 "
-                  "(agv.pole_variation), so both observers converge within the same sample; "
-                  "the variable poles make no measurable difference to the convergence time."),
-    Claim("agv.pole_variation", 0.002, "1", "agv/eso_test.toml", metric(ESO, "pole_variation"),
-          lambda v, _: v is not None, "measured: max - min of the varying pole over the ESO test",
-          "Largest max - min of the three VPPESO poles over the ESO test. Not independent of the "
-          "paper: the eq. 43 constants are lost, and delta = 100 1/rad was set (before any "
-          "comparison) from the fixed ESO's linear error response so that a unit step moves the "
-          "poles by about the 0.002 of the paper's Fig. 4 (p0 = [0.52, 0.53, 0.51], p_min = 0.40)."),
-    Claim("agv.step.settling_gain_s", 0.8, "s", "agv/step.toml", _settling_difference,
-          lambda v, _: v is not None and v > 0.0, "> 0",
-          "2 % settling time of the unit step response (theta_ref 0 -> 1 rad at t = 0, the paper's "
-          "model with b = b0 = 100, no disturbance) with the VGESO minus with the VPPESO.",
-          why_not="with an exact b0 and no disturbance the observers' estimation errors stay "
-                  "negligible whatever their gain, so the VGESO, the VPPESO and the fixed-pole "
-                  "ESO give the same step response; the VGESO's low initial gain matters only "
-                  "when a disturbance acts during its ramp (see the ESO test)."),
-    Claim("agv.tracking.rms_m", None, "m", "agv/tracking.toml", metric("agv/tracking", "rms_pos_second_half"),
-          lambda v, _: v is not None and v < 0.01, "< 0.01 m",
-          "RMS of the position error sqrt(e_X^2 + e_Y^2) over 60-120 s (the second of two laps of a "
-          "4 m x 2 m figure eight, 60 s per lap, start 0.71 m off), on the AGV plant with the "
-          "fluctuating friction and load, steering ADRC with the VPPESO and the paper's b0 = 100.",
-          why_not="the paper's b0 = 100 is 284 times the AGV's steering gain (0.352 rad/s2/V for "
-                  "this 20 kg vehicle and the Table 1 motors); the LQ + ESO steering loop is then "
-                  "unstable (linearised loop: an eigenvalue of modulus 1.003) and limit-cycles at "
-                  "the 12 V limit. With b0 set to the plant's gain (tracking_b0_plant, in the "
-                  "report) the cascade is stable; its error is then set by the proportional speed "
-                  "loop's steady speed error (back-EMF and friction), not by the steering ADRC."),
+    Claim(id="agv.lq_gain",
+          statement="when Q and R are given by diag (10, 2) and 1, respectively, the state feedback "
+                    "coefficient is obtained as follows: K=[1.6188, 0.7541]",
+          source="Sec. 4, after Table 2 (eqs. 39-41)",
+          paper=list(PAPER_K), unit="V/rad, V.s/rad", scenario="agv/eso_test.toml",
+          measure=metric(ESO, "lq_gain"), holds=_lq_holds, rule="each element within 5e-4",
+          method="K of discrete_lqr on the forward-Euler model A0 = [[1, T], [0, 1]], B0 = [0, b0 T] "
+                 "with T = 0.01 s, b0 T = 1, Q = diag(10, 2), R = 1, read from the steering FMU's K "
+                 "outputs.",
+          calibrated=True,
+          why_not="the sampling period T = 0.01 s and the forward-Euler discretisation were chosen "
+                  "because they reproduce this K (the paper gives neither; ZOH gives [1.6189, 0.7460])."),
+    Claim(id="agv.eso.converge_s.vppeso",
+          statement="the state estimation error of the state observer converges to zero within 0.1s "
+                    "even in the presence of disturbances",
+          source="Sec. 4, Fig. 6", paper=0.1, unit="s", scenario="agv/eso_test.toml",
+          measure=metric(ESO, "converge_vppeso"), holds=lambda v, _: v is not None and v <= 0.1 + 1e-9,
+          rule="<= 0.1 s",
+          method="Time from the unit disturbance step (t = 0, the paper's model b = b0 = 100, no noise) "
+                 "until every estimation error |x_hat_i - x_i| stays within 5 % of its own peak, on "
+                 "the 0.01 s sample grid.",
+          why_not="the fixed-pole ESO, whose poles the VPPESO leaves by at most 0.0018 here, converges "
+                  "at the same sample (0.16 s); at 10 % and 20 % of the peak both take 0.14 and 0.12 "
+                  "s: with poles near 0.5 (the paper's Figs. 4-5 and 7) no threshold up to 20 % gives "
+                  "0.1 s."),
+    Claim(id="agv.eso.faster_than_fixed",
+          statement="the estimation error convergence process of the state observer with variable "
+                    "poles is much faster",
+          source="Sec. 4, Figs. 6-7", paper="much faster than the fixed poles [0.52, 0.53, 0.51] "
+                                            "(no number)",
+          unit="s", scenario="agv/eso_test.toml",
+          measure=_difference(ESO, "converge_fixed", "converge_vppeso"),
+          holds=lambda v, _: v is not None and v > 1e-9,
+          rule="> 0: convergence time (5 %) of the fixed-pole ESO minus the VPPESO's",
+          method="Convergence times as in agv.eso.converge_s.vppeso, same test, fixed poles "
+                 "[0.52, 0.53, 0.51] against the VPPESO (eq. 43 with p0 = those poles).",
+          why_not="eq. 43 as the paper's Figs. 4-5 show it moves the poles by about 0.002 (here "
+                  "0.0018) around the fixed set, so both observers converge at the same sample at "
+                  "5, 10 and 20 % of the peak (0.16, 0.14, 0.12 s each): the paper's figures are "
+                  "inconsistent with its 'much faster'."),
+    Claim(id="agv.pole_variation",
+          statement="the change of the pole is about 0.002", source="Sec. 4, Fig. 4",
+          paper=0.002, unit="1", scenario="agv/eso_test.toml", measure=metric(ESO, "pole_variation"),
+          holds=lambda v, _: v is not None and abs(v - 0.002) <= 0.5 * 0.002, rule="within 50 % of 0.002",
+          method="Largest max - min of the three VPPESO poles over the noise-free ESO test.",
+          calibrated=True,
+          why_not="the eq. 43 constants are lost in the extraction; delta = 100 1/rad was set from "
+                  "this 0.002 (before any comparison), with p0 = [0.52, 0.53, 0.51], p_min = 0.40."),
+    Claim(id="agv.gain_variation",
+          statement="the change of the gain is about 0.6", source="Sec. 4, Fig. 5",
+          paper=0.6, unit="1/s", scenario="agv/eso_test.toml", measure=metric(ESO, "gain_variation_l2"),
+          holds=lambda v, _: v is not None and abs(v - 0.6) <= 0.25 * 0.6, rule="within 25 % of 0.6",
+          method="max - min of the VPPESO gain l2 over the noise-free ESO test. Not fitted: with the "
+                 "poles' 0.002 calibrated, the gain change follows from the paper's fixed poles and T.",
+          why_not="the measured gain change is outside 25 % of the paper's 0.6."),
+    Claim(id="agv.eso.rms.vppeso",
+          statement="Table 2. RMS of the state estimation error in different ESOs: VPPESO 0.0007 "
+                    "0.0386 0.8885",
+          source="Sec. 4, Table 2", paper=list(TABLE2_VPPESO), unit="rad, rad/s, rad/s2",
+          scenario="agv/eso_table2.toml", measure=metric(T2, "rms_vppeso"),
+          holds=_each_within(TABLE2_VPPESO, 0.10), rule="each element within 10 %",
+          method="RMS of x_hat - [theta, theta_dot, f_total] over 0-2 s: unit step disturbance at t = 0 "
+                 "plus white heading noise 3.8e-4 rad and a white disturbance 0.5 rad/s2 (per sample).",
+          calibrated=True,
+          why_not="both noise levels were fitted to this row (tests/agv_table2_fit.py); noise alone "
+                  "matches x1 and x2 together (both 3 % high) but leaves x3 18 % low."),
+    Claim(id="agv.eso.rms.vgeso",
+          statement="Table 2. RMS of the state estimation error in different ESOs: VGESO [16] 0.0016 "
+                    "0.0655 1.0617",
+          source="Sec. 4, Table 2", paper=list(TABLE2_VGESO), unit="rad, rad/s, rad/s2",
+          scenario="agv/eso_table2.toml", measure=metric(T2, "rms_vgeso"),
+          holds=_each_within_factor(TABLE2_VGESO, 2.0), rule="each element within a factor 2",
+          method="Same run, for the VGESO: the time-varying-gain ESO of Guo & Zhao (our reading of "
+                 "ref. [16], which the paper does not define), gain scale r(t) = min(e^(5t), 48) rad/s.",
+          why_not="x1 is 3.3 times the paper's: the VGESO's gain ramp (0.77 s to full gain) is still "
+                  "low when the disturbance steps at t = 0; re-run with the ramp removed (r_start = 48) "
+                  "it gives [0.00068, 0.0363, 0.827], the fixed-pole ESO's values."),
+    Claim(id="agv.eso.rms.ranking",
+          statement="Table 2 presents that the proposed VPPESO has much smaller state estimation "
+                    "error than VGESO",
+          source="Sec. 4, Table 2", paper="VPPESO below VGESO in x1, x2 and x3", unit="rad, rad/s, rad/s2",
+          scenario="agv/eso_table2.toml", measure=metric(T2, "rms_vppeso"), holds=_below_vgeso,
+          rule="VPPESO RMS below the VGESO's in each of x1, x2, x3",
+          method="The VPPESO's RMS errors of agv.eso.rms.vppeso against the VGESO's of the same run.",
+          why_not="x1 and x2 hold, x3 does not (0.892 against the VGESO's 0.849): under noise the "
+                  "VPPESO's schedule moves its poles by 0.030 towards p_min (a faster, noisier "
+                  "observer), while the VGESO's gain is low for its first 0.77 s; the fixed-pole ESO "
+                  "is below the VPPESO in all three (0.00068, 0.0363, 0.826)."),
+    Claim(id="agv.step.settling_gain_s",
+          statement="the response of the control system proposed in this paper is about 0.8 s short "
+                    "in settling time",
+          source="Sec. 4, Fig. 11", paper=0.8, unit="s", scenario="agv/step.toml",
+          measure=_difference(STEP, "settling_vgeso", "settling_vppeso"),
+          holds=lambda v, _: v is not None and 0.4 <= v <= 1.2, rule="in [0.4, 1.2] s (about 0.8 s)",
+          method="2 % settling time of the unit step response (theta_ref 0 -> 1 rad at t = 0) with the "
+                 "VGESO minus with the VPPESO, on the paper's model under Table 2's conditions (unit "
+                 "disturbance step at t = 0, heading noise, white disturbance; b0 exact, no initial "
+                 "estimation error).",
+          why_not="the VGESO settles 0.08 s earlier: its low initial gain leaves the +1 disturbance "
+                  "uncompensated during the 0.77 s ramp, which speeds the rise. Re-runs: disturbance "
+                  "-1 gives +0.09 s, ramp removed 0.00 s, no disturbance 0.00 s, plant b = 50 "
+                  "(model error) +0.20 s; none comes near 0.8 s."),
+    Claim(id="agv.tracking.converges",
+          statement="AGV tracks the target trajectory accurately from the initial starting point",
+          source="Sec. 4, Fig. 12", paper="tracks accurately from the initial offset (no number)",
+          unit="m", scenario="agv/tracking.toml", measure=metric(TRK, "max_pos_second_half"),
+          holds=lambda v, _: v is not None and v <= 0.1 * START_OFFSET_M,
+          rule="converges and stays bounded: max position error over the second lap <= 10 % of the "
+               "0.71 m start offset",
+          method="Max of sqrt(e_X^2 + e_Y^2) over 60-120 s (second of two laps of a 4 m x 2 m figure "
+                 "eight, 60 s per lap, start 0.71 m off) on the paper's model (b0 = 100, b_V = 1/M, "
+                 "unit step disturbance), VPPESO steering ADRC, speed P k = 160; the RMS is in MEASURED.",
+          why_not="the position error over the second lap exceeds 10 % of the start offset."),
+]
+
+MEASURED = [
+    Measured(id="agv.tracking.rms_m", what="RMS position error over the second lap, paper's model",
+             unit="m", scenario="agv/tracking.toml", measure=metric(TRK, "rms_pos_second_half"),
+             method="RMS of sqrt(e_X^2 + e_Y^2) over 60-120 s (the paper gives no number)."),
+    Measured(id="agv.tracking.max_speed_voltage", what="largest speed-loop command, paper's model",
+             unit="V", scenario="agv/tracking.toml", measure=metric(TRK, "max_speed_voltage_all"),
+             method="max |u_V| over the run: at the 12 V limit during the first second (0.71 m to close)."),
+    Measured(id="agv.tracking.max_steering_voltage", what="largest steering command, paper's model",
+             unit="V", scenario="agv/tracking.toml", measure=metric(TRK, "max_steering_voltage_all"),
+             method="max |u_theta| over the run (limit 12 V)."),
+    Measured(id="agv.tracking_vehicle.rms_m", what="beyond the paper: RMS position error on the vehicle, "
+                                                   "b0 matched (0.352)",
+             unit="m", scenario="agv/tracking_vehicle.toml", measure=metric(VEH, "rms_pos_second_half"),
+             method="As agv.tracking.rms_m on AgvPlant (uneven floor, passive load torque, payload)."),
+    *[Measured(id=f"agv.eso.converge_s.{obs}.{pct}", what=f"{obs}: convergence to {pct} % of the peak error",
+               unit="s", scenario="agv/eso_test.toml",
+               measure=metric(ESO, f"converge{'' if pct == 5 else pct}_{obs}"),
+               method="Noise-free ESO test; time until every estimation error stays within "
+                      f"{pct} % of its own peak.")
+      for obs in ("vppeso", "fixed", "vgeso") for pct in (5, 10, 20)],
+    *[Measured(id=f"agv.eso.rms_noise_free.{obs}", what=f"{obs}: RMS estimation errors, noise-free unit step",
+               unit="rad, rad/s, rad/s2", scenario="agv/eso_test.toml", measure=metric(ESO, f"rms_{obs}"),
+               method="The ESO test without noise (10-40x below Table 2: a noise-free step leaves "
+                      "almost no x1 error).")
+      for obs in ("vppeso", "fixed", "vgeso")],
+    Measured(id="agv.eso.rms.fixed", what="fixed poles: RMS estimation errors under Table 2's conditions",
+             unit="rad, rad/s, rad/s2", scenario="agv/eso_table2.toml", measure=metric(T2, "rms_fixed"),
+             method="Same run as agv.eso.rms.vppeso, fixed poles [0.52, 0.53, 0.51]."),
+    Measured(id="agv.eso.pole_variation_noise", what="VPPESO pole change under Table 2's noise",
+             unit="1", scenario="agv/eso_table2.toml", measure=metric(T2, "pole_variation"),
+             method="max - min of the three VPPESO poles over 0-2 s."),
+    *[Measured(id=f"agv.step.settling_s.{obs}", what=f"{obs}: 2 % settling time of the unit step",
+               unit="s", scenario="agv/step.toml", measure=metric(STEP, f"settling_{obs}"),
+               method="Step response under Table 2's conditions (agv.step.settling_gain_s).")
+      for obs in ("vppeso", "fixed", "vgeso")],
 ]
 
 
 _TITLES = {
-    "agv/eso_test": "AGV ESO test (paper A, Figs. 4-8, Table 2): unit step disturbance, three observers",
-    "agv/step": "AGV steering step response (paper A, Figs. 9, 11): VPPESO, fixed-pole ESO, VGESO",
-    "agv/tracking": "AGV trajectory tracking (paper A, Fig. 12), paper's b0 = 100",
-    "agv/speed_steps": "AGV speed loop step responses (paper A, Fig. 3)",
+    "agv/eso_test": "AGV ESO test (paper A, Figs. 4-7): unit step disturbance, no noise, three observers",
+    "agv/eso_table2": "AGV ESO test under Table 2's implied conditions: step + heading noise + white disturbance",
+    "agv/step": "AGV steering step response (paper A, Figs. 9, 11) under Table 2's conditions",
+    "agv/tracking": "AGV trajectory tracking (paper A, Fig. 12) on the paper's own model",
+    "agv/speed_steps": "AGV speed loop step responses on the vehicle (paper A, Fig. 3)",
     "agv/step_pi_disturbance": "AGV steering ADRC with PI and a disturbance step at 5 s (paper A, Fig. 10)",
-    "agv/tracking_b0_plant": "AGV trajectory tracking with b0 = the plant's steering gain (not in the paper)",
+    "agv/tracking_vehicle": "Beyond the paper: AGV tracking on a physical vehicle, b0 matched to it",
 }
 
 #: scenarios the report runs in addition to the claims' ones
-EXTRA_SCENARIOS = ("agv/speed_steps", "agv/step_pi_disturbance", "agv/tracking_b0_plant")
+EXTRA_SCENARIOS = ("agv/speed_steps", "agv/step_pi_disturbance", "agv/tracking_vehicle")
 
 
 def _run_extra(out_dir, results):
@@ -148,21 +257,12 @@ def _fmt(v):
     return f"{v:.5g}" if isinstance(v, float) else str(v)
 
 
-def _parameter_lines(results):
-    """The AGV plant's parameter table, read from its FMU's modelDescription."""
+def _parameter_table_lines(res, title):
+    """One plant's parameter table, read from its FMU's modelDescription."""
     from fmpy import read_model_description
 
-    res = results.get("agv/tracking")
-    if res is None:
-        return []
-    plant = res.scenario.component("plant")
-    md = read_model_description(str(plant.fmu_path), validate=False)
-    b = res.metrics.get("b_theta")
-    lines = ["## AGV plant parameters (fixed before any controller was run)", ""]
-    if b:
-        lines += [f"Effective steering gain of the plant b_theta = {b:.4g} rad/s2/V: the paper's "
-                  f"b0 = 100 is {100.0 / b:.0f} times larger (plants_fmu/models/agv.py).", ""]
-    lines += ["| parameter | default | unit | reason (source) |", "|---|---|---|---|"]
+    md = read_model_description(str(res.scenario.component("plant").fmu_path), validate=False)
+    lines = [f"## {title}", "", "| parameter | default | unit | reason (source) |", "|---|---|---|---|"]
     for v in md.modelVariables:
         if v.causality == "parameter":
             desc = v.description or ""
@@ -170,6 +270,21 @@ def _parameter_lines(results):
                 desc = desc[: -len(v.unit) - 2].rstrip()
             lines.append(f"| {v.name} | {v.start} | {v.unit or '-'} | {desc} |")
     return lines + [""]
+
+
+def _parameter_lines(results):
+    """The parameter tables of the paper's model and of the vehicle (beyond the paper)."""
+    lines = []
+    if TRK in results:
+        lines += _parameter_table_lines(results[TRK], "AGV: the paper's own model (AgvPaperPlant), Fig. 12")
+    if VEH in results:
+        lines += _parameter_table_lines(results[VEH], "Beyond the paper: AGV vehicle parameters "
+                                                      "(fixed before any controller was run)")
+        b = results[VEH].metrics.get("b_theta")
+        if b:
+            lines[-1:-1] = [f"The vehicle's steering gain b_theta = {b:.4g} rad/s2/V is what its run's "
+                            f"b0 is matched to; the paper's b0 = 100 belongs to its own model.", ""]
+    return lines
 
 
 def _figures(out_dir, results):
@@ -202,13 +317,13 @@ def _figures(out_dir, results):
                 out_dir / "agv_step_compare.png",
                 title="Steering ADRC unit step response (Figs. 9, 11)", ylabel="theta [rad]")
         lines += ["## AGV: step responses", "", "![step](agv_step_compare.png)", ""]
-    if "agv/tracking" in results:
-        s = results["agv/tracking"].signals
+    if TRK in results:
+        s = results[TRK].signals
         series = [("target", s["guidance.X_d"], s["guidance.Y_d"]),
-                  ("AGV, b0 = 100 (paper)", s["plant.X"], s["plant.Y"])]
-        if "agv/tracking_b0_plant" in results:
-            s2 = results["agv/tracking_b0_plant"].signals
-            series.append(("AGV, b0 = plant's 0.352", s2["plant.X"], s2["plant.Y"]))
+                  ("paper's model (b0 = 100)", s["plant.X"], s["plant.Y"])]
+        if VEH in results:
+            s2 = results[VEH].signals
+            series.append(("vehicle, b0 = its 0.352 (beyond the paper)", s2["plant.X"], s2["plant.Y"]))
         overlay(series, out_dir / "agv_xy.png", title="Trajectory tracking in the plane (Fig. 12)",
                 ylabel="Y [m]", xlabel="X [m]")
         lines += ["## AGV: trajectory in the plane", "", "![xy](agv_xy.png)", ""]

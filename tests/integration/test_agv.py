@@ -52,8 +52,9 @@ def test_cascade_orchestrated_equals_monolithic(name, coupling, fmu_dir):
 
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
-def test_eso_test_orchestrated_equals_monolithic(coupling, fmu_dir):
-    scn = _short(cosim.load_scenario(SCENARIOS / "eso_test.toml", fmu_dir=fmu_dir), 1.0)
+@pytest.mark.parametrize("name", ["eso_test", "eso_table2", "step"])
+def test_eso_test_orchestrated_equals_monolithic(name, coupling, fmu_dir):
+    scn = _short(cosim.load_scenario(SCENARIOS / f"{name}.toml", fmu_dir=fmu_dir), 1.0)
     res = cosim.run(scn, coupling=coupling)
     ref = steering_loops(scn, coupling)
     assert set(ref) == {"vpp", "fix", "vg"}
@@ -133,6 +134,7 @@ def test_tracking_short_run(fmu_dir, tmp_path):
     ("plant", "AgvPlant", {"J": -0.005}, {}, "AgvParameters.J"),
     ("plant", "AgvPlant", {"dt_internal": 0.0}, {}, "dt_internal"),
     ("plant", "AgvSteeringTestPlant", {"b": 0.0}, {}, "SteeringTestParameters.b"),
+    ("plant", "AgvPaperPlant", {"theta_noise_std": -1.0}, {}, "PaperAgvParameters.theta_noise_std"),
 ])
 def test_bad_parameter_refused_at_first_step(component, fmu, params, inputs, needle, fmu_dir, write_scenario):
     def fmt(v):
@@ -275,22 +277,28 @@ def test_metric_kind_keys_are_checked(fmu_dir, write_scenario):
 
 # --------------------------------------------------------------------------- claims
 
-def test_claims_cover_the_agv_rows_of_claims_md():
-    from cosim.claims_agv import CLAIMS
+def test_claims_are_written_in_the_contract():
+    from cosim.claims_agv import CLAIMS, MEASURED
 
     ids = [c.id for c in CLAIMS]
-    assert ids == ["agv.lq_gain", "agv.eso.rms.vppeso", "agv.eso.rms.vgeso", "agv.eso.rms.fixed",
-                   "agv.eso.converge_s.vppeso", "agv.eso.converge_s.fixed", "agv.pole_variation",
-                   "agv.step.settling_gain_s", "agv.tracking.rms_m"]
+    assert ids == ["agv.lq_gain", "agv.eso.converge_s.vppeso", "agv.eso.faster_than_fixed",
+                   "agv.pole_variation", "agv.gain_variation", "agv.eso.rms.vppeso", "agv.eso.rms.vgeso",
+                   "agv.eso.rms.ranking", "agv.step.settling_gain_s", "agv.tracking.converges"]
     paper = {c.id: c.paper for c in CLAIMS}
     assert paper["agv.lq_gain"] == [1.6188, 0.7541]
     assert paper["agv.eso.rms.vppeso"] == [0.0007, 0.0386, 0.8885]
     assert paper["agv.eso.rms.vgeso"] == [0.0016, 0.0655, 1.0617]
     assert paper["agv.eso.converge_s.vppeso"] == 0.1 and paper["agv.pole_variation"] == 0.002
     assert paper["agv.step.settling_gain_s"] == 0.8
-    assert paper["agv.eso.rms.fixed"] is None and paper["agv.tracking.rms_m"] is None
+    calibrated = {c.id for c in CLAIMS if c.calibrated}
+    assert calibrated == {"agv.lq_gain", "agv.pole_variation", "agv.eso.rms.vppeso"}
     for c in CLAIMS:
+        assert c.paper is not None and c.statement and c.source and c.rule and c.method, c.id
         assert (SCENARIOS.parent / c.scenario).is_file()
+    # the RMS of the tracking run has no paper number: measured, not a claim
+    assert "agv.tracking.rms_m" not in ids and "agv.tracking.rms_m" in {m.id for m in MEASURED}
+    for m in MEASURED:
+        assert (SCENARIOS.parent / m.scenario).is_file() and m.what and m.unit
 
 
 def test_claim_rules():
@@ -299,18 +307,38 @@ def test_claim_rules():
     from cosim.claims_agv import CLAIMS
 
     by = {c.id: c for c in CLAIMS}
-    ctx = SimpleNamespace(claims={}, metrics={"agv/eso_test": {"rms_vgeso": [0.002, 0.07, 1.0]}})
+    ctx = SimpleNamespace(claims={}, metrics={"agv/eso_table2": {"rms_vgeso": [0.002, 0.07, 1.0]}})
     assert by["agv.lq_gain"].holds([1.6190, 0.7544], ctx)
     assert not by["agv.lq_gain"].holds([1.6194, 0.7541], ctx)
-    assert by["agv.eso.rms.vppeso"].holds([0.001, 0.05, 0.9], ctx)
-    assert not by["agv.eso.rms.vppeso"].holds([0.001, 0.08, 0.9], ctx)
-    ctx.claims = {"agv.eso.rms.vppeso": [0.001, 0.05, 0.9], "agv.eso.converge_s.vppeso": 0.1}
-    assert by["agv.eso.rms.fixed"].holds([0.0, 0.0, 0.95], ctx)
-    assert not by["agv.eso.rms.fixed"].holds([0.0, 0.0, 0.9], ctx)
+    assert by["agv.eso.rms.ranking"].holds([0.001, 0.05, 0.9], ctx)
+    assert not by["agv.eso.rms.ranking"].holds([0.001, 0.08, 0.9], ctx)
+    assert by["agv.eso.rms.vppeso"].holds([0.00075, 0.037, 0.95], ctx)
+    assert not by["agv.eso.rms.vppeso"].holds([0.0008, 0.037, 0.95], ctx)
+    assert by["agv.eso.rms.vgeso"].holds([0.0031, 0.033, 2.1], ctx)
+    assert not by["agv.eso.rms.vgeso"].holds([0.0033, 0.0655, 1.0], ctx)
     assert by["agv.eso.converge_s.vppeso"].holds(0.1, ctx) and not by["agv.eso.converge_s.vppeso"].holds(0.11, ctx)
-    assert by["agv.eso.converge_s.fixed"].holds(0.11, ctx) and not by["agv.eso.converge_s.fixed"].holds(0.1, ctx)
-    assert by["agv.step.settling_gain_s"].holds(0.01, ctx) and not by["agv.step.settling_gain_s"].holds(0.0, ctx)
-    assert by["agv.tracking.rms_m"].holds(0.009, ctx) and not by["agv.tracking.rms_m"].holds(0.01, ctx)
+    assert by["agv.eso.faster_than_fixed"].holds(0.01, ctx) and not by["agv.eso.faster_than_fixed"].holds(0.0, ctx)
+    assert by["agv.step.settling_gain_s"].holds(0.8, ctx) and not by["agv.step.settling_gain_s"].holds(0.3, ctx)
+    assert by["agv.tracking.converges"].holds(0.07, ctx) and not by["agv.tracking.converges"].holds(0.08, ctx)
     m = {"agv/step": {"settling_vgeso": 2.5, "settling_vppeso": 1.7}}
     assert by["agv.step.settling_gain_s"].measure(m) == pytest.approx(0.8)
     assert by["agv.step.settling_gain_s"].measure({"agv/step": {"settling_vgeso": None, "settling_vppeso": 1.7}}) is None
+    m = {"agv/eso_test": {"converge_fixed": 0.16, "converge_vppeso": 0.12}}
+    assert by["agv.eso.faster_than_fixed"].measure(m) == pytest.approx(0.04)
+
+
+def test_table2_conditions_scenario(fmu_dir):
+    """Heading noise + white disturbance: x1 error is noise-sized, the step is still estimated."""
+    res = cosim.run(SCENARIOS / "eso_table2.toml", fmu_dir=fmu_dir)
+    m = res.metrics
+    n = res["plant_vpp.theta_meas"] - res["plant_vpp.theta"]
+    assert np.std(n) == pytest.approx(3.8e-4, rel=0.15)
+    # the three loops see the same noise realisation (same seed)
+    np.testing.assert_allclose(n, res["plant_fix.theta_meas"] - res["plant_fix.theta"], rtol=0, atol=1e-12)
+    # the noise makes x1's error about 2x the noise std, far above the noise-free run's 2e-5
+    assert 3e-4 < m["rms_vppeso"][0] < 2e-3 and 3e-4 < m["rms_fixed"][0] < 2e-3
+    # the VPPESO schedule reacts to the noise: its poles move ~15x more than noise-free
+    assert m["pole_variation"] > 0.01
+    # the disturbance estimate tracks the step on average over the last second
+    tail = res["time"] > 1.0
+    assert abs(np.mean(res["ctrl_vpp.x_hat[3]"][tail] - res["plant_vpp.f_total"][tail])) < 0.2
