@@ -130,7 +130,7 @@ CLAIMS = [
                  "plus white heading noise 3.8e-4 rad and a white disturbance 0.5 rad/s2 (per sample).",
           calibrated=True,
           why_not="both noise levels were fitted to this row (tests/agv_table2_fit.py); noise alone "
-                  "matches x1 and x2 together (both 3 % high) but leaves x3 18 % low."),
+                  "(4e-4 rad) matches x1 and x2 together (both 6 % high) but leaves x3 16 % low."),
     Claim(id="agv.eso.rms.vgeso",
           statement="Table 2. RMS of the state estimation error in different ESOs: VGESO [16] 0.0016 "
                     "0.0655 1.0617",

@@ -68,8 +68,10 @@ For this vehicle the true steering gain from the steering voltage is b_theta = 0
 rad/s^2/V, i.e. b0 = 100 is 284 times too large. b0 = 100 is not plausible for any
 20 kg vehicle driven by these motors: it would need Jz_eff/b ~ 0.004 kg*m (a yaw inertia of
 0.0016 kg*m^2 on a 0.4 m track). The paper's Table 1 does not contain Jz or the track, so
-its b0 cannot have come from the vehicle: b0*T = 1 is a normalisation. The controllers of
-this project keep b0 = 100 as the paper's; the plant reports b_theta (output ``b_theta``)
+its b0 cannot have come from the vehicle: b0*T = 1 is a normalisation of the paper's own
+model, on which its Fig. 12 runs (:mod:`plants_fmu.models.agv_paper`, scenario
+``agv/tracking.toml``). This vehicle is beyond the paper: its tracking run
+(``agv/tracking_vehicle.toml``) matches the ADRC's b0 to b_theta. The plant reports b_theta (output ``b_theta``)
 and the ADRC total disturbance :math:`f_{total} = \ddot\theta - b_{0,ref}\,u_\theta`
 (output ``f_total``, with ``b0_ref`` = 100) as well as the physical disturbance
 :math:`f_\theta = \ddot\theta - b_\theta u_\theta` (output ``f_theta``).

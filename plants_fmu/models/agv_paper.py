@@ -18,8 +18,9 @@ with the disturbance
           w_k \sim \mathcal N(0, \sigma_w^2)\ \text{held over communication step } k,
 
 and the measured heading :math:`\theta_m = \theta + n_k`, :math:`n_k \sim \mathcal N(0,
-\sigma_n^2)` drawn at each communication point (both from one
-``numpy.random.Generator(PCG64(noise_seed))``: w then n per step). f is held over each
+\sigma_n^2)` drawn at each communication point after the start (the start-time measurement
+is exact); both from one ``numpy.random.Generator(PCG64(noise_seed))``, a pair (w, n) per
+step. f is held over each
 communication step at its value at the step's start, so the angle and the speed are
 integrated exactly (RK4 on a polynomial); X and Y by RK4 with ``ceil(h/dt_internal)``
 substeps. ``f_total`` is :math:`f + f_{ext} + (b_0 - b_{0,ref})\,u_\theta` (the ADRC's x3).
@@ -114,7 +115,8 @@ class PaperAgvModel:
             raise ValueError(f"dt_internal must be > 0, got {dt_internal!r}")
         self._t = _finite_arg("t0", t0)
         self._noise = GaussianNoise(std=[params.f_noise_std, params.theta_noise_std], seed=params.noise_seed)
-        self._w, self._n = (float(x) for x in self._noise.sample())
+        self._w = float(self._noise.sample()[0])
+        self._n = 0.0  # the start-time measurement is exact: tools that start inputs at 0 agree
         self._u = 0.0
         self._fext = 0.0
 
