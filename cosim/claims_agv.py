@@ -1,12 +1,13 @@
 """Paper A (AGV, cascade ADRC with a VPPESO): the ``agv.*`` claims, measured numbers and report part.
 
-Scenarios (``scenarios/agv/``), all on the paper's own model unless said otherwise:
-``eso_test`` (Figs. 4-7: unit step disturbance, no noise; the LQ gain), ``eso_table2``
-(Table 2 under the conditions its numbers imply: the step plus heading noise and a white
-disturbance, fitted to the VPPESO row), ``step`` (Fig. 11 under those conditions),
-``tracking`` (Fig. 12 on AgvPaperPlant). The report also runs ``speed_steps`` (Fig. 3),
-``step_pi_disturbance`` (Fig. 10) and ``tracking_vehicle`` (beyond the paper: the cascade
-on a physical vehicle with b0 matched to it) and shows the plants' parameter tables.
+Scenarios (``scenarios/agv/``), on the paper's own model unless said otherwise:
+``speed_steps`` (Fig. 3, on the vehicle; not comparable), ``eso_test`` (Figs. 4-7: unit
+step disturbance, no noise; the LQ gain), ``eso_table2`` (Table 2 under the conditions its
+numbers imply: the step plus heading noise and a white disturbance, fitted to the VPPESO
+row), ``step`` (Fig. 11 under those conditions), ``tracking`` (Fig. 12 on AgvPaperPlant).
+The report also runs ``step_pi_disturbance`` (Fig. 10) and ``tracking_vehicle`` (beyond
+the paper: the cascade on a physical vehicle with b0 matched to it) and shows the plants'
+parameter tables.
 
 Eq. 43 is internally inconsistent with the paper's own figures: Figs. 4-5 show the poles
 moving by about 0.002 around 0.5, on top of the fixed set [0.52, 0.53, 0.51] of Fig. 7. A
@@ -77,6 +78,16 @@ CLAIMS = [
           calibrated=True,
           why_not="the sampling period T = 0.01 s and the forward-Euler discretisation were chosen "
                   "because they reproduce this K (the paper gives neither; ZOH gives [1.6189, 0.7460])."),
+    Claim(id="agv.speed.k160_unsaturated",
+          statement="it is chosen to be k=160 so that the control voltage of the motor not to be "
+                    "saturated",
+          source="Sec. 4, Fig. 3", paper="k = 160 keeps the motor voltage below saturation",
+          unit="V", scenario="agv/speed_steps.toml", measure=metric("agv/speed_steps", "peak_u_k160"),
+          holds=lambda v, _: v is not None and v < 12.0, rule="peak |u_V| at k = 160 below the 12 V limit",
+          method="Peak speed-loop voltage for a 0.05 m/s speed step (our choice) with k = 160.",
+          not_comparable="Fig. 3's step amplitude and the voltage limit are not given, and the peak is "
+                         "k times the step: any k saturates for a large enough step. (In the Fig. 12 "
+                         "run u_V sits at 12 V for the first 0.97 s, closing the 0.71 m start offset.)"),
     Claim(id="agv.eso.converge_s.vppeso",
           statement="the state estimation error of the state observer converges to zero within 0.1s "
                     "even in the presence of disturbances",
@@ -229,7 +240,7 @@ _TITLES = {
 }
 
 #: scenarios the report runs in addition to the claims' ones
-EXTRA_SCENARIOS = ("agv/speed_steps", "agv/step_pi_disturbance", "agv/tracking_vehicle")
+EXTRA_SCENARIOS = ("agv/step_pi_disturbance", "agv/tracking_vehicle")
 
 
 def _run_extra(out_dir, results):

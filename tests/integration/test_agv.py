@@ -281,7 +281,7 @@ def test_claims_are_written_in_the_contract():
     from cosim.claims_agv import CLAIMS, MEASURED
 
     ids = [c.id for c in CLAIMS]
-    assert ids == ["agv.lq_gain", "agv.eso.converge_s.vppeso", "agv.eso.faster_than_fixed",
+    assert ids == ["agv.lq_gain", "agv.speed.k160_unsaturated", "agv.eso.converge_s.vppeso", "agv.eso.faster_than_fixed",
                    "agv.pole_variation", "agv.gain_variation", "agv.eso.rms.vppeso", "agv.eso.rms.vgeso",
                    "agv.eso.rms.ranking", "agv.step.settling_gain_s", "agv.tracking.converges"]
     paper = {c.id: c.paper for c in CLAIMS}
@@ -290,6 +290,7 @@ def test_claims_are_written_in_the_contract():
     assert paper["agv.eso.rms.vgeso"] == [0.0016, 0.0655, 1.0617]
     assert paper["agv.eso.converge_s.vppeso"] == 0.1 and paper["agv.pole_variation"] == 0.002
     assert paper["agv.step.settling_gain_s"] == 0.8
+    assert {c.id for c in CLAIMS if c.not_comparable} == {"agv.speed.k160_unsaturated"}
     calibrated = {c.id for c in CLAIMS if c.calibrated}
     assert calibrated == {"agv.lq_gain", "agv.pole_variation", "agv.eso.rms.vppeso"}
     for c in CLAIMS:
