@@ -74,10 +74,9 @@ CLAIMS = [
           measure=metric(ESO, "lq_gain"), holds=_lq_holds, rule="each element within 5e-4",
           method="K of discrete_lqr on the forward-Euler model A0 = [[1, T], [0, 1]], B0 = [0, b0 T] "
                  "with T = 0.01 s, b0 T = 1, Q = diag(10, 2), R = 1, read from the steering FMU's K "
-                 "outputs.",
-          calibrated=True,
-          why_not="the sampling period T = 0.01 s and the forward-Euler discretisation were chosen "
-                  "because they reproduce this K (the paper gives neither; ZOH gives [1.6189, 0.7460])."),
+                 "outputs. Calibrated: T = 0.01 s and the forward-Euler discretisation were chosen "
+                 "because they reproduce this K (the paper gives neither; ZOH gives [1.6189, 0.7460]).",
+          calibrated=True),
     Claim(id="agv.speed.k160_unsaturated",
           statement="it is chosen to be k=160 so that the control voltage of the motor not to be "
                     "saturated",
@@ -120,10 +119,10 @@ CLAIMS = [
           statement="the change of the pole is about 0.002", source="Sec. 4, Fig. 4",
           paper=0.002, unit="1", scenario="agv/eso_test.toml", measure=metric(ESO, "pole_variation"),
           holds=lambda v, _: v is not None and abs(v - 0.002) <= 0.5 * 0.002, rule="within 50 % of 0.002",
-          method="Largest max - min of the three VPPESO poles over the noise-free ESO test.",
-          calibrated=True,
-          why_not="the eq. 43 constants are lost in the extraction; delta = 100 1/rad was set from "
-                  "this 0.002 (before any comparison), with p0 = [0.52, 0.53, 0.51], p_min = 0.40."),
+          method="Largest max - min of the three VPPESO poles over the noise-free ESO test. "
+                 "Calibrated: the eq. 43 constants are lost in the extraction; delta = 100 1/rad was "
+                 "set from this 0.002 (before any comparison), with p0 = [0.52, 0.53, 0.51], p_min = 0.40.",
+          calibrated=True),
     Claim(id="agv.gain_variation",
           statement="the change of the gain is about 0.6", source="Sec. 4, Fig. 5",
           paper=0.6, unit="1/s", scenario="agv/eso_test.toml", measure=metric(ESO, "gain_variation_l2"),
@@ -138,10 +137,11 @@ CLAIMS = [
           scenario="agv/eso_table2.toml", measure=metric(T2, "rms_vppeso"),
           holds=_each_within(TABLE2_VPPESO, 0.10), rule="each element within 10 %",
           method="RMS of x_hat - [theta, theta_dot, f_total] over 0-2 s: unit step disturbance at t = 0 "
-                 "plus white heading noise 3.8e-4 rad and a white disturbance 0.5 rad/s2 (per sample).",
-          calibrated=True,
-          why_not="both noise levels were fitted to this row (tests/agv_table2_fit.py); noise alone "
-                  "(4e-4 rad) matches x1 and x2 together (both 6 % high) but leaves x3 16 % low."),
+                 "plus white heading noise 3.8e-4 rad and a white disturbance 0.5 rad/s2 (per sample). "
+                 "Calibrated: both noise levels were fitted to this row (tests/agv_table2_fit.py); "
+                 "noise alone (4e-4 rad) matches x1 and x2 together (both 6 % high) but leaves x3 16 % "
+                 "low; an initial heading error instead fits worse (x1 14 % low, x2 17 % high).",
+          calibrated=True),
     Claim(id="agv.eso.rms.vgeso",
           statement="Table 2. RMS of the state estimation error in different ESOs: VGESO [16] 0.0016 "
                     "0.0655 1.0617",
