@@ -160,10 +160,11 @@ CLAIMS = [
           scenario="agv/eso_table2.toml", measure=metric(T2, "rms_vppeso"), holds=_below_vgeso,
           rule="VPPESO RMS below the VGESO's in each of x1, x2, x3",
           method="The VPPESO's RMS errors of agv.eso.rms.vppeso against the VGESO's of the same run.",
-          why_not="x1 and x2 hold, x3 does not (0.892 against the VGESO's 0.849): under noise the "
-                  "VPPESO's schedule moves its poles by 0.030 towards p_min (a faster, noisier "
-                  "observer), while the VGESO's gain is low for its first 0.77 s; the fixed-pole ESO "
-                  "is below the VPPESO in all three (0.00068, 0.0363, 0.826)."),
+          why_not="x1 and x2 hold, x3 does not (0.892 against the VGESO's 0.849): the noise moves "
+                  "the VPPESO's poles by 0.030 towards p_min, a faster observer that passes more "
+                  "noise. Re-run with the schedule off (delta = 0) the VPPESO gives the fixed-pole "
+                  "ESO's [0.00068, 0.0363, 0.827], below the VGESO's x3; the VGESO with its ramp "
+                  "removed gives the same 0.827."),
     Claim(id="agv.step.settling_gain_s",
           statement="the response of the control system proposed in this paper is about 0.8 s short "
                     "in settling time",
