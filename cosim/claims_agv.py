@@ -178,7 +178,8 @@ CLAIMS = [
           why_not="the VGESO settles 0.08 s earlier: its low initial gain leaves the +1 disturbance "
                   "uncompensated during the 0.77 s ramp, which speeds the rise. Re-runs: disturbance "
                   "-1 gives +0.09 s, ramp removed 0.00 s, no disturbance 0.00 s, plant b = 50 "
-                  "(model error) +0.20 s; none comes near 0.8 s."),
+                  "(model error) +0.20 s without the disturbance and +0.06 s with it; none comes "
+                  "near 0.8 s."),
     Claim(id="agv.tracking.converges",
           statement="AGV tracks the target trajectory accurately from the initial starting point",
           source="Sec. 4, Fig. 12", paper="tracks accurately from the initial offset (no number)",
