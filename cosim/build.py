@@ -47,7 +47,6 @@ import importlib.util
 import json
 import os
 import re
-import shutil
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -58,9 +57,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import BuildError, CosimError
+from .private_names import PREFIX, is_private, package_mapping, private_name, rewrite_imports
 
 #: bump when the post-processing of the archive changes
-BUILD_FORMAT = 5
+BUILD_FORMAT = 6
 
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
@@ -70,6 +70,18 @@ MANIFEST_NAME = "manifest.json"
 
 #: packages holding slaves; the pure part of each is bundled into its FMUs
 SLAVE_PACKAGES = ("controllers_fmu", "plants_fmu")
+
+#: the package whose ``slavekit/`` (the slaves' shared base) every FMU bundles
+KIT_PACKAGE = "controllers_fmu"
+
+#: the folder of the slave kit inside :data:`KIT_PACKAGE`
+KIT_FOLDER = "slavekit"
+
+#: base classes a slave class may name: pythonfmu's, or the slave kit's
+SLAVE_BASES = ("Fmi2Slave", "ModelSlave")
+
+#: pythonfmu's own package, which its builder copies into every FMU
+PYTHONFMU = "pythonfmu"
 
 #: base-unit exponents of the units used by the slaves (FMI 2.0 ``BaseUnit``)
 _BASE_UNITS = {
@@ -139,23 +151,46 @@ class BuildInterrupted(KeyboardInterrupt):
                          "the rest will be built next time")
 
 
+def _package_files(package_dir):
+    """(path relative to the package, file) of its ``.py`` files outside ``slaves/``, sorted."""
+    out = []
+    for f in sorted(package_dir.rglob("*.py")):
+        rel = f.relative_to(package_dir)
+        if rel.parts[0] != "slaves" and "__pycache__" not in rel.parts:
+            out.append((rel, f))
+    return out
+
+
 @dataclass(frozen=True)
 class SlaveSource:
-    """A slave script and the pure package bundled with it."""
+    """A slave script and the pure package bundled with it (plus the slave kit)."""
 
     class_name: str
     script: Path
     package_dir: Path
 
+    def bundled_files(self):
+        """(``package/relative/path.py`` under the shared name, file) of every bundled file.
+
+        The slave's package without ``slaves/``; a slave of another package also gets
+        the slave kit, as ``controllers_fmu/__init__.py`` and ``controllers_fmu/slavekit/``.
+        """
+        pkg = self.package_dir.name
+        out = [(f"{pkg}/{rel.as_posix()}", f) for rel, f in _package_files(self.package_dir)]
+        if pkg != KIT_PACKAGE:
+            kit = _package_dir(KIT_PACKAGE)
+            out.append((f"{KIT_PACKAGE}/__init__.py", kit / "__init__.py"))
+            out += [(f"{KIT_PACKAGE}/{KIT_FOLDER}/{rel.as_posix()}", f)
+                    for rel, f in _package_files(kit / KIT_FOLDER)]
+        return out
+
+    def packages(self):
+        """The top-level names of the bundled packages, sorted."""
+        return sorted({name.partition("/")[0] for name, _ in self.bundled_files()})
+
     def source_files(self):
         """Every file whose content goes into the FMU, in a fixed order."""
-        files = [self.script]
-        for f in sorted(self.package_dir.rglob("*.py")):
-            rel = f.relative_to(self.package_dir)
-            if rel.parts[0] == "slaves" or "__pycache__" in rel.parts:
-                continue
-            files.append(f)
-        return files
+        return [self.script] + [f for _, f in self.bundled_files()]
 
     def digest(self, pythonfmu_version):
         h = hashlib.sha256()
@@ -163,10 +198,14 @@ class SlaveSource:
 
         h.update(f"format={BUILD_FORMAT};pythonfmu={pythonfmu_version}".encode())
         h.update(GUARD_SOURCE.encode())
-        for f in self.source_files():
-            h.update(str(f.relative_to(self.package_dir.parent)).encode())
+        for name, f in [(f"{self.package_dir.name}/slaves/{self.script.name}", self.script)] + self.bundled_files():
+            h.update(name.encode())
             h.update(f.read_bytes())
         return h.hexdigest()
+
+    def private_name(self, pythonfmu_version):
+        """The FMU's private module name (:func:`cosim.private_names.private_name`)."""
+        return private_name(self.class_name, self.digest(pythonfmu_version))
 
 
 def _package_dir(name):
@@ -189,10 +228,11 @@ def _slave_class_name(script):
         node.name
         for node in tree.body
         if isinstance(node, ast.ClassDef)
-        and any(getattr(b, "id", getattr(b, "attr", None)) == "Fmi2Slave" for b in node.bases)
+        and any(getattr(b, "id", getattr(b, "attr", None)) in SLAVE_BASES for b in node.bases)
     ]
     if len(names) != 1:
-        raise BuildError(f"{script}: expected exactly one Fmi2Slave class, found {names}")
+        raise BuildError(f"{script}: expected exactly one class derived from Fmi2Slave or ModelSlave, "
+                         f"found {names}")
     return names[0]
 
 
@@ -429,18 +469,22 @@ def _built_here(target, slave):
     """Whether ``target`` is recognisably this build's FMU of ``slave`` (for a lost manifest).
 
     True for a readable FMU with the slave's model name whose copy of the slave script ends
-    with the guard the build appends to it.
+    with the guard the build appends to it (under the FMU's private names; an FMU of
+    build format 5 or older: under the script's own name).
     """
     from .fmu_guard import guard_source
 
+    guard = guard_source(slave.class_name)
     try:
         with zipfile.ZipFile(target) as z:
             md = ET.fromstring(z.read("modelDescription.xml"))
-            script = z.read(f"resources/{slave.script.name}")
-    except _ZIP_ERRORS:
+            module = z.read("resources/slavemodule.txt").decode("utf-8").strip()
+            script = z.read(f"resources/{module}.py")
+        if module.startswith(PREFIX):
+            guard = rewrite_imports(guard, package_mapping(module, [PYTHONFMU]))
+    except (*_ZIP_ERRORS, UnicodeDecodeError, CosimError):
         return False
-    return md.get("modelName") == slave.class_name and script.endswith(
-        guard_source(slave.class_name).encode())
+    return md.get("modelName") == slave.class_name and script.endswith(guard.encode())
 
 
 def _check_overwrite(slave, target, entries, force):
@@ -628,33 +672,54 @@ def build_one(slave, target):
     return target
 
 
+def _stage(slave, stage, private):
+    """Copy the slave and its bundle into ``stage`` under the private names, imports renamed.
+
+    The script becomes ``<private>.py`` (pythonfmu names the module in
+    ``slavemodule.txt`` after the file), each bundled package ``<private>_<name>/``. The
+    shared ``pythonfmu`` stays: pythonfmu's builder instantiates the class and checks it
+    against its own ``Fmi2Slave``; :func:`_private_entries` renames it in the archive.
+
+    Returns
+    -------
+    script : Path
+    folders : list of Path
+        The bundled packages' folders (pythonfmu's ``project_files``).
+    """
+    mapping = package_mapping(private, slave.packages())
+    files = [(slave.script, stage / f"{private}.py")]
+    for name, f in slave.bundled_files():
+        top, _, rest = name.partition("/")
+        files.append((f, stage / mapping[top] / rest))
+    for src, dst in files:
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        dst.write_text(rewrite_imports(src.read_text(encoding="utf-8"), mapping, str(src)), encoding="utf-8")
+    return files[0][1], [stage / mapping[top] for top in slave.packages()]
+
+
 def _build_to(slave, dest):
     """Build ``slave`` with pythonfmu and write the post-processed FMU to ``dest``."""
     from pythonfmu.builder import FmuBuilder
 
+    private = slave.private_name(_pythonfmu_version())
     with tempfile.TemporaryDirectory(prefix="cosim_build_") as tmp:
         tmp = Path(tmp)
-        stage = tmp / slave.package_dir.name
-        for f in slave.source_files()[1:]:
-            dest_file = stage / f.relative_to(slave.package_dir)
-            dest_file.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(f, dest_file)
+        script, folders = _stage(slave, tmp / "stage", private)
         options = _build_options(slave.script)
         path_before = list(sys.path)
         try:
-            built = FmuBuilder.build_FMU(
-                slave.script, dest=tmp / "out", project_files=[stage], **options
-            )
+            built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=folders, **options)
         except OSError as exc:
             raise _io_error(f"{slave.script}: pythonfmu build failed in", tmp, exc) from exc
         except Exception as exc:  # pythonfmu raises bare exceptions
             raise BuildError(f"{slave.script}: pythonfmu build failed: {exc}") from exc
         finally:
-            # pythonfmu imports the slave script by its module name and puts its folder on
-            # sys.path; left there, an FMU of that slave instantiated later in this process
-            # would import the source module instead of the FMU's own copy (the pythonfmu
-            # same-name trap), without the guard the build adds to that copy
-            sys.modules.pop(slave.script.stem, None)
+            # pythonfmu imports the staged script and its bundle by their (private) names
+            # and puts the staging folder on sys.path; left there, an FMU of this build
+            # instantiated later in this process would use the staged modules (deleted
+            # with the folder) instead of its own copy, without the guard
+            for name in [n for n in sys.modules if is_private(n, private)]:
+                del sys.modules[name]
             sys.path[:] = path_before
         _postprocess(Path(built), dest, _module_docstring(slave.script), slave)
     problem = fmu_problem(dest, deep=True)
@@ -734,18 +799,56 @@ def _postprocess(src, dest, doc, slave):
         md.insert(pos, ud)
     ET.indent(md, space="  ")
     xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
-    from .fmu_guard import guard_source
-
-    script = f"resources/{slave.script.name}"
-    if script not in {i.filename for i, _ in entries}:
-        raise BuildError(f"{slave.script}: pythonfmu did not put the script at {script}")
+    entries = _private_entries(entries, slave)
     with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
-            if info.filename == script:
-                data = data + guard_source(slave.class_name).encode()
             zout.writestr(info, data)
         zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+
+
+def _private_entries(entries, slave):
+    """The archive's members with everything in ``resources/`` under the FMU's private names.
+
+    pythonfmu's bundled ``resources/pythonfmu/`` becomes ``resources/<private>_pythonfmu/``,
+    the guard of :mod:`cosim.fmu_guard` is appended to the script ``resources/<private>.py``,
+    and the imports of every bundled ``.py`` (the script with its guard included) are
+    renamed (:func:`cosim.private_names.rewrite_imports`). Raises :class:`BuildError` if
+    anything in ``resources/`` is left under another top-level name.
+    """
+    from .fmu_guard import guard_source
+
+    data_of = {info.filename: data for info, data in entries}
+    private = data_of.get("resources/slavemodule.txt", b"").decode("utf-8", "replace").strip()
+    script = f"resources/{private}.py"
+    if not private.startswith(PREFIX) or script not in data_of:
+        raise BuildError(f"{slave.script}: pythonfmu did not put the script at {script}")
+    mapping = package_mapping(private, slave.packages() + [PYTHONFMU])
+    own = {f"{private}.py", "slavemodule.txt", *mapping.values()}
+    out = []
+    for info, data in entries:
+        name = info.filename
+        top, _, rest = name.removeprefix("resources/").partition("/")
+        if name.startswith("resources/"):
+            name = f"resources/{mapping[top]}/{rest}" if top == PYTHONFMU and rest else name
+            top = name.removeprefix("resources/").partition("/")[0]
+            if top not in own:
+                raise BuildError(f"{slave.script}: the FMU would bundle {name} under a shared name")
+        if name == script:
+            data = data + guard_source(slave.class_name).encode()
+        if name.startswith("resources/") and name.endswith(".py"):
+            data = rewrite_imports(data.decode("utf-8"), mapping, f"{slave.class_name}.fmu:{name}").encode("utf-8")
+        out.append((_renamed_member(info, name), data))
+    return out
+
+
+def _renamed_member(info, name):
+    """``info``, or a copy of it under ``name`` (same date, attributes and compression)."""
+    if name == info.filename:
+        return info
+    new = zipfile.ZipInfo(name, date_time=info.date_time)
+    new.external_attr, new.compress_type, new.create_system = info.external_attr, info.compress_type, info.create_system
+    return new
 
 
 def _doc_html(name, doc, rows):
