@@ -15,12 +15,12 @@ PI acts on the reference: theta_ref_eff = theta_ref + pi_kp e + pi_ki sum(T e), 
 prediction x_hat(k+1) (they describe the next sample), poles and L those used in the last
 step. Equations and reasons: controllers_fmu/adrc/agv_control.py, variable_eso.py.
 """
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
 
 from controllers_fmu.adrc.agv_control import STEERING_DEFAULTS, SteeringADRC
 from controllers_fmu.adrc.variable_eso import FIXED_POLES, VGESO_DEFAULTS, VPPESO_DEFAULTS
+from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, scalar, vector
 
 #: build options: the whole internal state is saved (FMI get/set/serialize FMU state)
 FMU_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
@@ -40,117 +40,61 @@ SCALARS = (
     ("r_start", "VGESO initial gain scale r(0) [rad/s]"),
     ("rate", "VGESO gain growth rate a [1/s]"),
 )
+DEFAULTS = {**STEERING_DEFAULTS, "p_min": VPPESO_DEFAULTS["p_min"], **VGESO_DEFAULTS}
+#: the observer's parameters, passed on as SteeringADRC's observer_options
+OBSERVER_OPTIONS = ("fixed_poles", "p0", "p_min", "delta", "p_final", "r_start", "rate")
+
+#: per-sample outputs copied from the controller after each step, and their vectors
+STEP_SCALARS = ("u0", "theta_ref_eff", "innovation")
+_PER_ELEMENT = tuple(zip(vector("x_hat", [0.0] * 3, "ESO estimate x_hat{i}(k+1) [{a}]", OUTPUT,
+                          labels=("rad", "rad/s", "rad/s2")),
+                   vector("poles", [0.0] * 3, "ESO pole {i} used in the last step [1]", OUTPUT)))
 
 
-class AgvSteeringADRC(Fmi2Slave):
+class AgvSteeringADRC(ModelSlave):
     """Steering ADRC: LQ + VPPESO / fixed ESO / VGESO, optional PI (paper A)."""
 
     author = "adrc-cosim"
     description = "Paper A: AGV steering ADRC, discrete LQ + VPPESO (or fixed-pole ESO, VGESO), 100 Hz"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
+    STEP_IS_TS = True
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        d = STEERING_DEFAULTS
-        self.observer = 0
-        self.pi_on = False
-        self.b0, self.Ts, self.q1, self.q2, self.r = d["b0"], d["Ts"], d["q1"], d["q2"], d["r"]
-        self.lq_b0T, self.u_max, self.pi_kp, self.pi_ki = d["lq_b0T"], d["u_max"], d["pi_kp"], d["pi_ki"]
-        self.p_min = VPPESO_DEFAULTS["p_min"]
-        self.p_final, self.r_start, self.rate = (VGESO_DEFAULTS[k] for k in ("p_final", "r_start", "rate"))
-        self.fixed_poles = list(FIXED_POLES)
-        self.p0 = list(VPPESO_DEFAULTS["p0"])
-        self.delta = list(VPPESO_DEFAULTS["delta"])
-        par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
-        self.register_variable(Integer("observer", description="0 VPPESO, 1 fixed-pole ESO, 2 VGESO", **par))
-        self.register_variable(Boolean("pi_on", description="PI on the steering reference (paper Fig. 10)", **par))
-        for name, desc in SCALARS:
-            self.register_variable(Real(name, description=desc, **par))
-        self._vector("fixed_poles", "fixed-pole ESO pole {i} [1]", par)
-        self._vector("p0", "VPPESO pole {i} at zero error [1]", par)
-        self._vector("delta", "VPPESO decay rate delta_{i} of pole {i} [1/rad]", par)
+    VARIABLES = (
+        scalar("observer", 0, "0 VPPESO, 1 fixed-pole ESO, 2 VGESO", PARAMETER),
+        scalar("pi_on", False, "PI on the steering reference (paper Fig. 10)", PARAMETER),
+        *(scalar(name, DEFAULTS[name], desc, PARAMETER) for name, desc in SCALARS),
+        *vector("fixed_poles", FIXED_POLES, "fixed-pole ESO pole {i} [1]", PARAMETER),
+        *vector("p0", VPPESO_DEFAULTS["p0"], "VPPESO pole {i} at zero error [1]", PARAMETER),
+        *vector("delta", VPPESO_DEFAULTS["delta"], "VPPESO decay rate delta_{i} of pole {i} [1/rad]", PARAMETER),
+        scalar("theta_ref", 0.0, "heading reference theta_d [rad]", INPUT),
+        scalar("theta", 0.0, "measured heading theta [rad]", INPUT),
+        scalar("u", 0.0, "steering voltage u, saturated [V]", OUTPUT),
+        scalar("u0", 0.0, "LQ acceleration command u0 [rad/s2]", OUTPUT),
+        scalar("theta_ref_eff", 0.0, "reference after the PI [rad]", OUTPUT),
+        scalar("innovation", 0.0, "output estimation error e = theta - x_hat1 [rad]", OUTPUT),
+        *(var for pair in _PER_ELEMENT for var in pair),
+        *vector("L", [0.0] * 3, "discrete ESO gain l{i} used in the last step [{a}]", OUTPUT, labels=("1", "1/s", "1/s2")),
+        *vector("K", [0.0] * 2, "LQ gain k{i} [{a}]", OUTPUT, labels=("V/rad", "V.s/rad")),
+    )
 
-        self.theta_ref = self.theta = 0.0
-        inp = dict(causality=Fmi2Causality.input)
-        self.register_variable(Real("theta_ref", description="heading reference theta_d [rad]", **inp))
-        self.register_variable(Real("theta", description="measured heading theta [rad]", **inp))
+    def make_model(self):
+        opts = {name: getattr(self, name) for name in OBSERVER_OPTIONS}
+        opts.update({name: list(opts[name]) for name in ("fixed_poles", "p0", "delta")})
+        c = SteeringADRC(observer=int(self.observer), b0=self.b0, Ts=self.Ts, q1=self.q1, q2=self.q2, r=self.r,
+                         lq_b0T=self.lq_b0T, u_max=self.u_max, pi_on=bool(self.pi_on), pi_kp=self.pi_kp,
+                         pi_ki=self.pi_ki, observer_options=opts)
+        self.K[:] = c.K.tolist()
+        self._gains(c)
+        return c
 
-        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
-        self.u = self.u0 = self.theta_ref_eff = self.innovation = 0.0
-        self.x_hat = [0.0, 0.0, 0.0]
-        self.poles = [0.0, 0.0, 0.0]
-        self.L = [0.0, 0.0, 0.0]
-        self.K = [0.0, 0.0]
-        self.register_variable(Real("u", description="steering voltage u, saturated [V]", **out))
-        self.register_variable(Real("u0", description="LQ acceleration command u0 [rad/s2]", **out))
-        self.register_variable(Real("theta_ref_eff", description="reference after the PI [rad]", **out))
-        self.register_variable(Real("innovation", description="output estimation error e = theta - x_hat1 [rad]", **out))
-        units = ("rad", "rad/s", "rad/s2")
-        for i in range(3):
-            self._elem("x_hat", i, f"ESO estimate x_hat{i + 1}(k+1) [{units[i]}]", out)
-            self._elem("poles", i, f"ESO pole {i + 1} used in the last step [1]", out)
-        for i, u in enumerate(("1", "1/s", "1/s2")):
-            self._elem("L", i, f"discrete ESO gain l{i + 1} used in the last step [{u}]", out)
-        for i, u in enumerate(("V/rad", "V.s/rad")):
-            self._elem("K", i, f"LQ gain k{i + 1} [{u}]", out)
-        self._c = None
+    def _gains(self, c):
+        self.poles[:] = list(c.poles)
+        self.L[:] = c.gain.tolist()
 
-    def _elem(self, name, i, description, kind):
-        values = getattr(self, name)
-        var = Real(f"{name}[{i + 1}]", description=description,
-                   getter=lambda: values[i], setter=lambda v: values.__setitem__(i, v), **kind)
-        var.cosim_item = (values, i)  # the build's fast exchange reads/writes values[i] directly
-        self.register_variable(var)
-
-    def _vector(self, name, description, kind):
-        for i in range(3):
-            self._elem(name, i, description.format(i=i + 1), kind)
-
-    def exit_initialization_mode(self):
-        # No exception may leave a pythonfmu callback (its C++ error path corrupts the
-        # interpreter state); a bad parameter is logged and refused at the first step.
-        try:
-            opts = {"fixed_poles": list(self.fixed_poles), "p0": list(self.p0), "p_min": self.p_min,
-                    "delta": list(self.delta), "p_final": self.p_final, "r_start": self.r_start,
-                    "rate": self.rate}
-            self._c = SteeringADRC(observer=int(self.observer), b0=self.b0, Ts=self.Ts, q1=self.q1,
-                                   q2=self.q2, r=self.r, lq_b0T=self.lq_b0T, u_max=self.u_max,
-                                   pi_on=bool(self.pi_on), pi_kp=self.pi_kp, pi_ki=self.pi_ki,
-                                   observer_options=opts)
-            self.K[:] = self._c.K.tolist()
-            self.poles[:] = list(self._c.poles)
-            self.L[:] = self._c.gain.tolist()
-        except (ValueError, TypeError) as exc:
-            self._c = None
-            self._error = f"bad parameter: {exc}"
-            self.log(self._error, status=Fmi2Status.error)
-
-    def do_step(self, current_time, step_size):
-        if self._c is None:
-            self.log(getattr(self, "_error", "doStep before initialisation"), status=Fmi2Status.error)
-            return False
-        if abs(step_size - self.Ts) > 1e-9 * self.Ts:
-            self.log(f"communication step {step_size} s differs from Ts = {self.Ts} s", status=Fmi2Status.error)
-            return False
-        try:
-            c = self._c
-            self.u = c.step(self.theta_ref, self.theta)
-            self.u0 = c.u0
-            self.theta_ref_eff = c.theta_ref_eff
-            self.innovation = c.innovation
-            self.x_hat[:] = c.x_hat.tolist()
-            self.poles[:] = list(c.poles)
-            self.L[:] = c.gain.tolist()
-        except (ValueError, ArithmeticError) as exc:
-            self.log(f"t = {current_time}: {exc}", status=Fmi2Status.error)
-            return False
-        return True
-
-    def _get_fmu_state(self):
-        c = self._c
-        return {"vars": super()._get_fmu_state(), "model": None if c is None else c.get_state()}
-
-    def _set_fmu_state(self, state):
-        super()._set_fmu_state(state["vars"])
-        if state["model"] is not None and self._c is not None:
-            self._c.set_state(state["model"])
+    def advance(self, current_time, step_size):
+        c = self.model
+        self.u = c.step(self.theta_ref, self.theta)
+        for name in STEP_SCALARS:
+            setattr(self, name, getattr(c, name))
+        self.x_hat[:] = c.x_hat.tolist()
+        self._gains(c)

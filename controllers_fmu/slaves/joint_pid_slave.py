@@ -25,112 +25,55 @@ the integral term and the unlimited control. Algorithm: controllers_fmu/adrc/fee
 The whole internal state (integrator, derivative memory) is saved with the FMI
 get/set/serialize FMU state functions.
 """
-import math
 
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
 
-from controllers_fmu.adrc.sampling import run_samples
 from controllers_fmu.adrc.feedback import PID
+from controllers_fmu.adrc.sampling import run_samples
+from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, choose, scalar
 
 #: Integer parameter anti_windup -> mode of controllers_fmu.adrc.feedback.PID
 AW_MODES = ("clamping", "back_calculation", "none")
-
 
 #: build options: the whole internal state is saved (FMI get/set/serialize FMU state)
 FMU_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 
-class JointPID(Fmi2Slave):
+class JointPID(ModelSlave):
     """Discrete PID of one joint on e = q_d - q (paper B, Table 2)."""
 
     author = "adrc-cosim"
     description = "Paper B: decentralized joint PID (backward Euler, optional derivative filter), 1.1 ms"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=18.0004, step_size=0.0011)
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.kp = 150.0
-        self.ki = 1.0
-        self.kd = 2.0
-        self.Ts = 0.0011
-        self.derivative_filter_tau = 0.0
-        self.u_max = 12.0
-        self.anti_windup = 0
-        par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
-        self.register_variable(Real("kp", description="proportional gain kp (Table 2: 150) [V/rad]", **par))
-        self.register_variable(Real("ki", description="integral gain ki (Table 2: 1) [V/(rad.s)]", **par))
-        self.register_variable(Real("kd", description="derivative gain kd (Table 2: 2) [V.s/rad]", **par))
-        self.register_variable(Real("Ts", description="sample period Ts (normally the communication step) [s]",
-                                    **par))
-        self.register_variable(Real("derivative_filter_tau",
-                                    description="time constant of the derivative filter, 0 = none [s]", **par))
-        self.register_variable(Real("u_max", description="voltage limit |u| <= u_max [V]", **par))
-        self.register_variable(Integer("anti_windup", description="anti-windup: 0 clamping, 1 back-calculation, "
-                                                                  "2 none", **par))
-        self.q_d = 0.0
-        self.q = 0.0
-        inp = dict(causality=Fmi2Causality.input)
-        self.register_variable(Real("q_d", description="reference joint angle q_d [rad]", **inp))
-        self.register_variable(Real("q", description="measured joint angle q (encoder) [rad]", **inp))
-        self.u = 0.0
-        self.u_unsat = 0.0
-        self.e = 0.0
-        self.integral = 0.0
-        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
-        self.register_variable(Real("u", description="motor voltage u, limited to +-u_max [V]", **out))
-        self.register_variable(Real("u_unsat", description="control before the limit P + I + D [V]", **out))
-        self.register_variable(Real("e", description="tracking error q_d - q [rad]", **out))
-        self.register_variable(Real("integral", description="integral term I [V]", **out))
-        self._pid = None
+    VARIABLES = (
+        scalar("kp", 150.0, "proportional gain kp (Table 2: 150) [V/rad]", PARAMETER),
+        scalar("ki", 1.0, "integral gain ki (Table 2: 1) [V/(rad.s)]", PARAMETER),
+        scalar("kd", 2.0, "derivative gain kd (Table 2: 2) [V.s/rad]", PARAMETER),
+        scalar("Ts", 0.0011, "sample period Ts (normally the communication step) [s]", PARAMETER),
+        scalar("derivative_filter_tau", 0.0, "time constant of the derivative filter, 0 = none [s]", PARAMETER),
+        scalar("u_max", 12.0, "voltage limit |u| <= u_max [V]", PARAMETER),
+        scalar("anti_windup", 0, "anti-windup: 0 clamping, 1 back-calculation, 2 none", PARAMETER),
+        scalar("q_d", 0.0, "reference joint angle q_d [rad]", INPUT),
+        scalar("q", 0.0, "measured joint angle q (encoder) [rad]", INPUT),
+        scalar("u", 0.0, "motor voltage u, limited to +-u_max [V]", OUTPUT),
+        scalar("u_unsat", 0.0, "control before the limit P + I + D [V]", OUTPUT),
+        scalar("e", 0.0, "tracking error q_d - q [rad]", OUTPUT),
+        scalar("integral", 0.0, "integral term I [V]", OUTPUT),
+    )
 
-    def exit_initialization_mode(self):
-        # No exception may leave a pythonfmu callback; a bad parameter is logged and
-        # refused at the first step.
-        try:
-            if not 0 <= self.anti_windup < len(AW_MODES):
-                raise ValueError(f"anti_windup: expected 0, 1 or 2, got {self.anti_windup}")
-            self._pid = PID(kp=self.kp, ki=self.ki, kd=self.kd, Ts=self.Ts,
-                            derivative_filter_tau=self.derivative_filter_tau,
-                            u_min=-self.u_max, u_max=self.u_max, anti_windup=AW_MODES[self.anti_windup])
-        except (ValueError, TypeError) as exc:
-            self._pid = None
-            self._error = f"bad parameter: {exc}"
-            self.log(self._error, status=Fmi2Status.error)
+    def make_model(self):
+        mode = choose("anti_windup", self.anti_windup, AW_MODES)
+        return PID(kp=self.kp, ki=self.ki, kd=self.kd, Ts=self.Ts, derivative_filter_tau=self.derivative_filter_tau,
+                   u_min=-self.u_max, u_max=self.u_max, anti_windup=mode)
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
-        self._t0 = start_time
-
-    def do_step(self, current_time, step_size):
-        if self._pid is None:
-            self.log(getattr(self, "_error", "doStep before initialisation"), status=Fmi2Status.error)
-            return False
-        if not (math.isfinite(step_size) and step_size > 0.0):
-            self.log(f"doStep: expected a positive finite step size, got {step_size!r}", status=Fmi2Status.error)
-            return False
-        try:
-            run_samples(self._sample, current_time, step_size, getattr(self, "_t0", 0.0), self.Ts)
-        except (ValueError, ArithmeticError) as exc:
-            self.log(f"t = {current_time}: {exc}", status=Fmi2Status.error)
-            return False
-        return True
+    def advance(self, current_time, step_size):
+        run_samples(self._sample, current_time, step_size, self._t0, self.Ts)
 
     def _sample(self):
-        pid = self._pid
+        pid = self.model
         e = self.q_d - self.q
         self.u = pid.step(e)
         self.e = e
         self.u_unsat = pid.u_unsat
         self.integral = pid.integral
-
-    def _get_fmu_state(self):
-        # every registered variable plus the algorithm's own state: JSON-able copies, so
-        # serialisation is exact
-        model = self._pid
-        return {"vars": super()._get_fmu_state(), "model": None if model is None else model.get_state()}
-
-    def _set_fmu_state(self, state):
-        super()._set_fmu_state(state["vars"])
-        if state["model"] is not None and self._pid is not None:
-            self._pid.set_state(state["model"])
