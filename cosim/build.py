@@ -707,6 +707,9 @@ def _build_to(slave, dest):
         script, folders = _stage(slave, tmp / "stage", private)
         options = _build_options(slave.script)
         path_before = list(sys.path)
+        # an FMU of this very build may be loaded in this process: its modules have the
+        # private names too; put aside while pythonfmu imports the staged copies
+        loaded = {name: sys.modules.pop(name) for name in list(sys.modules) if is_private(name, private)}
         try:
             built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=folders, **options)
         except OSError as exc:
@@ -720,6 +723,7 @@ def _build_to(slave, dest):
             # with the folder) instead of its own copy, without the guard
             for name in [n for n in sys.modules if is_private(n, private)]:
                 del sys.modules[name]
+            sys.modules.update(loaded)
             sys.path[:] = path_before
         _postprocess(Path(built), dest, _module_docstring(slave.script), slave)
     problem = fmu_problem(dest, deep=True)

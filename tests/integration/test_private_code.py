@@ -164,3 +164,35 @@ def test_two_builds_with_different_code_each_run_their_own(tmp_path):
         values, _, stderr = _run(RUN_SPEED, *order, cwd=tmp_path)
         expect = {a: 2 * 160 * 0.01, b: 160 * 0.01}
         assert values == pytest.approx([expect[p] for p in order], rel=1e-12), stderr[-2000:]
+
+
+BUILD_WHILE_LOADED = r"""
+import json, sys
+import fmpy
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from cosim.build import build_one, discover_slaves
+from cosim.private_names import is_private
+path, out = sys.argv[1], sys.argv[2]
+md = read_model_description(path)
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="JointPID", instanceName="a")
+fmu.instantiate()
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+private = open(f"{fmu.unzipDirectory}/resources/slavemodule.txt").read().strip()
+before = {k: m for k, m in sys.modules.items() if is_private(k, private)}
+slave = next(s for s in discover_slaves() if s.class_name == "JointPID")
+build_one(slave, out)
+after = {k: m for k, m in sys.modules.items() if is_private(k, private)}
+fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.0011)
+print(json.dumps({"private": private, "same": sorted(before) == sorted(after)
+                  and all(after[k] is m for k, m in before.items()), "n": len(before)}), flush=True)
+"""
+
+
+def test_building_an_fmu_that_is_loaded_in_the_process_leaves_its_modules(fmu_dir, tmp_path):
+    r, _, stderr = _run(BUILD_WHILE_LOADED, fmu_dir / "JointPID.fmu", tmp_path / "JointPID.fmu", cwd=tmp_path)
+    assert r["n"] > 3 and r["same"], (r, stderr[-2000:])
+    with zipfile.ZipFile(tmp_path / "JointPID.fmu") as z:
+        assert z.read("resources/slavemodule.txt").decode().strip() == r["private"]
