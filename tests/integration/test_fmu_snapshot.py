@@ -1,0 +1,51 @@
+"""The slaves rewritten as declarations on the slave kit declare and compute what they did.
+
+``tests/slaves/data/fmu_snapshot.json`` was recorded (``tests/slaves/fmu_snapshot.py``)
+from the 12 FMUs built from the slaves before the rewrite (commit eb65495): every
+modelDescription variable (name, value reference, type, causality, variability, initial,
+start, unit, description), the default experiment, the FMU-state capabilities and a
+50-step fmpy run of every output. The FMUs built now must give the same, the numbers to
+1e-12 (on the machine that recorded them they are bit-identical).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SNAPSHOT = Path(__file__).parents[1] / "slaves" / "data" / "fmu_snapshot.json"
+RECORDER = Path(__file__).parents[1] / "slaves" / "fmu_snapshot.py"
+
+
+@pytest.fixture(scope="module")
+def now(fmu_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("snapshot") / "now.json"
+    fmus = sorted(fmu_dir.glob("*.fmu"))
+    proc = subprocess.run([sys.executable, str(RECORDER), str(out), *map(str, fmus)], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(out.read_text())
+
+
+RECORDED = json.loads(SNAPSHOT.read_text())
+
+
+@pytest.mark.parametrize("name", sorted(RECORDED))
+def test_variables_experiment_and_options_are_unchanged(now, name):
+    old, new = RECORDED[name], now[name]
+    assert [v["name"] for v in new["variables"]] == [v["name"] for v in old["variables"]]
+    for before, after in zip(old["variables"], new["variables"]):
+        assert after == before
+    assert {k: new[k] for k in ("default_experiment", "options", "description")} == \
+        {k: old[k] for k in ("default_experiment", "options", "description")}
+
+
+@pytest.mark.parametrize("name", sorted(RECORDED))
+def test_a_short_run_gives_the_same_numbers(now, name):
+    old, new = RECORDED[name]["outputs"], now[name]["outputs"]
+    assert sorted(new) == sorted(old)
+    for signal, values in old.items():
+        assert new[signal] == pytest.approx(values, rel=1e-12, abs=1e-15), signal
