@@ -23,7 +23,7 @@ from .discretize import (
     _real_scalar,
 )
 
-__all__ = ["discrete_lqr", "controller_gains_from_bandwidth", "PD", "PID", "ANTI_WINDUP_MODES"]
+__all__ = ["discrete_lqr", "controller_gains_from_bandwidth", "PD", "MeasuredErrorPD", "PID", "ANTI_WINDUP_MODES"]
 
 #: Accepted values of ``PID(anti_windup=...)``.
 ANTI_WINDUP_MODES = ("clamping", "back_calculation", "none")
@@ -159,6 +159,30 @@ class PD:
 
     def __repr__(self):
         return f"PD(kp={self._kp!r}, kd={self._kd!r})"
+
+
+class MeasuredErrorPD:
+    """PD law with the proportional error on the measured output (paper B, eq. 21).
+
+    .. math:: \bar u = k_p (r - y) + k_d (\dot r - \hat x_2)
+
+    The measured output :math:`y` replaces the estimate :math:`\hat x_1` of :class:`PD`;
+    set :attr:`y` before each sample. Called as ``law(r, r_dot, x_hat)`` by
+    :class:`~controllers_fmu.adrc.controller.ADRCController`.
+
+    Parameters
+    ----------
+    kp, kd : float
+        Finite, non-negative gains.
+    """
+
+    __slots__ = ("kp", "kd", "y")
+
+    def __init__(self, *, kp, kd=0.0):
+        self.kp, self.kd, self.y = _nonnegative("kp", kp), _nonnegative("kd", kd), 0.0
+
+    def __call__(self, r, r_dot, x):
+        return self.kp * (r - self.y) + self.kd * (r_dot - x[1])
 
 
 class PID:

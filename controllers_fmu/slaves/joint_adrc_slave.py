@@ -29,7 +29,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from controllers_fmu.adrc.controller import ADRCController
 from controllers_fmu.adrc.eso import LinearESO
-from controllers_fmu.adrc.feedback import PD
+from controllers_fmu.adrc.feedback import PD, MeasuredErrorPD
 from controllers_fmu.adrc.sampling import run_samples
 from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, choose, scalar
 
@@ -40,18 +40,6 @@ X_HAT = ("observer state x_hat1 (joint angle) [rad]", "observer state x_hat2 (jo
 
 #: build options: the whole internal state is saved (FMI get/set/serialize FMU state)
 FMU_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
-
-
-class _MeasuredErrorPD:
-    """u_bar = kp (r - y) + kd (r_dot - x_hat2): the paper's eq. 21 with the measured y."""
-
-    __slots__ = ("kp", "kd", "y")
-
-    def __init__(self, kp, kd):
-        self.kp, self.kd, self.y = kp, kd, 0.0
-
-    def __call__(self, r, r_dot, x):
-        return self.kp * (r - self.y) + self.kd * (r_dot - x[1])
 
 
 def _diag(slave, what):
@@ -102,8 +90,8 @@ class JointADRC(ModelSlave):
         method = choose("method", self.method, METHODS)
         choose("error_source", self.error_source, (0, 1))
         eso = LinearESO(order=2, n_ext=1, b0=self.b0, Ts=self.Ts, bandwidth=self.omega_o, method=method)
-        pd = PD(kp=self.kp, kd=self.kd)
-        self._fb = _MeasuredErrorPD(pd.kp, pd.kd) if self.error_source == 0 else pd
+        law = MeasuredErrorPD if self.error_source == 0 else PD
+        self._fb = law(kp=self.kp, kd=self.kd)
         return ADRCController(eso=eso, feedback=self._fb, u_min=-self.u_max, u_max=self.u_max)
 
     def advance(self, current_time, step_size):

@@ -48,12 +48,12 @@ PARAMETERS = (
     ("start_corner", 0, "start corner: 0 bottom-left, 1 bottom-right, 2 top-right, 3 top-left"),
     ("direction", 1, "1 counter-clockwise, -1 clockwise"),
 )
-#: outputs copied from the generator after each step
+#: (name, start, description) of the outputs set from the generator after each step
 OUTPUTS = (
-    ("x_d", "designed end-effector x_d [m]"), ("y_d", "designed end-effector y_d [m]"),
-    ("vx_d", "designed velocity vx_d [m/s]"), ("vy_d", "designed velocity vy_d [m/s]"),
-    ("side", "rectangle side of the designed point: 1 bottom, 2 right, 3 top, 4 left [1]"),
-    ("singular", "1 while the singular-region velocity hold is active, else 0 [1]"),
+    ("x_d", 0.0, "designed end-effector x_d [m]"), ("y_d", 0.0, "designed end-effector y_d [m]"),
+    ("vx_d", 0.0, "designed velocity vx_d [m/s]"), ("vy_d", 0.0, "designed velocity vy_d [m/s]"),
+    ("side", 1.0, "rectangle side of the designed point: 1 bottom, 2 right, 3 top, 4 left [1]"),
+    ("singular", 0.0, "1 while the singular-region velocity hold is active, else 0 [1]"),
 )
 
 
@@ -70,7 +70,7 @@ class ManipulatorTrajectory(ModelSlave):
         *vector("q0", (0.0, 0.0), "initial IK joint angle q_{j} [rad]", PARAMETER),
         *vector("q_d", (0.0, 0.0), "reference joint angle q_d,{j} (IK state) [rad]", OUTPUT),
         *vector("qd_dot", (0.0, 0.0), "reference joint velocity qd_dot,{j} (CLIK) [rad/s]", OUTPUT),
-        *(scalar(name, 1.0 if name == "side" else 0.0, desc, OUTPUT) for name, desc in OUTPUTS),
+        *(scalar(name, start, desc, OUTPUT) for name, start, desc in OUTPUTS),
         scalar("x_ik", 0.0, "direct kinematics x of q_d (reference trajectory) [m]", OUTPUT,
                getter=lambda s: s.model.x_ik if s.model else 0.0),
         scalar("y_ik", 0.0, "direct kinematics y of q_d (reference trajectory) [m]", OUTPUT,
