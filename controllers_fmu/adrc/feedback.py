@@ -164,9 +164,9 @@ class PD:
 class MeasuredErrorPD:
     """PD law with the proportional error on the measured output (paper B, eq. 21).
 
-    .. math:: \bar u = k_p (r - y) + k_d (\dot r - \hat x_2)
+    .. math:: \\bar u = k_p (r - y) + k_d (\\dot r - \\hat x_2)
 
-    The measured output :math:`y` replaces the estimate :math:`\hat x_1` of :class:`PD`;
+    The measured output :math:`y` replaces the estimate :math:`\\hat x_1` of :class:`PD`;
     set :attr:`y` before each sample. Called as ``law(r, r_dot, x_hat)`` by
     :class:`~controllers_fmu.adrc.controller.ADRCController`.
 
