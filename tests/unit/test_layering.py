@@ -1,0 +1,67 @@
+"""The dependency direction of DESIGN.md, with the slave kit in it.
+
+* the pure code (``controllers_fmu`` and ``plants_fmu`` outside ``slaves/`` and
+  ``slavekit/``) imports neither pythonfmu nor fmpy, and neither package's pure code
+  imports the other package;
+* the slave kit (``controllers_fmu/slavekit/``) imports pythonfmu and itself only;
+* a plant slave takes from ``controllers_fmu`` only the kit; a controller slave nothing
+  from ``plants_fmu``.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[2]
+PACKAGES = ("controllers_fmu", "plants_fmu")
+
+
+def imported(path):
+    """The absolute module names a file imports (relative imports resolved in its package)."""
+    package = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+            out.add(f"{base}.{node.module}" if node.level and node.module else base if node.level
+                    else node.module)
+    return out
+
+
+def files(package, part=None):
+    for f in sorted((ROOT / package).rglob("*.py")):
+        rel = f.relative_to(ROOT / package).parts
+        if part is None and rel[0] not in ("slaves", "slavekit") or part is not None and rel[0] == part:
+            yield f
+
+
+def tops(names):
+    return {n.split(".")[0] for n in names}
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_pure_code_imports_no_fmi_library_and_not_the_other_package(package):
+    other = next(p for p in PACKAGES if p != package)
+    for f in files(package):
+        assert not tops(imported(f)) & {"pythonfmu", "fmpy", other}, f
+
+
+def test_the_kit_imports_pythonfmu_and_itself_only():
+    names = set().union(*(imported(f) for f in files("controllers_fmu", "slavekit")))
+    project = {n for n in names if tops([n]) & {*PACKAGES, "cosim"}}
+    assert project and all(n.startswith("controllers_fmu.slavekit") for n in project)
+    assert "pythonfmu" in tops(names)
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_slaves_take_only_the_kit_from_the_other_package(package):
+    other = next(p for p in PACKAGES if p != package)
+    for f in files(package, "slaves"):
+        names = imported(f)
+        assert "cosim" not in tops(names), f
+        foreign = {n for n in names if tops([n]) == {other}}
+        assert foreign <= ({"controllers_fmu.slavekit"} if other == "controllers_fmu" else set()), f
