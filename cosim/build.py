@@ -1,9 +1,15 @@
 """Build the slaves of ``controllers_fmu`` and ``plants_fmu`` into FMUs.
 
-Each slave script (one ``Fmi2Slave`` class per file in ``<package>/slaves/``) is built
-with pythonfmu into ``build/fmus/<ClassName>.fmu``. The pure package the slave imports
-(``controllers_fmu`` or ``plants_fmu`` without its ``slaves`` folder) is copied into the
-FMU's ``resources/`` so that the FMU needs only Python with numpy/scipy from its host.
+Each slave script (one class derived from ``Fmi2Slave`` or the slave kit's ``ModelSlave``
+per file in ``<package>/slaves/``) is built with pythonfmu into
+``build/fmus/<ClassName>.fmu``. The pure package the slave imports (``controllers_fmu`` or
+``plants_fmu`` without its ``slaves`` folder) and the slave kit
+(``controllers_fmu/slavekit/``) are copied into the FMU's ``resources/`` so that the FMU
+needs only Python with numpy/scipy from its host. Everything there has a name private to
+the FMU and its content (:mod:`cosim.private_names`): the script is the module
+``_adrc_<ClassName>_<digest[:8]>`` and each bundled package, pythonfmu's own included,
+``<that name>_<package>``, with the imports of the bundled copies renamed; any number of
+our FMUs, of any versions, run side by side in one process, and none shadows the project.
 
 After pythonfmu has written the archive, two things are added to it:
 
