@@ -44,11 +44,12 @@ DEFAULTS = {**STEERING_DEFAULTS, "p_min": VPPESO_DEFAULTS["p_min"], **VGESO_DEFA
 #: the observer's parameters, passed on as SteeringADRC's observer_options
 OBSERVER_OPTIONS = ("fixed_poles", "p0", "p_min", "delta", "p_final", "r_start", "rate")
 
-#: per-sample outputs copied from the controller after each step, and their vectors
+#: scalar outputs copied from the controller after each step
 STEP_SCALARS = ("u0", "theta_ref_eff", "innovation")
-_PER_ELEMENT = tuple(zip(vector("x_hat", [0.0] * 3, "ESO estimate x_hat{i}(k+1) [{a}]", OUTPUT,
-                          labels=("rad", "rad/s", "rad/s2")),
-                   vector("poles", [0.0] * 3, "ESO pole {i} used in the last step [1]", OUTPUT)))
+#: x_hat[i] and poles[i], element by element
+_PER_ELEMENT = tuple(zip(
+    vector("x_hat", [0.0] * 3, "ESO estimate x_hat{i}(k+1) [{a}]", OUTPUT, labels=("rad", "rad/s", "rad/s2")),
+    vector("poles", [0.0] * 3, "ESO pole {i} used in the last step [1]", OUTPUT)))
 
 
 class AgvSteeringADRC(ModelSlave):
@@ -73,7 +74,8 @@ class AgvSteeringADRC(ModelSlave):
         scalar("theta_ref_eff", 0.0, "reference after the PI [rad]", OUTPUT),
         scalar("innovation", 0.0, "output estimation error e = theta - x_hat1 [rad]", OUTPUT),
         *(var for pair in _PER_ELEMENT for var in pair),
-        *vector("L", [0.0] * 3, "discrete ESO gain l{i} used in the last step [{a}]", OUTPUT, labels=("1", "1/s", "1/s2")),
+        *vector("L", [0.0] * 3, "discrete ESO gain l{i} used in the last step [{a}]", OUTPUT,
+                labels=("1", "1/s", "1/s2")),
         *vector("K", [0.0] * 2, "LQ gain k{i} [{a}]", OUTPUT, labels=("V/rad", "V.s/rad")),
     )
 
