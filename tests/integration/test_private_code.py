@@ -7,6 +7,7 @@ results of the runs.
 """
 from __future__ import annotations
 
+import ast
 import json
 import random
 import shutil
@@ -88,6 +89,23 @@ def test_resources_hold_only_private_names(fmu_dir):
 
 def tops_of(tops, module):
     return {t[len(module) + 1:] for t in tops if t.startswith(module + "_")}
+
+
+SHARED = {"controllers_fmu", "plants_fmu", "pythonfmu"}
+
+
+def test_no_bundled_file_imports_a_shared_name(fmu_dir):
+    """pythonfmu's own csvbuilder and __main__ import 'pythonfmu' by name; the guard too."""
+    for path in sorted(fmu_dir.glob("*.fmu")):
+        with zipfile.ZipFile(path) as z:
+            sources = {n: z.read(n).decode() for n in z.namelist() if n.startswith("resources/") and n.endswith(".py")}
+        assert len(sources) > 10
+        for name, text in sources.items():
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, ast.Import):
+                    assert not {a.name.split(".")[0] for a in node.names} & SHARED, (path.name, name, node.lineno)
+                elif isinstance(node, ast.ImportFrom) and not node.level:
+                    assert node.module.split(".")[0] not in SHARED, (path.name, name, node.lineno)
 
 
 LEAVES_SYS_MODULES = r"""
