@@ -693,13 +693,19 @@ def _stage(slave, stage, private):
         The bundled packages' folders (pythonfmu's ``project_files``).
     """
     mapping = package_mapping(private, slave.packages())
+    final = package_mapping(private, slave.packages() + [PYTHONFMU])
     files = [(slave.script, stage / f"{private}.py")]
     for name, f in slave.bundled_files():
         top, _, rest = name.partition("/")
         files.append((f, stage / mapping[top] / rest))
     for src, dst in files:
+        try:
+            text = src.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise BuildError(f"{src}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        rewrite_imports(text, final, str(src))  # refused here, naming the source, not in the archive
         dst.parent.mkdir(parents=True, exist_ok=True)
-        dst.write_text(rewrite_imports(src.read_text(encoding="utf-8"), mapping, str(src)), encoding="utf-8")
+        dst.write_text(rewrite_imports(text, mapping, str(src)), encoding="utf-8")
     return files[0][1], [stage / mapping[top] for top in slave.packages()]
 
 

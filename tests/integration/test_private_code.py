@@ -214,3 +214,21 @@ def test_building_an_fmu_that_is_loaded_in_the_process_leaves_its_modules(fmu_di
     assert r["n"] > 3 and r["same"], (r, stderr[-2000:])
     with zipfile.ZipFile(tmp_path / "JointPID.fmu") as z:
         assert z.read("resources/slavemodule.txt").decode().strip() == r["private"]
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"import pythonfmu.enums\n", "'import pythonfmu.enums' binds the shared name 'pythonfmu'"),
+    (b"x = '\xff'\n", "not UTF-8 text"),
+])
+def test_bundled_code_the_rewrite_cannot_rename_is_one_build_error(tmp_path, content, message):
+    from cosim.errors import BuildError
+
+    original = next(s for s in discover_slaves() if s.class_name == "AgvSpeedController")
+    pkg = tmp_path / "controllers_fmu"
+    shutil.copytree(original.package_dir, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    (pkg / "adrc" / "extra.py").write_bytes(content)
+    slave = SlaveSource(original.class_name, pkg / "slaves" / original.script.name, pkg)
+    with pytest.raises(BuildError, match=message) as err:
+        build_one(slave, tmp_path / "AgvSpeedController.fmu")
+    assert "\n" not in str(err.value) and str(pkg / "adrc" / "extra.py") in str(err.value)
+    assert list(tmp_path.glob("*.fmu*")) == []
