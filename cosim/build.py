@@ -842,14 +842,13 @@ def _private_entries(entries, slave):
     mapping = package_mapping(private, slave.packages() + [PYTHONFMU])
     own = {f"{private}.py", "slavemodule.txt", *mapping.values()}
     out = []
+    shared_pythonfmu = f"resources/{PYTHONFMU}/"
     for info, data in entries:
         name = info.filename
-        top, _, rest = name.removeprefix("resources/").partition("/")
-        if name.startswith("resources/"):
-            name = f"resources/{mapping[top]}/{rest}" if top == PYTHONFMU and rest else name
-            top = name.removeprefix("resources/").partition("/")[0]
-            if top not in own:
-                raise BuildError(f"{slave.script}: the FMU would bundle {name} under a shared name")
+        if name.startswith(shared_pythonfmu):
+            name = f"resources/{mapping[PYTHONFMU]}/" + name[len(shared_pythonfmu):]
+        if name.startswith("resources/") and name.split("/")[1] not in own:
+            raise BuildError(f"{slave.script}: the FMU would bundle {name} under a shared name")
         if name == script:
             data = data + guard_source(slave.class_name).encode()
         if name.startswith("resources/") and name.endswith(".py"):
