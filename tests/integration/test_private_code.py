@@ -20,7 +20,8 @@ import pytest
 from cosim.build import SlaveSource, build_one, discover_slaves
 from cosim.private_names import PREFIX
 
-N_FMUS = 12
+#: every FMU of the project
+N_FMUS = len(discover_slaves())
 
 RUN_ALL = r"""
 import json, sys

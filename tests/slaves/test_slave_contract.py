@@ -7,6 +7,7 @@ step size that is not finite and positive, and steps without error at its defaul
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 import math
 
 import pytest
@@ -19,8 +20,11 @@ from cosim.build import _slave_class_name, _unit_of, discover_slaves
 SOURCES = discover_slaves()
 
 #: per slave, a parameter value its pure code refuses
+ROOT = Path(__file__).resolve().parents[2]
+
 BAD_PARAMETER = {
     "AgvGuidance": ("trajectory", 2),
+    "AgvPaperPlant": ("f_noise_std", -1.0),
     "AgvPlant": ("ke", -1.0),
     "AgvSpeedController": ("k", -1.0),
     "AgvSteeringADRC": ("observer", 3),
@@ -74,7 +78,9 @@ def errors(slave):
 
 def test_every_slave_has_a_bad_parameter_here():
     assert sorted(BAD_PARAMETER) == sorted(s.class_name for s in SOURCES)
-    assert len(SOURCES) == 12
+    scripts = {p for pkg in ("controllers_fmu", "plants_fmu")
+               for p in (ROOT / pkg / "slaves").glob("*_slave.py")}
+    assert {s.script for s in SOURCES} == scripts  # discovery finds every slave script
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
