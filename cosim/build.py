@@ -60,7 +60,7 @@ from pathlib import Path
 from .errors import BuildError, CosimError
 
 #: bump when the post-processing of the archive changes
-BUILD_FORMAT = 5
+BUILD_FORMAT = 6
 
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
@@ -413,6 +413,8 @@ def _stale_reason(slave, digest, record, target):
         return "no record of the built file in the manifest"
     if record.get("digest") != digest:
         return "sources changed"
+    if record.get("export_layer_key") != _export_layer_key():
+        return "the export layer changed"
     try:
         size = os.stat(target).st_size
         if record.get("size") != size:
@@ -583,6 +585,8 @@ def _build_locked(folder, force, log, built):
         if reason:
             _check_overwrite(slave, target, entries, force)
     out = []
+    if any(reason for *_, reason in plan):
+        _log_export_layer(log)
     for slave, target, digest, reason in plan:
         if reason:
             log(f"building {target} ({reason})")
@@ -597,7 +601,7 @@ def _build_and_record(slave, target, digest, entries, folder):
     tmp = _temp_path(target)
     try:
         _build_to(slave, tmp)
-        entries[slave.class_name] = {"digest": digest, **_file_record(tmp)}
+        entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **_export_layer_record(tmp)}
         _write_manifest(folder, entries)
         os.replace(tmp, target)
     except BaseException as exc:
@@ -739,6 +743,7 @@ def _postprocess(src, dest, doc, slave):
     script = f"resources/{slave.script.name}"
     if script not in {i.filename for i, _ in entries}:
         raise BuildError(f"{slave.script}: pythonfmu did not put the script at {script}")
+    entries = _with_export_layer(entries, md)
     with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
@@ -746,6 +751,53 @@ def _postprocess(src, dest, doc, slave):
                 data = data + guard_source(slave.class_name).encode()
             zout.writestr(info, data)
         zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+
+
+# --- the FMUs' Linux binary: adrc-cosim's export layer (cosim/export_layer.py) or pythonfmu's
+
+def _export_layer_key():
+    from .export_layer import expected_key
+
+    return expected_key()
+
+
+def _log_export_layer(log):
+    """Say in the build output which Linux binary the FMUs get (compiling the layer if needed)."""
+    from .export_layer import compiled_layer
+
+    layer = compiled_layer(log)
+    if layer is not None:
+        log(f"export layer: {layer.version} ({layer.path})")
+
+
+def _with_export_layer(entries, md):
+    """The archive members with ``binaries/linux64/<id>.so`` replaced by the compiled layer and
+    the marker ``resources/cosim_export_layer.txt`` (:func:`cosim.export_layer.marker_text`)."""
+    from .export_layer import MARKER, compiled_layer, marker_text
+
+    layer = compiled_layer()
+    cs = md.find("CoSimulation")
+    binary = f"binaries/linux64/{cs.get('modelIdentifier')}.so"
+    out = []
+    for info, data in entries:
+        if info.filename == binary and layer is not None:
+            data = layer.path.read_bytes()
+        if info.filename != MARKER:
+            out.append((info, data))
+    marker = zipfile.ZipInfo(MARKER, date_time=out[-1][0].date_time if out else (1980, 1, 1, 0, 0, 0))
+    marker.compress_type = zipfile.ZIP_DEFLATED
+    out.append((marker, marker_text(layer, md.get("guid"), cs).encode()))
+    return out
+
+
+def _export_layer_record(path):
+    """The manifest's note of an FMU's Linux binary: ``export_layer`` (the marker's text) and
+    ``export_layer_key`` (what it was built from, see :func:`cosim.export_layer.expected_key`)."""
+    from .export_layer import MARKER
+
+    with zipfile.ZipFile(path) as z:
+        version = z.read(MARKER).decode().splitlines()[0].strip()
+    return {"export_layer": version, "export_layer_key": _export_layer_key()}
 
 
 def _doc_html(name, doc, rows):
@@ -758,7 +810,9 @@ def _doc_html(name, doc, rows):
         "<h2>Variables</h2>\n<table border='1'><tr><th>name</th><th>causality</th><th>type</th>"
         f"<th>unit</th><th>start</th><th>description</th></tr>\n{cells}\n</table>"
         "<p>Needs Python 3 with numpy and scipy on the host. On Linux, a host that is not "
-        "Python itself needs LD_PRELOAD=libpython3.x.so.</p></body></html>\n"
+        "Python itself finds numpy and scipy through PYTHONPATH; with adrc-cosim's export layer "
+        "(resources/cosim_export_layer.txt) it loads the libpython it was built with itself, with "
+        "pythonfmu's stock binary it needs LD_PRELOAD=libpython3.x.so.</p></body></html>\n"
     )
 
 

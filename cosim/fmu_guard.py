@@ -50,6 +50,8 @@ _NAN_OF = {"get_real": float("nan"), "get_integer": 0, "get_boolean": False, "ge
 
 
 def _cosim_fail(self, where, exc):
+    if self.__dict__.get("_cosim_layer"):
+        raise exc  # adrc-cosim's layer: the call itself returns fmi2Error with this text
     msg = f"{where}: {type(exc).__name__}: {exc}".replace("%", "%%")
     self.__dict__.setdefault("_cosim_errors", []).append(msg)
     try:
@@ -237,6 +239,19 @@ def _cosim_fast_set_real(self, vrs, values):
         _cosim_generic_set_real(self, vrs, values)
     except Exception as exc:
         _cosim_fail(self, "set_real", exc)
+
+
+def _cosim_layer_bindings(self):
+    """What adrc-cosim's export layer (cosim/fmi2_export) binds for this slave instead of the
+    guarded methods. The layer checks the FMI state, the types, causalities and values and
+    the step itself and returns the status on the call, so an error is raised to it
+    (``_cosim_fail``), not deferred; ``do_step`` is bound unwrapped and ``exchange(vrs,
+    setting)`` gives the compiled get/set function of one set of value references."""
+    self.__dict__["_cosim_layer"] = True
+    step = type(self).do_step
+    step = step.__wrapped__ if getattr(step, "_cosim_guarded", False) else step
+    return {"do_step": step.__get__(self, type(self)),
+            "exchange": lambda vrs, setting: _cosim_exchange_function(self, vrs, setting)}
 
 
 def _cosim_guard_class(cls):

@@ -1,0 +1,185 @@
+"""adrc-cosim's own FMI 2.0 export layer: ``fmi2_export/fmi2_python.c``, compiled for the build.
+
+``cosim build`` puts the compiled layer into each FMU as ``binaries/linux64/<id>.so`` in place
+of pythonfmu's stock binary (see :mod:`cosim.build`). What the layer does and why is in the C
+file's header; the Python it runs in the host to load a slave is ``fmi2_export/slave_loader.py``,
+compiled into the library as a C string (an FMU never imports the installed project).
+
+The library is compiled once per source, compiler and Python, with the system C compiler
+(``$CC``, ``cc`` or ``gcc``)::
+
+    cc -shared -fPIC -O2 -fvisibility=hidden -Wl,-z,nodelete fmi2_python.c -ldl -lpthread
+
+against the FMI 2.0 headers vendored beside it, into the per-user cache of
+:mod:`cosim.native` (``<user cache>/adrc-cosim``), written atomically. It does not link
+libpython (see the C file): the path of this Python's shared libpython and its home are
+compiled in, for hosts without Python. Without a compiler (or with ``COSIM_EXPORT_LAYER=stock``
+in the environment) :func:`compiled_layer` returns None and the build keeps pythonfmu's stock
+binary, saying so.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+
+
+def _cosim_version():
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("adrc-cosim")
+    except PackageNotFoundError:  # a source tree that is not installed
+        return "unknown"
+
+_HERE = Path(__file__).with_name("fmi2_export")
+SOURCE = _HERE / "fmi2_python.c"
+LOADER = _HERE / "slave_loader.py"
+_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+#: what the FMU says about its Linux binary (``resources/cosim_export_layer.txt``, run.json)
+LAYER_VERSION = f"adrc-cosim {_cosim_version()}"
+STOCK = "pythonfmu stock"
+#: the marker file the build writes into each FMU
+MARKER = "resources/cosim_export_layer.txt"
+
+FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A compiled layer: the library file and the text of the FMU's marker."""
+
+    path: Path
+    version: str
+
+
+def marker_text(layer, guid, cosimulation):
+    """The text of ``resources/cosim_export_layer.txt``: first line the binary (``LAYER_VERSION``
+    or ``STOCK``), then ``key=value`` lines the layer reads at instantiation (a host such as
+    fmpy extracts only ``binaries/`` and ``resources/``, not ``modelDescription.xml``): the
+    GUID and the FMU-state capabilities of the ``<CoSimulation>`` element."""
+    lines = [layer.version if layer is not None else STOCK, f"guid={guid}"]
+    for flag in ("canGetAndSetFMUstate", "canSerializeFMUstate"):
+        lines.append(f"{flag}={cosimulation.get(flag, 'false')}")
+    return "\n".join(lines) + "\n"
+
+
+def read_marker(lines):
+    """The binary named by a marker's text (its first line), e.g. ``adrc-cosim 0.1.0``."""
+    first = lines.splitlines()[0].strip() if lines.strip() else ""
+    return first or STOCK
+
+
+def compiler():
+    """The C compiler (``$CC``, ``cc``, ``gcc``) or None."""
+    cc = os.environ.get("CC")
+    return shutil.which(cc) if cc else (shutil.which("cc") or shutil.which("gcc"))
+
+
+def libpython():
+    """This Python's shared libpython (the layer loads it in a host without Python), or ''."""
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        return ""
+    path = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("LDLIBRARY") or "")
+    return str(path) if path.is_file() else ""
+
+
+def loader_include(text):
+    """``slave_loader.py`` as the body of a C string literal (one quoted line per line)."""
+    lines = []
+    for line in text.splitlines(keepends=True):
+        escaped = line.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+        lines.append(f'"{escaped}"')
+    return "\n".join(lines) + "\n"
+
+
+def _defines():
+    def c_string(value):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+    return {"COSIM_LIBPYTHON": c_string(libpython()), "COSIM_PYTHONHOME": c_string(sys.base_prefix),
+            "COSIM_LAYER_VERSION": c_string(LAYER_VERSION)}
+
+
+def _cache_key(cc):
+    h = hashlib.sha256()
+    for f in (SOURCE, LOADER, *(_HERE / n for n in _HEADERS)):
+        h.update(f.read_bytes())
+    h.update(repr((cc, FLAGS, sorted(_defines().items()))).encode())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir():
+    from .native import _cache_dir as native_cache
+
+    return native_cache()
+
+
+def expected_key():
+    """What the FMUs' Linux binary is built from now: the layer's cache key, or ``STOCK``
+    (recorded per FMU in the build's manifest: a change rebuilds the FMUs)."""
+    cc = compiler()
+    if os.environ.get("COSIM_EXPORT_LAYER", "") == "stock" or cc is None:
+        return STOCK
+    return f"{LAYER_VERSION} {_cache_key(cc)}"
+
+
+def compiled_layer(log=None):
+    """The layer compiled for this Python (cached), or None: no compiler, a failed compile or
+    ``COSIM_EXPORT_LAYER=stock``. ``log`` gets one line saying why it is None."""
+    log = log or (lambda message: None)
+    if os.environ.get("COSIM_EXPORT_LAYER", "") == "stock":
+        log(f"COSIM_EXPORT_LAYER=stock: the FMUs get the {STOCK} binary")
+        return None
+    cc = compiler()
+    if cc is None:
+        log(f"no C compiler (cc/gcc, or $CC): the FMUs get the {STOCK} binary")
+        return None
+    try:
+        target = _cache_dir() / f"fmi2_python-{_cache_key(cc)}-{sys.implementation.cache_tag}.so"
+        if not target.is_file():
+            problem = _compile(cc, target)
+            if problem:
+                log(f"compiling {SOURCE} failed ({problem}): the FMUs get the {STOCK} binary")
+                return None
+    except OSError as exc:
+        log(f"no cache folder for the export layer ({exc}): the FMUs get the {STOCK} binary")
+        return None
+    except Exception as exc:  # LocationError: no usable home folder
+        log(f"no cache folder for the export layer ({exc}): the FMUs get the {STOCK} binary")
+        return None
+    return Layer(target, LAYER_VERSION)
+
+
+def _compile(cc, target):
+    """Compile into ``target`` atomically; the compiler's last error line, or None."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="cosim_layer_") as tmp:
+        (Path(tmp) / "slave_loader.inc").write_text(loader_include(LOADER.read_text()))
+        out = Path(tmp) / "layer.so"
+        cmd = [cc, *FLAGS, f"-I{_HERE}", f"-I{tmp}", *(f"-D{k}={v}" for k, v in _defines().items()),
+               "-o", str(out), str(SOURCE), "-ldl", "-lpthread"]
+        try:
+            done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        except (OSError, subprocess.SubprocessError) as exc:
+            return str(exc)
+        if done.returncode != 0:
+            lines = [line for line in done.stderr.splitlines() if "error" in line] or done.stderr.splitlines()
+            return lines[0] if lines else f"exit code {done.returncode}"
+        fd, part = tempfile.mkstemp(prefix=target.stem + ".", suffix=".so", dir=target.parent)
+        os.close(fd)
+        try:
+            shutil.copyfile(out, part)
+            os.replace(part, target)
+        finally:
+            if os.path.exists(part):
+                os.unlink(part)
+    return None

@@ -1,0 +1,991 @@
+/* adrc-cosim's FMI 2.0 co-simulation export layer for pythonfmu slaves.
+ *
+ * Built by cosim/export_layer.py into binaries/linux64/<modelIdentifier>.so of each FMU, in
+ * place of pythonfmu's stock libpythonfmu-export.so. The slave (pythonfmu's Fmi2Slave
+ * subclass in the FMU's resources) is loaded by the stock layer's contract, by the Python text
+ * of slave_loader.py compiled into this library (SLAVE_LOADER_SOURCE, see slave_loader.inc).
+ *
+ * What differs from the stock layer:
+ *  - Python is initialised only if the host has not done it, and never finalised: no worker
+ *    thread, nothing runs at unload (the library is linked with -z nodelete, so dlclose keeps
+ *    it mapped and a reload finds its state again).
+ *  - Every call takes the GIL (PyGILState_Ensure/Release): any host thread may call.
+ *  - The slave's methods are bound once per instance; a call builds no strings and looks up
+ *    nothing by name. fmi2GetReal/fmi2SetReal of a set of value references seen before call
+ *    the function compiled for that set by the guard (cosim/fmu_guard.py), with no argument
+ *    (get) or the list of values (set).
+ *  - Every call returns its FMI 2.0 status: the state machine of FMI 2.0 co-simulation is
+ *    tracked per instance, and a call not allowed in the current state, with an argument of
+ *    the wrong type or causality, a NaN or infinite value, a bad step, or that raises in
+ *    Python, returns fmi2Error with a message through the host's fmi2CallbackLogger; the
+ *    instance is then in the error state, where only fmi2Terminate, fmi2Reset and
+ *    fmi2FreeInstance are accepted.
+ *
+ * The Python C-API is resolved at run time with dlsym, not linked: the symbols are taken from
+ * the host when it has them (a Python host, or a C host with libpython preloaded), else the
+ * libpython this library was built against (COSIM_LIBPYTHON) is loaded with RTLD_GLOBAL.
+ * Linking -lpython3.x instead would load a second, uninitialised copy of Python into a host
+ * whose python executable has libpython built in (a static interpreter), and leaving the
+ * symbols undefined would make dlopen(RTLD_NOW) fail in a host without libpython. Hence no
+ * Python.h here: only the few opaque types and functions of the stable C-API used below.
+ */
+#include <dlfcn.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+#include <wchar.h>
+
+#include "fmi2Functions.h"
+
+#ifndef COSIM_LIBPYTHON
+#define COSIM_LIBPYTHON ""
+#endif
+#ifndef COSIM_PYTHONHOME
+#define COSIM_PYTHONHOME ""
+#endif
+#ifndef COSIM_LAYER_VERSION
+#define COSIM_LAYER_VERSION "adrc-cosim"
+#endif
+
+/* the version of this layer, also in resources/cosim_export_layer.txt of the FMU */
+__attribute__((visibility("default"))) const char cosim_export_layer_version[] = COSIM_LAYER_VERSION;
+
+static const char SLAVE_LOADER_SOURCE[] =
+#include "slave_loader.inc"
+    ;
+
+/* ------------------------------------------------------------------ the Python C-API */
+typedef struct _object PyObject;
+typedef ssize_t Py_ssize_t;
+typedef int PyGILState_STATE;
+#define PY_FILE_INPUT 257
+
+#define PY_API(X)                                                                         \
+    X(int, Py_IsInitialized, (void))                                                      \
+    X(void, Py_InitializeEx, (int))                                                       \
+    X(void, Py_SetPythonHome, (const wchar_t *))                                          \
+    X(wchar_t *, Py_DecodeLocale, (const char *, size_t *))                               \
+    X(void *, PyEval_SaveThread, (void))                                                  \
+    X(PyGILState_STATE, PyGILState_Ensure, (void))                                        \
+    X(void, PyGILState_Release, (PyGILState_STATE))                                       \
+    X(void, Py_IncRef, (PyObject *))                                                      \
+    X(void, Py_DecRef, (PyObject *))                                                      \
+    X(PyObject *, Py_CompileStringExFlags, (const char *, const char *, int, void *, int)) \
+    X(PyObject *, PyEval_EvalCode, (PyObject *, PyObject *, PyObject *))                  \
+    X(PyObject *, PyDict_New, (void))                                                     \
+    X(int, PyDict_SetItemString, (PyObject *, const char *, PyObject *))                  \
+    X(PyObject *, PyDict_GetItemString, (PyObject *, const char *))                       \
+    X(PyObject *, PyObject_CallFunctionObjArgs, (PyObject *, ...))                        \
+    X(int, PyObject_IsTrue, (PyObject *))                                                 \
+    X(PyObject *, PyFloat_FromDouble, (double))                                           \
+    X(double, PyFloat_AsDouble, (PyObject *))                                             \
+    X(PyObject *, PyLong_FromLong, (long))                                                \
+    X(long, PyLong_AsLong, (PyObject *))                                                  \
+    X(PyObject *, PyBool_FromLong, (long))                                                \
+    X(PyObject *, PyUnicode_FromString, (const char *))                                   \
+    X(const char *, PyUnicode_AsUTF8, (PyObject *))                                       \
+    X(PyObject *, PyList_New, (Py_ssize_t))                                               \
+    X(int, PyList_SetItem, (PyObject *, Py_ssize_t, PyObject *))                          \
+    X(PyObject *, PyList_GetItem, (PyObject *, Py_ssize_t))                               \
+    X(Py_ssize_t, PyList_Size, (PyObject *))                                              \
+    X(int, PyList_SetSlice, (PyObject *, Py_ssize_t, Py_ssize_t, PyObject *))             \
+    X(PyObject *, PySequence_List, (PyObject *))                                          \
+    X(PyObject *, PyTuple_GetItem, (PyObject *, Py_ssize_t))                              \
+    X(Py_ssize_t, PyTuple_Size, (PyObject *))                                             \
+    X(PyObject *, PyBytes_FromStringAndSize, (const char *, Py_ssize_t))                  \
+    X(int, PyBytes_AsStringAndSize, (PyObject *, char **, Py_ssize_t *))                  \
+    X(PyObject *, PyErr_Occurred, (void))                                                 \
+    X(void, PyErr_Fetch, (PyObject **, PyObject **, PyObject **))                         \
+    X(void, PyErr_Clear, (void))
+
+#define PY_DECLARE(ret, name, args) ret(*name) args;
+static struct { PY_API(PY_DECLARE) PyObject *none; } py;
+
+static pthread_mutex_t g_init_lock = PTHREAD_MUTEX_INITIALIZER;
+static int g_ready;           /* the API is resolved and Python runs */
+static PyObject *g_load, *g_instantiate, *g_describe, *g_log_entry; /* slave_loader.py */
+
+/* ------------------------------------------------------------------ instances */
+enum { S_INSTANTIATED = 1, S_INIT = 2, S_STEP_COMPLETE = 4, S_STEP_FAILED = 8, S_TERMINATED = 16, S_ERROR = 32 };
+enum { VT_NONE = 0, VT_REAL = 1, VT_INTEGER = 2, VT_BOOLEAN = 3, VT_STRING = 4 };
+enum { SET_NEVER = 0, SET_ALWAYS = 1, SET_BEFORE_INIT_END = 2 };
+/* the order of slave_loader.METHODS */
+enum { M_SETUP, M_ENTER, M_EXIT, M_STEP, M_TERMINATE, M_GET_REAL, M_GET_INTEGER, M_GET_BOOLEAN,
+       M_GET_STRING, M_SET_REAL, M_SET_INTEGER, M_SET_BOOLEAN, M_SET_STRING, M_GET_STATE,
+       M_SET_STATE, M_STATE_TO_BYTES, M_STATE_FROM_BYTES, N_METHODS };
+#define N_CACHE 4
+
+typedef struct {           /* one set of value references a host exchanges */
+    size_t n;
+    fmi2ValueReference *vrs;
+    PyObject *vr_list;     /* [vr, ...] for the slave's generic get/set */
+    PyObject *fast;        /* the compiled function of the guard, or NULL */
+} Exchange;
+
+typedef struct {
+    int state;
+    int logging_on;
+    char *name;
+    fmi2CallbackFunctions cb;
+    int can_state, can_serialize;
+    PyObject *cls, *resources, *slave, *methods[N_METHODS], *table_obj, *names, *log_queue, *exchange;
+    const unsigned char *table; /* per value reference: type * 4 + SET_*, 0xFF unknown */
+    Py_ssize_t n_table;
+    Exchange get_cache[N_CACHE], set_cache[N_CACHE];
+    int get_next, set_next;
+    fmi2Real last_time;
+    char *strings[64];     /* what the last fmi2GetString returned (kept until the next) */
+    size_t n_strings;
+} Instance;
+
+typedef struct { unsigned magic; PyObject *state; PyObject *bytes; } StateBox;
+#define STATE_MAGIC 0xC05135u
+
+/* ------------------------------------------------------------------ logging */
+static void emit(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name,
+                 fmi2Status status, const char *category, const char *text) {
+    /* the logger's message is a printf format: '%' must be doubled */
+    size_t n = strlen(text), k = 0;
+    char *escaped = malloc(2 * n + 1);
+    if (!escaped) return;
+    for (size_t i = 0; i < n; i++) {
+        if (text[i] == '%') escaped[k++] = '%';
+        escaped[k++] = text[i];
+    }
+    escaped[k] = 0;
+    logger(env, name, status, category, escaped);
+    free(escaped);
+}
+
+static void log_to(Instance *c, fmi2Status status, const char *fmt, ...) {
+    char text[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    if (c->cb.logger && (status != fmi2OK || c->logging_on))
+        emit(c->cb.logger, c->cb.componentEnvironment, c->name, status,
+             status >= fmi2Error ? "logStatusError" : status == fmi2Warning ? "logStatusWarning" : "logAll", text);
+}
+
+static fmi2Status refuse(Instance *c, const char *fmt, ...) {
+    char text[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    log_to(c, fmi2Error, "%s", text);
+    c->state = S_ERROR;
+    return fmi2Error;
+}
+
+/* the slave's queued log() messages, to the host's logger (GIL held) */
+static void forward_logs(Instance *c) {
+    if (!c->log_queue) return;
+    Py_ssize_t n = py.PyList_Size(c->log_queue);
+    if (n <= 0) {
+        if (n < 0) py.PyErr_Clear();
+        return;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *entry = py.PyObject_CallFunctionObjArgs(g_log_entry, py.PyList_GetItem(c->log_queue, i), NULL);
+        if (!entry) { py.PyErr_Clear(); continue; }
+        long status = py.PyLong_AsLong(py.PyTuple_GetItem(entry, 0));
+        const char *category = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 1));
+        const char *text = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 2));
+        if (category && text && c->cb.logger && (status != fmi2OK || c->logging_on))
+            emit(c->cb.logger, c->cb.componentEnvironment, c->name, (fmi2Status)status, category, text);
+        py.PyErr_Clear();
+        py.Py_DecRef(entry);
+    }
+    py.PyList_SetSlice(c->log_queue, 0, n, NULL);
+    py.PyErr_Clear();
+}
+
+/* a Python exception raised in `call`: logged with its text, the instance in error (GIL held) */
+static fmi2Status py_failed(Instance *c, const char *call) {
+    PyObject *type, *value, *tb, *text;
+    py.PyErr_Fetch(&type, &value, &tb);
+    text = py.PyObject_CallFunctionObjArgs(g_describe, type ? type : py.none, value ? value : py.none, NULL);
+    const char *s = text ? py.PyUnicode_AsUTF8(text) : NULL;
+    py.PyErr_Clear();
+    forward_logs(c);
+    refuse(c, "%s: %s", call, s ? s : "a Python exception (its text could not be read)");
+    py.Py_DecRef(text);
+    py.Py_DecRef(type);
+    py.Py_DecRef(value);
+    py.Py_DecRef(tb);
+    return fmi2Error;
+}
+
+static const char *state_name(int state) {
+    switch (state) {
+    case S_INSTANTIATED: return "instantiated";
+    case S_INIT: return "initialization mode";
+    case S_STEP_COMPLETE: return "step complete";
+    case S_STEP_FAILED: return "step failed";
+    case S_TERMINATED: return "terminated";
+    default: return "error";
+    }
+}
+
+/* whether `call` is allowed now (else refused: logged, error state) */
+static int allowed(Instance *c, int mask, const char *call) {
+    if (c->state & mask) return 1;
+    refuse(c, "%s: not allowed in state '%s'%s", call, state_name(c->state),
+           c->state == S_ERROR ? " (after an earlier error only fmi2Terminate, fmi2Reset and fmi2FreeInstance are)" : "");
+    return 0;
+}
+
+/* ------------------------------------------------------------------ start-up */
+static const char *resolve_api(void) {
+    void *lib = RTLD_DEFAULT;
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
+        /* a host without Python: the libpython this layer was built against */
+        if (!COSIM_LIBPYTHON[0] || !(lib = dlopen(COSIM_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL)))
+            return "the host has no Python and the libpython of the build (" COSIM_LIBPYTHON ") cannot be loaded";
+    }
+#define PY_RESOLVE(ret, name, args) \
+    if (!(*(void **)&py.name = dlsym(lib, #name))) return "the Python C-API lacks " #name;
+    PY_API(PY_RESOLVE)
+    if (!(py.none = dlsym(lib, "_Py_NoneStruct"))) return "the Python C-API lacks _Py_NoneStruct";
+    return NULL;
+}
+
+static const char *start_python(void) {
+    const char *problem = resolve_api();
+    if (problem) return problem;
+    if (!py.Py_IsInitialized()) {
+        /* this layer's libpython: its standard library is the build's unless PYTHONHOME says */
+        if (!getenv("PYTHONHOME") && COSIM_PYTHONHOME[0]) {
+            static wchar_t *home;
+            if (!home) home = py.Py_DecodeLocale(COSIM_PYTHONHOME, NULL);
+            if (home) py.Py_SetPythonHome(home);
+        }
+        py.Py_InitializeEx(0);
+        py.PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
+    }
+    return NULL;
+}
+
+/* compile slave_loader.py once into a namespace of this library (GIL held) */
+static const char *start_loader(void) {
+    PyObject *code = py.Py_CompileStringExFlags(SLAVE_LOADER_SOURCE, "<adrc-cosim slave_loader.py>", PY_FILE_INPUT, NULL, -1);
+    PyObject *ns = py.PyDict_New(), *name = py.PyUnicode_FromString("adrc_cosim_slave_loader"), *done = NULL;
+    if (code && ns && name && py.PyDict_SetItemString(ns, "__name__", name) == 0)
+        done = py.PyEval_EvalCode(code, ns, ns);
+    py.Py_DecRef(code);
+    py.Py_DecRef(name);
+    py.Py_DecRef(done);
+    if (!done) { py.PyErr_Clear(); py.Py_DecRef(ns); return "the slave loader did not start in the host's Python"; }
+    g_load = py.PyDict_GetItemString(ns, "load");
+    g_instantiate = py.PyDict_GetItemString(ns, "instantiate");
+    g_describe = py.PyDict_GetItemString(ns, "describe");
+    g_log_entry = py.PyDict_GetItemString(ns, "log_entry");
+    return NULL; /* ns stays alive with its functions: this library is never unloaded */
+}
+
+static const char *ensure_ready(void) {
+    const char *problem = NULL;
+    pthread_mutex_lock(&g_init_lock);
+    if (!g_ready) {
+        problem = start_python();
+        if (!problem) {
+            PyGILState_STATE gil = py.PyGILState_Ensure();
+            problem = start_loader();
+            py.PyGILState_Release(gil);
+        }
+        g_ready = problem == NULL;
+    }
+    pthread_mutex_unlock(&g_init_lock);
+    return problem;
+}
+
+/* ------------------------------------------------------------------ binding a slave */
+static void clear_cache(Exchange *cache) {
+    for (int i = 0; i < N_CACHE; i++) {
+        free(cache[i].vrs);
+        py.Py_DecRef(cache[i].vr_list);
+        py.Py_DecRef(cache[i].fast);
+        memset(&cache[i], 0, sizeof cache[i]);
+    }
+}
+
+static void unbind(Instance *c) {
+    clear_cache(c->get_cache);
+    clear_cache(c->set_cache);
+    for (int i = 0; i < N_METHODS; i++) { py.Py_DecRef(c->methods[i]); c->methods[i] = NULL; }
+    py.Py_DecRef(c->slave); py.Py_DecRef(c->table_obj); py.Py_DecRef(c->names);
+    py.Py_DecRef(c->log_queue); py.Py_DecRef(c->exchange);
+    c->slave = c->table_obj = c->names = c->log_queue = c->exchange = NULL;
+    c->table = NULL;
+    c->n_table = 0;
+}
+
+/* a new slave object of the class and its bound methods (GIL held); 0 on a Python error */
+static int bind(Instance *c, int visible) {
+    PyObject *name = py.PyUnicode_FromString(c->name);
+    PyObject *vis = py.PyBool_FromLong(visible);
+    PyObject *got = name && vis ? py.PyObject_CallFunctionObjArgs(g_instantiate, c->cls, name, c->resources, vis, NULL) : NULL;
+    py.Py_DecRef(name);
+    py.Py_DecRef(vis);
+    if (!got) return 0;
+    PyObject *methods = py.PyTuple_GetItem(got, 1);
+    c->slave = py.PyTuple_GetItem(got, 0);
+    c->table_obj = py.PyTuple_GetItem(got, 2);
+    c->names = py.PyTuple_GetItem(got, 3);
+    c->log_queue = py.PyTuple_GetItem(got, 4);
+    c->exchange = py.PyTuple_GetItem(got, 5);
+    if (!methods || !c->slave || !c->table_obj || !c->names || !c->log_queue || !c->exchange ||
+        py.PyTuple_Size(methods) != N_METHODS) {
+        c->slave = c->table_obj = c->names = c->log_queue = c->exchange = NULL;
+        py.Py_DecRef(got);
+        return 0;
+    }
+    py.Py_IncRef(c->slave); py.Py_IncRef(c->table_obj); py.Py_IncRef(c->names);
+    py.Py_IncRef(c->log_queue);
+    if (c->exchange == py.none) c->exchange = NULL; else py.Py_IncRef(c->exchange);
+    for (int i = 0; i < N_METHODS; i++) {
+        PyObject *m = py.PyTuple_GetItem(methods, i);
+        c->methods[i] = m && m != py.none ? m : NULL;
+        py.Py_IncRef(c->methods[i]);
+    }
+    py.Py_DecRef(got);
+    char *bytes;
+    if (py.PyBytes_AsStringAndSize(c->table_obj, &bytes, &c->n_table) != 0) return 0;
+    c->table = (const unsigned char *)bytes;
+    return 1;
+}
+
+static void free_instance(Instance *c) {
+    if (c->slave || c->cls) {
+        PyGILState_STATE gil = py.PyGILState_Ensure();
+        unbind(c);
+        py.Py_DecRef(c->cls);
+        py.Py_DecRef(c->resources);
+        py.PyGILState_Release(gil);
+    }
+    for (size_t i = 0; i < c->n_strings; i++) free(c->strings[i]);
+    free(c->name);
+    free(c);
+}
+
+/* ------------------------------------------------------------------ inquiry and set-up */
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean on, size_t n, const fmi2String categories[]) {
+    Instance *c = comp;
+    (void)n; (void)categories;
+    if (!c) return fmi2Error;
+    c->logging_on = on != fmi2False;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
+                              fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    if (!functions || !functions->logger) return NULL; /* FMI 2.0: the logger is required */
+    const char *name = instanceName ? instanceName : "";
+    Instance *c = calloc(1, sizeof *c);
+    if (!c || !(c->name = strdup(name))) { free(c); return NULL; }
+    c->cb = *functions;
+    c->logging_on = loggingOn != fmi2False;
+    if (!instanceName || !instanceName[0] || fmuType != fmi2CoSimulation || !guid || !resourceLocation) {
+        log_to(c, fmi2Error, "fmi2Instantiate: expected a non-empty instance name, fmi2CoSimulation, a GUID "
+                             "and a resource location (this FMU is for co-simulation only)");
+        free_instance(c);
+        return NULL;
+    }
+    const char *problem = ensure_ready();
+    if (problem) {
+        log_to(c, fmi2Error, "fmi2Instantiate: %s", problem);
+        free_instance(c);
+        return NULL;
+    }
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *uri = py.PyUnicode_FromString(resourceLocation), *g = py.PyUnicode_FromString(guid);
+    PyObject *loaded = uri && g ? py.PyObject_CallFunctionObjArgs(g_load, uri, g, NULL) : NULL;
+    py.Py_DecRef(uri);
+    py.Py_DecRef(g);
+    int ok = loaded != NULL;
+    if (ok) {
+        c->resources = py.PyTuple_GetItem(loaded, 0);
+        c->cls = py.PyTuple_GetItem(loaded, 1);
+        c->can_state = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 2)) == 1;
+        c->can_serialize = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 3)) == 1;
+        py.Py_IncRef(c->resources);
+        py.Py_IncRef(c->cls);
+        py.Py_DecRef(loaded);
+        ok = bind(c, visible != fmi2False);
+    }
+    if (!ok) {
+        c->state = S_INSTANTIATED; /* for the message only */
+        py_failed(c, "fmi2Instantiate");
+        py.PyGILState_Release(gil);
+        free_instance(c);
+        return NULL;
+    }
+    forward_logs(c);
+    py.PyGILState_Release(gil);
+    c->state = S_INSTANTIATED;
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component comp) {
+    if (comp) free_instance(comp);
+}
+
+/* call one bound method with up to three arguments (NULL-terminated), logs forwarded (GIL held);
+ * returns the result (a new reference) or NULL after py_failed */
+static PyObject *call(Instance *c, int m, const char *fmi_name, PyObject *a, PyObject *b, PyObject *d) {
+    if (!c->methods[m]) {
+        refuse(c, "%s: the slave has no method for it", fmi_name);
+        return NULL;
+    }
+    PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[m], a, b, d, NULL);
+    if (!r) { py_failed(c, fmi_name); return NULL; }
+    forward_logs(c);
+    return r;
+}
+
+/* a method without a result that matters: its status */
+static fmi2Status call_simple(Instance *c, int m, const char *fmi_name) {
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *r = call(c, m, fmi_name, NULL, NULL, NULL);
+    py.Py_DecRef(r);
+    py.PyGILState_Release(gil);
+    return r ? fmi2OK : fmi2Error;
+}
+
+#define INSTANCE(comp, mask, fmi_name)                   \
+    Instance *c = (Instance *)(comp);                    \
+    if (!c) return fmi2Error;                            \
+    if (!allowed(c, (mask), fmi_name)) return fmi2Error;
+
+fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    INSTANCE(comp, S_INSTANTIATED, "fmi2SetupExperiment")
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime && isfinite(stopTime))) ||
+        (toleranceDefined && !(tolerance > 0 && isfinite(tolerance))))
+        return refuse(c, "fmi2SetupExperiment: expected a finite start time, a stop time not before it "
+                         "and a positive tolerance, got start %g, stop %g, tolerance %g", startTime, stopTime, tolerance);
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *t0 = py.PyFloat_FromDouble(startTime);
+    PyObject *t1 = stopTimeDefined ? py.PyFloat_FromDouble(stopTime) : (py.Py_IncRef(py.none), py.none);
+    PyObject *tol = toleranceDefined ? py.PyFloat_FromDouble(tolerance) : (py.Py_IncRef(py.none), py.none);
+    PyObject *r = call(c, M_SETUP, "fmi2SetupExperiment", t0, t1, tol);
+    py.Py_DecRef(t0); py.Py_DecRef(t1); py.Py_DecRef(tol); py.Py_DecRef(r);
+    py.PyGILState_Release(gil);
+    if (!r) return fmi2Error;
+    c->last_time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
+    INSTANCE(comp, S_INSTANTIATED, "fmi2EnterInitializationMode")
+    fmi2Status s = call_simple(c, M_ENTER, "fmi2EnterInitializationMode");
+    if (s == fmi2OK) c->state = S_INIT;
+    return s;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
+    INSTANCE(comp, S_INIT, "fmi2ExitInitializationMode")
+    fmi2Status s = call_simple(c, M_EXIT, "fmi2ExitInitializationMode");
+    if (s == fmi2OK) c->state = S_STEP_COMPLETE;
+    return s;
+}
+
+fmi2Status fmi2Terminate(fmi2Component comp) {
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_ERROR, "fmi2Terminate")
+    if (c->state == S_ERROR) return fmi2OK; /* accepted; the slave is not called again */
+    fmi2Status s = call_simple(c, M_TERMINATE, "fmi2Terminate");
+    if (s == fmi2OK) c->state = S_TERMINATED;
+    return s;
+}
+
+fmi2Status fmi2Reset(fmi2Component comp) {
+    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR, "fmi2Reset")
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    unbind(c);
+    int ok = bind(c, 0);
+    if (ok) forward_logs(c);
+    else py_failed(c, "fmi2Reset");
+    py.PyGILState_Release(gil);
+    if (!ok) return fmi2Error;
+    c->state = S_INSTANTIATED;
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------ variables */
+static const char *type_name(int t) {
+    static const char *names[] = {"unknown", "Real", "Integer", "Boolean", "String"};
+    return t >= 0 && t <= VT_STRING ? names[t] : "unknown";
+}
+
+/* the variable's name for a message (GIL held) */
+static const char *var_name(Instance *c, fmi2ValueReference vr) {
+    PyObject *n = py.PyTuple_GetItem(c->names, (Py_ssize_t)vr);
+    const char *s = n ? py.PyUnicode_AsUTF8(n) : NULL;
+    if (!s) py.PyErr_Clear();
+    return s ? s : "?";
+}
+
+/* refuse unless every value reference is a variable of type `vt` (and settable now, when `setting`) */
+static fmi2Status check_vrs(Instance *c, const char *fmi_name, const fmi2ValueReference vr[], size_t n, int vt, int setting) {
+    for (size_t i = 0; i < n; i++) {
+        unsigned code = vr[i] < (fmi2ValueReference)c->n_table ? c->table[vr[i]] : 0xFFu;
+        if (code == 0xFFu) return refuse(c, "%s: unknown value reference %u", fmi_name, vr[i]);
+        if ((int)(code >> 2) != vt) {
+            PyGILState_STATE gil = py.PyGILState_Ensure();
+            fmi2Status s = refuse(c, "%s: %s (value reference %u) is a %s variable, not %s", fmi_name,
+                                  var_name(c, vr[i]), vr[i], type_name((int)(code >> 2)), type_name(vt));
+            py.PyGILState_Release(gil);
+            return s;
+        }
+        int when = (int)(code & 3u);
+        if (setting && when != SET_ALWAYS && !(when == SET_BEFORE_INIT_END && (c->state & (S_INSTANTIATED | S_INIT)))) {
+            PyGILState_STATE gil = py.PyGILState_Ensure();
+            fmi2Status s = when == SET_BEFORE_INIT_END
+                ? refuse(c, "%s: %s (value reference %u) is a fixed parameter: set it before initialisation ends",
+                         fmi_name, var_name(c, vr[i]), vr[i])
+                : refuse(c, "%s: %s (value reference %u) is not an input or parameter", fmi_name, var_name(c, vr[i]), vr[i]);
+            py.PyGILState_Release(gil);
+            return s;
+        }
+    }
+    return fmi2OK;
+}
+
+/* the cached exchange of this set of value references, made on first use (GIL held); NULL on error */
+static Exchange *exchange_of(Instance *c, Exchange *cache, int *next, const fmi2ValueReference vr[], size_t n, int setting) {
+    for (int i = 0; i < N_CACHE; i++)
+        if (cache[i].n == n && cache[i].vrs && memcmp(cache[i].vrs, vr, n * sizeof *vr) == 0) return &cache[i];
+    Exchange *e = &cache[*next];
+    *next = (*next + 1) % N_CACHE;
+    free(e->vrs); py.Py_DecRef(e->vr_list); py.Py_DecRef(e->fast);
+    memset(e, 0, sizeof *e);
+    PyObject *list = py.PyList_New((Py_ssize_t)n);
+    fmi2ValueReference *copy = malloc(n * sizeof *vr);
+    if (!list || !copy) { py.Py_DecRef(list); free(copy); return NULL; }
+    for (size_t i = 0; i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
+    memcpy(copy, vr, n * sizeof *vr);
+    PyObject *fast = NULL;
+    if (c->exchange) {
+        PyObject *flag = py.PyBool_FromLong(setting);
+        fast = py.PyObject_CallFunctionObjArgs(c->exchange, list, flag, NULL);
+        py.Py_DecRef(flag);
+        if (!fast) py.PyErr_Clear(); /* the generic path then says what is wrong */
+        else if (fast == py.none) { py.Py_DecRef(fast); fast = NULL; }
+    }
+    e->n = n; e->vrs = copy; e->vr_list = list; e->fast = fast;
+    return e;
+}
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetReal")
+    if (n == 0) return fmi2OK;
+    if (!vr || !value) return refuse(c, "fmi2GetReal: NULL value reference or value array");
+    if (check_vrs(c, "fmi2GetReal", vr, n, VT_REAL, 0) != fmi2OK) {
+        for (size_t i = 0; i < n; i++) value[i] = NAN;
+        return fmi2Error;
+    }
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    fmi2Status status = fmi2Error;
+    Exchange *e = exchange_of(c, c->get_cache, &c->get_next, vr, n, 0);
+    PyObject *r = !e ? NULL : e->fast ? py.PyObject_CallFunctionObjArgs(e->fast, NULL)
+                                      : py.PyObject_CallFunctionObjArgs(c->methods[M_GET_REAL], e->vr_list, NULL);
+    if (!r) {
+        py_failed(c, "fmi2GetReal");
+    } else if (py.PyList_Size(r) != (Py_ssize_t)n) {
+        py.PyErr_Clear();
+        refuse(c, "fmi2GetReal: the slave returned not a list of %zu values", n);
+    } else {
+        for (size_t i = 0; i < n; i++) value[i] = py.PyFloat_AsDouble(py.PyList_GetItem(r, (Py_ssize_t)i));
+        if (py.PyErr_Occurred()) py_failed(c, "fmi2GetReal");
+        else status = fmi2OK;
+    }
+    py.Py_DecRef(r);
+    if (c->state != S_ERROR) forward_logs(c);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, "fmi2SetReal")
+    if (n == 0) return fmi2OK;
+    if (!vr || !value) return refuse(c, "fmi2SetReal: NULL value reference or value array");
+    if (check_vrs(c, "fmi2SetReal", vr, n, VT_REAL, 1) != fmi2OK) return fmi2Error;
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(value[i])) {
+            PyGILState_STATE gil = py.PyGILState_Ensure();
+            fmi2Status s = refuse(c, "fmi2SetReal: %s (value reference %u): non-finite value %g",
+                                  var_name(c, vr[i]), vr[i], value[i]);
+            py.PyGILState_Release(gil);
+            return s;
+        }
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    Exchange *e = exchange_of(c, c->set_cache, &c->set_next, vr, n, 1);
+    PyObject *values = e ? py.PyList_New((Py_ssize_t)n) : NULL, *r = NULL;
+    if (values) {
+        for (size_t i = 0; i < n; i++) py.PyList_SetItem(values, (Py_ssize_t)i, py.PyFloat_FromDouble(value[i]));
+        r = e->fast ? py.PyObject_CallFunctionObjArgs(e->fast, values, NULL)
+                    : py.PyObject_CallFunctionObjArgs(c->methods[M_SET_REAL], e->vr_list, values, NULL);
+    }
+    fmi2Status status = r ? fmi2OK : py_failed(c, "fmi2SetReal");
+    py.Py_DecRef(values);
+    py.Py_DecRef(r);
+    if (status == fmi2OK) forward_logs(c);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+/* Integer, Boolean and String: the slave's generic get/set with lists (GIL held inside) */
+static PyObject *vr_list(const fmi2ValueReference vr[], size_t n) {
+    PyObject *list = py.PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; list && i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
+    return list;
+}
+
+static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi2ValueReference vr[], size_t n) {
+    PyObject *list = vr_list(vr, n);
+    PyObject *r = list ? call(c, m, fmi_name, list, NULL, NULL) : NULL;
+    py.Py_DecRef(list);
+    if (r && py.PyList_Size(r) != (Py_ssize_t)n) {
+        PyObject *as_list = py.PySequence_List(r);
+        py.Py_DecRef(r);
+        r = as_list;
+        if (!r || py.PyList_Size(r) != (Py_ssize_t)n) {
+            py.Py_DecRef(r);
+            py.PyErr_Clear();
+            refuse(c, "%s: the slave returned not %zu values", fmi_name, n);
+            return NULL;
+        }
+    }
+    return r;
+}
+
+static fmi2Status get_ints(fmi2Component comp, const fmi2ValueReference vr[], size_t n, int out[], int vt, int m, const char *fmi_name) {
+    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi_name)
+    if (n == 0) return fmi2OK;
+    if (!vr || !out) return refuse(c, "%s: NULL value reference or value array", fmi_name);
+    if (check_vrs(c, fmi_name, vr, n, vt, 0) != fmi2OK) return fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *r = get_values(c, m, fmi_name, vr, n);
+    fmi2Status status = r ? fmi2OK : fmi2Error;
+    for (size_t i = 0; r && i < n; i++) {
+        PyObject *item = py.PyList_GetItem(r, (Py_ssize_t)i);
+        out[i] = vt == VT_BOOLEAN ? py.PyObject_IsTrue(item) == 1 : (int)py.PyLong_AsLong(item);
+    }
+    if (r && py.PyErr_Occurred()) status = py_failed(c, fmi_name);
+    py.Py_DecRef(r);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
+    return get_ints(c, vr, n, value, VT_INTEGER, M_GET_INTEGER, "fmi2GetInteger");
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
+    return get_ints(c, vr, n, value, VT_BOOLEAN, M_GET_BOOLEAN, "fmi2GetBoolean");
+}
+
+fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
+    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetString")
+    if (n == 0) return fmi2OK;
+    if (!vr || !value) return refuse(c, "fmi2GetString: NULL value reference or value array");
+    if (n > sizeof c->strings / sizeof c->strings[0])
+        return refuse(c, "fmi2GetString: at most %zu values per call", sizeof c->strings / sizeof c->strings[0]);
+    if (check_vrs(c, "fmi2GetString", vr, n, VT_STRING, 0) != fmi2OK) return fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *r = get_values(c, M_GET_STRING, "fmi2GetString", vr, n);
+    fmi2Status status = r ? fmi2OK : fmi2Error;
+    for (size_t i = 0; i < c->n_strings; i++) free(c->strings[i]);
+    c->n_strings = 0;
+    for (size_t i = 0; r && i < n; i++) {
+        const char *s = py.PyUnicode_AsUTF8(py.PyList_GetItem(r, (Py_ssize_t)i));
+        c->strings[c->n_strings++] = strdup(s ? s : "");
+        value[i] = c->strings[i];
+    }
+    if (r && py.PyErr_Occurred()) status = py_failed(c, "fmi2GetString");
+    py.Py_DecRef(r);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status set_values(Instance *c, int m, const char *fmi_name, const fmi2ValueReference vr[], size_t n, PyObject *values) {
+    PyObject *list = vr_list(vr, n);
+    PyObject *r = list && values ? call(c, m, fmi_name, list, values, NULL) : NULL;
+    fmi2Status status = r ? fmi2OK : c->state == S_ERROR ? fmi2Error : py_failed(c, fmi_name);
+    py.Py_DecRef(list);
+    py.Py_DecRef(values);
+    py.Py_DecRef(r);
+    return status;
+}
+
+static fmi2Status set_ints(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const int in[], int vt, int m, const char *fmi_name) {
+    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, fmi_name)
+    if (n == 0) return fmi2OK;
+    if (!vr || !in) return refuse(c, "%s: NULL value reference or value array", fmi_name);
+    if (check_vrs(c, fmi_name, vr, n, vt, 1) != fmi2OK) return fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *values = py.PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; values && i < n; i++)
+        py.PyList_SetItem(values, (Py_ssize_t)i, vt == VT_BOOLEAN ? py.PyBool_FromLong(in[i] != fmi2False) : py.PyLong_FromLong(in[i]));
+    fmi2Status status = set_values(c, m, fmi_name, vr, n, values);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
+    return set_ints(c, vr, n, value, VT_INTEGER, M_SET_INTEGER, "fmi2SetInteger");
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
+    return set_ints(c, vr, n, value, VT_BOOLEAN, M_SET_BOOLEAN, "fmi2SetBoolean");
+}
+
+fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
+    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, "fmi2SetString")
+    if (n == 0) return fmi2OK;
+    if (!vr || !value) return refuse(c, "fmi2SetString: NULL value reference or value array");
+    if (check_vrs(c, "fmi2SetString", vr, n, VT_STRING, 1) != fmi2OK) return fmi2Error;
+    for (size_t i = 0; i < n; i++)
+        if (!value[i]) return refuse(c, "fmi2SetString: NULL string for value reference %u", vr[i]);
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *values = py.PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; values && i < n; i++) py.PyList_SetItem(values, (Py_ssize_t)i, py.PyUnicode_FromString(value[i]));
+    fmi2Status status = set_values(c, M_SET_STRING, "fmi2SetString", vr, n, values);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+/* ------------------------------------------------------------------ stepping */
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    INSTANCE(comp, S_STEP_COMPLETE, "fmi2DoStep")
+    if (!(h > 0.0) || !isfinite(h) || !isfinite(t))
+        return refuse(c, "fmi2DoStep: expected a finite time and a positive finite step, got t = %g, h = %g", t, h);
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *pt = py.PyFloat_FromDouble(t), *ph = py.PyFloat_FromDouble(h);
+    PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[M_STEP], pt, ph, NULL);
+    py.Py_DecRef(pt);
+    py.Py_DecRef(ph);
+    fmi2Status status;
+    if (!r) {
+        status = py_failed(c, "fmi2DoStep");
+    } else {
+        int done = py.PyObject_IsTrue(r);
+        py.Py_DecRef(r);
+        if (done < 0) status = py_failed(c, "fmi2DoStep");
+        else if (done) { status = fmi2OK; c->last_time = t + h; }
+        else { status = fmi2Discard; c->state = S_STEP_FAILED; }
+        if (c->state != S_ERROR) forward_logs(c);
+    }
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component comp) {
+    INSTANCE(comp, 0, "fmi2CancelStep (no step is ever in progress: fmi2DoStep is synchronous)")
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetStatus")
+    (void)s; (void)value;
+    log_to(c, fmi2Warning, "fmi2GetStatus: no status kind is provided (fmi2DoStep is synchronous)");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetRealStatus")
+    if (s != fmi2LastSuccessfulTime || !value) {
+        log_to(c, fmi2Warning, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is provided");
+        return fmi2Discard;
+    }
+    *value = c->last_time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value) {
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetIntegerStatus")
+    (void)s; (void)value;
+    log_to(c, fmi2Warning, "fmi2GetIntegerStatus: no integer status is provided");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value) {
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetBooleanStatus")
+    if (s != fmi2Terminated || !value) {
+        log_to(c, fmi2Warning, "fmi2GetBooleanStatus: only fmi2Terminated is provided");
+        return fmi2Discard;
+    }
+    *value = fmi2False; /* a slave never asks to end the simulation */
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value) {
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetStringStatus")
+    (void)s; (void)value;
+    log_to(c, fmi2Warning, "fmi2GetStringStatus: no string status is provided");
+    return fmi2Discard;
+}
+
+/* ------------------------------------------------------------------ not provided */
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {
+    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
+    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetDirectionalDerivative")
+    return refuse(c, "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative is false)");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)n; (void)order; (void)value;
+    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, "fmi2SetRealInputDerivatives")
+    return refuse(c, "fmi2SetRealInputDerivatives: not provided (canInterpolateInputs is false)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)n; (void)order; (void)value;
+    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetRealOutputDerivatives")
+    return refuse(c, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder is 0)");
+}
+
+/* ------------------------------------------------------------------ FMU state */
+#define STATE_MASK (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
+
+static StateBox *box_of(Instance *c, fmi2FMUstate s, const char *fmi_name) {
+    StateBox *b = s;
+    if (!b || b->magic != STATE_MAGIC) {
+        refuse(c, "%s: not an FMU state of this FMU", fmi_name);
+        return NULL;
+    }
+    return b;
+}
+
+static void free_box(StateBox *b) {
+    b->magic = 0;
+    py.Py_DecRef(b->state);
+    py.Py_DecRef(b->bytes);
+    free(b);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
+    INSTANCE(comp, STATE_MASK, "fmi2GetFMUstate")
+    if (!c->can_state) return refuse(c, "fmi2GetFMUstate: not provided (canGetAndSetFMUstate is false)");
+    if (!s) return refuse(c, "fmi2GetFMUstate: NULL state pointer");
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *state = call(c, M_GET_STATE, "fmi2GetFMUstate", NULL, NULL, NULL);
+    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
+    fmi2Status status = fmi2Error;
+    if (b) {
+        if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s); /* FMI 2.0: overwrite it */
+        b->magic = STATE_MAGIC;
+        b->state = state;
+        *s = b;
+        status = fmi2OK;
+    } else {
+        py.Py_DecRef(state);
+    }
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate s) {
+    INSTANCE(comp, STATE_MASK, "fmi2SetFMUstate")
+    if (!c->can_state) return refuse(c, "fmi2SetFMUstate: not provided (canGetAndSetFMUstate is false)");
+    StateBox *b = box_of(c, s, "fmi2SetFMUstate");
+    if (!b) return fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *r = call(c, M_SET_STATE, "fmi2SetFMUstate", b->state, NULL, NULL);
+    py.Py_DecRef(r);
+    py.PyGILState_Release(gil);
+    if (!r) return fmi2Error;
+    if (c->state == S_STEP_FAILED) c->state = S_STEP_COMPLETE; /* rolled back to a good step */
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
+    INSTANCE(comp, STATE_MASK | S_ERROR, "fmi2FreeFMUstate")
+    if (!s || !*s) return fmi2OK;
+    StateBox *b = box_of(c, *s, "fmi2FreeFMUstate");
+    if (!b) return fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    free_box(b);
+    py.PyGILState_Release(gil);
+    *s = NULL;
+    return fmi2OK;
+}
+
+/* the state's bytes, made once per state (GIL held) */
+static PyObject *state_bytes(Instance *c, StateBox *b, const char *fmi_name) {
+    if (!b->bytes) b->bytes = call(c, M_STATE_TO_BYTES, fmi_name, b->state, NULL, NULL);
+    return b->bytes;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t *size) {
+    INSTANCE(comp, STATE_MASK, "fmi2SerializedFMUstateSize")
+    if (!c->can_serialize) return refuse(c, "fmi2SerializedFMUstateSize: not provided (canSerializeFMUstate is false)");
+    StateBox *b = box_of(c, s, "fmi2SerializedFMUstateSize");
+    if (!b || !size) return b ? refuse(c, "fmi2SerializedFMUstateSize: NULL size pointer") : fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    char *data;
+    Py_ssize_t n = 0;
+    PyObject *bytes = state_bytes(c, b, "fmi2SerializedFMUstateSize");
+    fmi2Status status = !bytes ? fmi2Error
+        : py.PyBytes_AsStringAndSize(bytes, &data, &n) == 0 ? fmi2OK : py_failed(c, "fmi2SerializedFMUstateSize");
+    py.PyGILState_Release(gil);
+    if (status == fmi2OK) *size = (size_t)n;
+    return status;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate s, fmi2Byte out[], size_t size) {
+    INSTANCE(comp, STATE_MASK, "fmi2SerializeFMUstate")
+    if (!c->can_serialize) return refuse(c, "fmi2SerializeFMUstate: not provided (canSerializeFMUstate is false)");
+    StateBox *b = box_of(c, s, "fmi2SerializeFMUstate");
+    if (!b) return fmi2Error;
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    char *data;
+    Py_ssize_t n = 0;
+    PyObject *bytes = state_bytes(c, b, "fmi2SerializeFMUstate");
+    fmi2Status status = !bytes ? fmi2Error
+        : py.PyBytes_AsStringAndSize(bytes, &data, &n) != 0 ? py_failed(c, "fmi2SerializeFMUstate")
+        : (!out || size < (size_t)n) ? refuse(c, "fmi2SerializeFMUstate: the buffer of %zu bytes is smaller than "
+                                                 "the %zd of the state (fmi2SerializedFMUstateSize)", size, n)
+        : (memcpy(out, data, (size_t)n), fmi2OK);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[], size_t size, fmi2FMUstate *s) {
+    INSTANCE(comp, STATE_MASK, "fmi2DeSerializeFMUstate")
+    if (!c->can_serialize) return refuse(c, "fmi2DeSerializeFMUstate: not provided (canSerializeFMUstate is false)");
+    if (!s || (!in && size)) return refuse(c, "fmi2DeSerializeFMUstate: NULL bytes or state pointer");
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *bytes = py.PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
+    PyObject *state = bytes ? call(c, M_STATE_FROM_BYTES, "fmi2DeSerializeFMUstate", bytes, NULL, NULL) : NULL;
+    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
+    fmi2Status status = fmi2Error;
+    if (b) {
+        if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s);
+        b->magic = STATE_MAGIC;
+        b->state = state;
+        b->bytes = bytes;
+        bytes = NULL;
+        *s = b;
+        status = fmi2OK;
+    } else {
+        py.Py_DecRef(state);
+    }
+    py.Py_DecRef(bytes);
+    py.PyGILState_Release(gil);
+    return status;
+}
