@@ -771,23 +771,9 @@ def _log_export_layer(log):
 
 
 def _with_export_layer(entries, md):
-    """The archive members with ``binaries/linux64/<id>.so`` replaced by the compiled layer and
-    the marker ``resources/cosim_export_layer.txt`` (:func:`cosim.export_layer.marker_text`)."""
-    from .export_layer import MARKER, compiled_layer, marker_text
+    from .export_layer import with_layer
 
-    layer = compiled_layer()
-    cs = md.find("CoSimulation")
-    binary = f"binaries/linux64/{cs.get('modelIdentifier')}.so"
-    out = []
-    for info, data in entries:
-        if info.filename == binary and layer is not None:
-            data = layer.path.read_bytes()
-        if info.filename != MARKER:
-            out.append((info, data))
-    marker = zipfile.ZipInfo(MARKER, date_time=out[-1][0].date_time if out else (1980, 1, 1, 0, 0, 0))
-    marker.compress_type = zipfile.ZIP_DEFLATED
-    out.append((marker, marker_text(layer, md.get("guid"), cs).encode()))
-    return out
+    return with_layer(entries, md)
 
 
 def _export_layer_record(path):

@@ -26,6 +26,8 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -183,3 +185,40 @@ def _compile(cc, target):
             if os.path.exists(part):
                 os.unlink(part)
     return None
+
+
+def with_layer(entries, md, layer=...):
+    """Archive members ``[(ZipInfo, bytes), ...]`` of a pythonfmu FMU with
+    ``binaries/linux64/<id>.so`` replaced by the compiled layer (kept when there is none) and
+    the marker ``resources/cosim_export_layer.txt`` (:func:`marker_text`) added.
+
+    ``md`` is the parsed ``modelDescription.xml``; ``layer`` defaults to :func:`compiled_layer`
+    (pass None for pythonfmu's stock binary).
+    """
+    layer = compiled_layer() if layer is ... else layer
+    cs = md.find("CoSimulation")
+    binary = f"binaries/linux64/{cs.get('modelIdentifier')}.so"
+    out = []
+    for info, data in entries:
+        if info.filename == binary and layer is not None:
+            data = layer.path.read_bytes()
+        if info.filename != MARKER:
+            out.append((info, data))
+    marker = zipfile.ZipInfo(MARKER, date_time=out[-1][0].date_time if out else (1980, 1, 1, 0, 0, 0))
+    marker.compress_type = zipfile.ZIP_DEFLATED
+    out.append((marker, marker_text(layer, md.get("guid"), cs).encode()))
+    return out
+
+
+def rewrite_fmu(src, dest, layer=...):
+    """Copy the FMU ``src`` to ``dest`` with :func:`with_layer` applied (for tests and
+    benchmarks that build an FMU with pythonfmu alone); returns ``dest``."""
+    with zipfile.ZipFile(src) as z:
+        md_bytes = z.read("modelDescription.xml")
+        entries = [(i, z.read(i.filename)) for i in z.infolist() if i.filename != "modelDescription.xml"]
+    members = with_layer(entries, ET.fromstring(md_bytes), layer)
+    with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", md_bytes)
+        for info, data in members:
+            z.writestr(info, data)
+    return Path(dest)

@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE.parent))  # tests/: the c_host helper
 
 
 def _libpython():
@@ -81,3 +82,26 @@ def test_controller_fmu_in_a_c_host(host, fmu_dir, tmp_path):
     for name, e in zip(outs, expected):
         assert got[v[name].valueReference] == pytest.approx(e, abs=1e-12), name
     assert abs(expected[3]) > 1e-4  # the observer ran
+
+
+@pytest.fixture(scope="module")
+def reload_host(tmp_path_factory):
+    from c_host import compile_host
+
+    return compile_host(tmp_path_factory.mktemp("reload_host") / "reload_host")
+
+
+@pytest.mark.parametrize("preload", [False, True], ids=["no LD_PRELOAD", "LD_PRELOAD libpython"])
+def test_every_fmu_loaded_freed_and_reloaded_in_a_c_host(preload, reload_host, fmu_dir, tmp_path):
+    """Every FMU: three rounds of dlopen, two instances of it and one of the next FMU alive at
+    once, steps, free, dlclose; then each once more left loaded until exit. Exit code 0.
+    Without LD_PRELOAD the layer loads the libpython it was built against itself."""
+    from c_host import fmu_argument, libpython, run_host
+
+    if preload and libpython() is None:
+        pytest.skip("this Python has no shared libpython to preload")
+    fmus = sorted(fmu_dir.glob("*.fmu"))
+    args = [fmu_argument(f, tmp_path / f.stem) for f in fmus]
+    proc = run_host(reload_host, args, rounds=3, steps=5, preload=preload)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout.split() == ["ok", str(3 * 3 * len(fmus) + len(fmus))]
