@@ -80,6 +80,21 @@ def read_marker(lines):
     return first or STOCK
 
 
+def layer_of_fmu(path):
+    """Which FMI export layer an FMU file's Linux binary is (for ``run.json``): the first line of
+    its marker, ``STOCK`` for a pythonfmu FMU without one, None for any other FMU (or an
+    unreadable archive)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+            if MARKER in names:
+                return read_marker(z.read(MARKER).decode("utf-8", "replace"))
+            md = ET.fromstring(z.read("modelDescription.xml"))
+    except (OSError, zipfile.BadZipFile, KeyError, ET.ParseError, ValueError):
+        return None
+    return STOCK if (md.get("generationTool") or "").startswith("PythonFMU") else None
+
+
 def compiler():
     """The C compiler (``$CC``, ``cc``, ``gcc``) or None."""
     cc = os.environ.get("CC")

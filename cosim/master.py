@@ -711,6 +711,14 @@ def _columns(scenario):
     return names, units, types
 
 
+def _export_layers(scenario):
+    """Per component, the FMI export layer of its FMU's Linux binary (``adrc-cosim <version>``,
+    ``pythonfmu stock``, or None for an FMU that is not pythonfmu's): see :mod:`cosim.export_layer`."""
+    from .export_layer import layer_of_fmu
+
+    return {c.name: layer_of_fmu(c.fmu_path) for c in scenario.components}
+
+
 def _run_info(scenario, coupling):
     """``run.json`` as written when the run begins (it says the run did not end)."""
     return {
@@ -722,6 +730,7 @@ def _run_info(scenario, coupling):
         "base_step": scenario.base_step,
         "steps": scenario.n_steps,
         "fmus": {c.name: str(Path(c.fmu_path).resolve()) for c in scenario.components},
+        "export_layer": _export_layers(scenario),
         "seeds": _seeds(scenario),
         "versions": versions(),
         "completed": False,

@@ -439,3 +439,75 @@ def test_fmu_state_without_the_capability_is_refused(call, injector, tmp_path):
         assert any("can" in m and "FMUstate is false" in m for m in host.errors()), host.messages
     finally:
         host.free()
+
+
+RUN_SCENARIO = """
+[experiment]
+stop = 0.1
+base_step = 0.01
+
+[components.controller]
+fmu = "AuvAttitudeController"
+
+[components.plant]
+fmu = "AuvPlant"
+
+[[connections]]
+from = "plant.xi"
+to = "controller.xi"
+[[connections]]
+from = "plant.omega"
+to = "controller.omega"
+[[connections]]
+from = "controller.tau"
+to = "plant.tau"
+"""
+
+
+def test_run_json_names_each_components_export_layer(fmu_dir, write_scenario, tmp_path):
+    import json
+
+    import cosim
+
+    out = tmp_path / "out"
+    cosim.run(write_scenario(RUN_SCENARIO), out_dir=out, fmu_dir=fmu_dir)
+    run = json.loads((out / "run.json").read_text())
+    assert run["export_layer"] == {"controller": export_layer.LAYER_VERSION, "plant": export_layer.LAYER_VERSION}
+
+
+def test_the_layer_of_an_fmu_file(injector, tmp_path):
+    stock = injector.with_name("FaultInjector.fmu")  # pythonfmu's own build of it
+    assert export_layer.layer_of_fmu(stock) == export_layer.STOCK
+    assert export_layer.layer_of_fmu(injector) == export_layer.LAYER_VERSION
+    other = tmp_path / "Other.fmu"
+    with zipfile.ZipFile(other, "w") as z:
+        z.writestr("modelDescription.xml", '<fmiModelDescription fmiVersion="2.0" generationTool="C"/>')
+    assert export_layer.layer_of_fmu(other) is None
+    assert export_layer.layer_of_fmu(tmp_path / "missing.fmu") is None
+
+
+def test_without_a_compiler_the_build_keeps_the_stock_binary_and_says_so(tmp_path, monkeypatch):
+    import json
+
+    import pythonfmu
+
+    from cosim.build import build_all
+
+    stock_so = (Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64"
+                / "libpythonfmu-export.so").read_bytes()
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    lines = []
+    built = build_all(tmp_path / "fmus", log=lines.append)
+    assert any("no C compiler" in line and export_layer.STOCK in line for line in lines), lines
+    manifest = json.loads((tmp_path / "fmus" / "manifest.json").read_text())["fmus"]
+    for name, path, _ in built:
+        assert manifest[name]["export_layer"] == export_layer.STOCK
+        assert export_layer.layer_of_fmu(path) == export_layer.STOCK
+        with zipfile.ZipFile(path) as z:
+            assert z.read(f"binaries/linux64/{name}.so") == stock_so, name
+    monkeypatch.delenv("CC")  # a compiler again: every FMU is rebuilt with the layer
+    lines.clear()
+    rebuilt = build_all(tmp_path / "fmus", log=lines.append)
+    assert all(again for _, _, again in rebuilt)
+    assert any("the export layer changed" in line for line in lines), lines
+    assert all(export_layer.layer_of_fmu(path) == export_layer.LAYER_VERSION for _, path, _ in rebuilt)

@@ -119,41 +119,5 @@ def test_get_after_terminate_and_good_calls_still_work(fmu_dir, tmp_path):
             host.close()
 
 
-@pytest.mark.parametrize("bad", ["unknown_vr", "nan"])
-def test_a_refused_set_changes_nothing(bad, fmu_dir, tmp_path):
-    """A setReal with one bad entry applies none of them (the fast path never half-sets),
-    and a good setReal of the same inputs afterwards is read back exactly."""
-    for path in _fmus(fmu_dir):
-        host = Host(path, tmp_path)
-        try:
-            ins = [v for v in host.md.modelVariables if v.causality == "input" and v.type == "Real"]
-            if not ins:
-                continue
-            host.init()
-            vr = ins[0].valueReference
-            st, before = host.get_real(vr)
-            assert st == 0
-            vrs = (ctypes.c_uint * 2)(vr, 987654 if bad == "unknown_vr" else vr)
-            vals = (ctypes.c_double * 2)(before + 0.25, 0.0 if bad == "unknown_vr" else math.nan)
-            host.dll.fmi2SetReal(host.c, vrs, 2, vals)
-            assert host.get_real(vr) == (0, before), path.name
-            assert host.errors(), path.name
-            assert host.step() >= 2, path.name  # the refusal surfaces at the next step
-        finally:
-            host.close()
-    again = tmp_path / "again"  # never extract over a loaded library
-    again.mkdir()
-    for path in _fmus(fmu_dir):
-        host = Host(path, again)
-        try:
-            ins = [v for v in host.md.modelVariables if v.causality == "input" and v.type == "Real"]
-            if len(ins) < 2:
-                continue
-            host.init()
-            vrs = (ctypes.c_uint * 2)(ins[1].valueReference, ins[0].valueReference)
-            host.dll.fmi2SetReal(host.c, vrs, 2, (ctypes.c_double * 2)(0.125, -0.375))
-            assert host.get_real(ins[1].valueReference) == (0, 0.125)
-            assert host.get_real(ins[0].valueReference) == (0, -0.375)
-            assert not host.errors(), (path.name, host.errors())
-        finally:
-            host.close()
+# A refused setReal changes nothing: tests/integration/test_export_layer.py (the call itself
+# returns fmi2Error and the instance is in the error state until fmi2Reset).
