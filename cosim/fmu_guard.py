@@ -147,23 +147,21 @@ def _cosim_register_variable(self, var, nested=True):
         d.setdefault("_cosim_plain_set", set()).add(var.value_reference)
 
 
-def _cosim_compile(self, vrs, setting):
-    """Compile one function that gets (``setting`` False) or sets the Real variables ``vrs``.
-
-    Each variable is accessed the fastest way it allows: ``container[index]`` for one that
-    declares ``cosim_item = (container, index)`` (a vector element whose getter and setter
-    are that subscript), the attribute for one with pythonfmu's default accessors, else its
-    own getter/setter. Raises KeyError for a value reference that is unknown, not Real or
-    (setting) not settable now, so that the checked generic path names the problem.
+def _cosim_accessors(self, vrs, setting):
+    """How to get (``setting`` False) or set each Real variable of ``vrs`` the fastest way it
+    allows: ``("item", container, index)`` for one that declares ``cosim_item = (container,
+    index)`` (a vector element whose getter and setter are that subscript), ``("attr", name)``
+    for one with pythonfmu's default accessors (the slave's attribute), else ``("call", fn)``
+    with its own getter/setter. Raises KeyError for a value reference that is unknown, not
+    Real or (setting) not settable now, so that the checked generic path names the problem.
     """
     vars_ = self.vars
     plain = self.__dict__.get("_cosim_plain_set" if setting else "_cosim_plain_get", ())
     if setting:
         always, fixed = _cosim_settable(self)
         initialized = self.__dict__.get("_cosim_initialized", False)
-    ns = {"_s": self, "_float": float}
-    exprs = []
-    for k, vr in enumerate(vrs):
+    out = []
+    for vr in vrs:
         var = vars_[vr]
         if type(var).__name__ != "Real":
             raise KeyError(vr)
@@ -172,16 +170,28 @@ def _cosim_compile(self, vrs, setting):
         item = getattr(var, "cosim_item", None)
         name = var.local_name
         if item is not None:
-            ns[f"_c{k}"] = item[0]
-            exprs.append(f"_c{k}[{int(item[1])}]")
+            out.append(("item", item[0], int(item[1])))
         elif vr in plain and name.isidentifier() and not _keyword.iskeyword(name):
-            exprs.append(f"_s.{name}")
-        elif setting:
-            ns[f"_f{k}"] = var.setter
-            exprs.append(f"_f{k}")
+            out.append(("attr", name))
         else:
-            ns[f"_f{k}"] = var.getter
-            exprs.append(f"_f{k}()")
+            out.append(("call", var.setter if setting else var.getter))
+    return out
+
+
+def _cosim_compile(self, vrs, setting):
+    """Compile one function that gets (``setting`` False) or sets the Real variables ``vrs``,
+    each the way :func:`_cosim_accessors` says (KeyError as it)."""
+    ns = {"_s": self, "_float": float}
+    exprs = []
+    for k, access in enumerate(_cosim_accessors(self, vrs, setting)):
+        if access[0] == "item":
+            ns[f"_c{k}"] = access[1]
+            exprs.append(f"_c{k}[{access[2]}]")
+        elif access[0] == "attr":
+            exprs.append(f"_s.{access[1]}")
+        else:
+            ns[f"_f{k}"] = access[1]
+            exprs.append(f"_f{k}" if setting else f"_f{k}()")
     if not setting:
         body = ", ".join(f"_float({e})" for e in exprs)
         return eval(f"lambda: [{body}]", ns)
@@ -250,8 +260,27 @@ def _cosim_layer_bindings(self):
     self.__dict__["_cosim_layer"] = True
     step = type(self).do_step
     step = step.__wrapped__ if getattr(step, "_cosim_guarded", False) else step
-    return {"do_step": step.__get__(self, type(self)),
-            "exchange": lambda vrs, setting: _cosim_exchange_function(self, vrs, setting)}
+    return {"do_step": step.__get__(self, type(self)), "exchange": lambda vrs, setting: _cosim_layer_access(
+        self, vrs, setting)}
+
+
+def _cosim_layer_access(self, vrs, setting):
+    """For the layer: per variable of ``vrs``, ``(kind, object, key)`` with kind 0 (attribute
+    ``key`` of the slave), 1 (``object[key]``) or 2 (call ``object``), or None when the set
+    takes the generic path. The layer reads and writes the values itself, no Python frame."""
+    try:
+        access = _cosim_accessors(self, vrs, setting)
+    except KeyError:
+        return None
+    out = []
+    for a in access:
+        if a[0] == "attr":
+            out.append((0, self, a[1]))
+        elif a[0] == "item":
+            out.append((1, a[1], a[2]))
+        else:
+            out.append((2, a[1], None))
+    return tuple(out)
 
 
 def _cosim_guard_class(cls):
