@@ -354,17 +354,12 @@ def _main_guarded(args):
 
 
 def console():  # pragma: no cover - the process exits here
-    """The ``cosim`` console script: :func:`main`, then leave the process without finalising.
+    """The ``cosim`` console script: :func:`main`, then exit with its code.
 
-    pythonfmu FMUs leave Python objects and static C++ state in the process that must never
-    be torn down after the interpreter (seen as "corrupted double-linked list" aborts at
-    exit); the results are all written and flushed by then, so the process ends with
-    ``os._exit`` and :func:`main`'s exit code, after removing the extracted FMUs (which
-    ``atexit`` would have done). A second Ctrl-C while a component is stuck in one step
+    The process ends normally (the FMUs' export layer never finalises Python and leaves
+    nothing to tear down at exit). A second Ctrl-C while a component is stuck in one step
     ends the process at once (:data:`cosim.master.FORCE_STOP_ON_SECOND_SIGNAL`).
     """
-    import os
-
     try:
         import cosim.master
 
@@ -385,9 +380,7 @@ def console():  # pragma: no cover - the process exits here
                   "the results are on disk", file=sys.stderr)
             code = 1
     sys.stderr.flush()
-    if "cosim.master" in sys.modules:
-        sys.modules["cosim.master"].remove_extracted()
-    os._exit(code if isinstance(code, int) else 1)
+    sys.exit(code if isinstance(code, int) else 1)
 
 
 if __name__ == "__main__":  # pragma: no cover

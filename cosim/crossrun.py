@@ -164,11 +164,6 @@ def _main(argv):  # child process: python -m cosim.crossrun SPEC.json OUT.npy
     spec = json.loads(open(argv[0]).read())
     rows = _RUNNERS[spec["kind"]](spec["ssp"], spec["exp"], spec["signals"])
     np.save(argv[1], rows)
-    import os
-    import sys
-
-    sys.stdout.flush()
-    os._exit(0)  # skip interpreter finalisation after the tool unloaded pythonfmu libraries
 
 
 if __name__ == "__main__":

@@ -30,8 +30,18 @@ pythonfmu's default accessors as the slave's attribute, a vector element that de
 reference that is unknown, not Real or not settable, or with a non-finite value, takes the
 checked generic path, which refuses the whole call with a message.
 
-pythonfmu cannot return ``fmi2Error`` from a setter without raising, so a bad
-``fmi2SetReal`` itself returns OK and the error surfaces at the next ``fmi2DoStep``.
+With pythonfmu's stock binary (the build's fallback without a C compiler), which cannot
+return ``fmi2Error`` from a setter without raising, a bad ``fmi2SetReal`` itself returns OK
+and the error surfaces at the next ``fmi2DoStep``.
+
+With adrc-cosim's export layer (:mod:`cosim.export_layer`, the build's default) nothing is
+deferred: the layer calls ``_cosim_layer_bindings(slave)`` once per instance, which marks
+the instance so that ``_cosim_fail`` re-raises (the layer returns ``fmi2Error`` on the
+call itself, with the exception's text), binds ``do_step`` unwrapped (the layer checks
+the FMI state and the step itself), and gives the layer the access plan of each set of
+value references (``_cosim_layer_access``: attribute, vector item or accessor per
+variable), by which it reads and writes the values in C. The checks, the deferral and the
+compiled functions above remain for the stock binary.
 """
 
 GUARD_SOURCE = r'''

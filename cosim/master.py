@@ -420,9 +420,8 @@ _EXTRACT_ROOT = None
 
 
 def remove_extracted():
-    """Remove this process's extracted FMU folders (at exit; also called by processes that
-    leave through ``os._exit``, which skips ``atexit``). The libraries stay mapped: on POSIX
-    a loaded shared library outlives its file."""
+    """Remove this process's extracted FMU folders (at exit, registered with ``atexit``). The
+    libraries stay mapped: on POSIX a loaded shared library outlives its file."""
     if _EXTRACT_ROOT is not None:
         shutil.rmtree(_EXTRACT_ROOT, ignore_errors=True)
 

@@ -440,27 +440,6 @@ def load_sweep(path, *, fmu_dir=None):
 # --- one run, on a worker -------------------------------------------------------------
 
 _SCENARIO_CACHE = {}
-_EXIT_GUARD = []
-
-
-def _exit_without_finalising():  # pragma: no cover - runs at process exit
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(0)
-
-
-def _guard_worker_exit():
-    """pythonfmu FMUs stepped from a thread other than the main one corrupt the heap when
-    the interpreter finalises (seen as "free(): corrupted unsorted chunks" at exit; the
-    results are not affected). dask runs tasks in worker threads, so a worker process that
-    ran an FMU leaves through ``os._exit`` once its own shutdown is done."""
-    import atexit
-
-    if not _EXIT_GUARD and threading.current_thread() is not threading.main_thread():
-        atexit.register(_exit_without_finalising)
-        _EXIT_GUARD.append(True)
-
-
 def _scenario_for(scenario_path, fmu_dir, scenario_sha256):
     """The scenario, read once per worker process and content (a long-lived worker of a
     remote cluster sees the edited file, not its cached copy).
@@ -497,7 +476,6 @@ def run_one(scenario_path, values, out_dir, fmu_dir=None, scenario_sha256=None):
     from .master import run
     from .scenario import with_values
 
-    _guard_worker_exit()
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     record = {"status": "failed", "metrics": {}, "error": None, "wall_s": None}

@@ -95,28 +95,3 @@ def stepping(request, monkeypatch):
         pytest.skip("no C compiler: the master steps in Python only")
     monkeypatch.setattr(cosim.master, "NATIVE", request.param == "native")
     return request.param
-
-
-def pytest_sessionfinish(session, exitstatus):
-    session.config._cosim_exitstatus = int(exitstatus)
-
-
-@pytest.hookimpl(trylast=True)
-def pytest_unconfigure(config):
-    """Leave the test process without finalising the interpreter.
-
-    The tests load many pythonfmu FMUs into this process; their libraries' static state must
-    not be torn down after the interpreter (seen as a "corrupted double-linked list" abort
-    at exit, after every test had passed). Everything is reported by now, so the process
-    ends with ``os._exit`` and pytest's own exit status (as the ``cosim`` console script does).
-    """
-    import sys
-
-    status = getattr(config, "_cosim_exitstatus", None)
-    if status is None:
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    if "cosim.master" in sys.modules:
-        sys.modules["cosim.master"].remove_extracted()
-    os._exit(status)

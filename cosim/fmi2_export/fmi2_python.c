@@ -11,9 +11,10 @@
  *    it mapped and a reload finds its state again).
  *  - Every call takes the GIL (PyGILState_Ensure/Release): any host thread may call.
  *  - The slave's methods are bound once per instance; a call builds no strings and looks up
- *    nothing by name. fmi2GetReal/fmi2SetReal of a set of value references seen before call
- *    the function compiled for that set by the guard (cosim/fmu_guard.py), with no argument
- *    (get) or the list of values (set).
+ *    no method by name. fmi2GetReal/fmi2SetReal of a set of value references seen before
+ *    read or write each variable by the access plan the guard (cosim/fmu_guard.py) gave for
+ *    that set (the slave's attribute, a vector item or the variable's accessor), with no
+ *    Python frame; a slave without the guard gets its generic get_real/set_real.
  *  - Every call returns its FMI 2.0 status: the state machine of FMI 2.0 co-simulation is
  *    tracked per instance, and a call not allowed in the current state, with an argument of
  *    the wrong type or causality, a NaN or infinite value, a bad step, or that raises in

@@ -564,7 +564,7 @@ def test_typed_initialisation_follows_the_dependencies(c_fmus, tmp_path, steppin
 
 
 _LIBCOSIM_TYPED = r"""
-import json, os, sys
+import json, sys
 from libcosimpy.CosimEnums import CosimVariableType as T
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -587,7 +587,6 @@ for k in range(n):
     rows.append([get[t](s, [r])[0] for s, r, t in plan])
 sys.stdout.write(json.dumps(rows))
 sys.stdout.flush()
-os._exit(0)
 """
 
 

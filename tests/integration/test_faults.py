@@ -48,8 +48,11 @@ signals = ["plant.xi_true", "probe.y"]
 def injector(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
 
+    from cosim import export_layer
+
     d = tmp_path_factory.mktemp("injector")
-    return FmuBuilder.build_FMU(HERE / "fault_injector_slave.py", dest=d)
+    stock = FmuBuilder.build_FMU(HERE / "fault_injector_slave.py", dest=d)
+    return export_layer.rewrite_fmu(stock, d / "FaultInjectorLayer.fmu")  # the layer cosim build puts in
 
 
 # mode 2 (an exception escaping do_step, fmi2Fatal) is not run: pythonfmu's C++ error path

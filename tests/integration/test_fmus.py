@@ -72,8 +72,6 @@ res = fmpy.simulate_fmu(path, stop_time=0.5, output_interval=0.01)
 print(json.dumps({"have_project": have_project, "problems": list(problems), "rows": int(len(res)),
                   "t_end": float(res["time"][-1]),
                   "finite": bool(all(all(float(v) == float(v) for v in row) for row in res))}), flush=True)
-import os
-os._exit(0)  # skip interpreter finalisation after fmpy unloaded the library (pythonfmu)
 """
 
 

@@ -95,8 +95,8 @@ def test_adrc_disturbance_estimate_tracks_gravity(short_runs):
 def test_joint_controllers_accept_other_communication_steps(fmu_dir):
     """The controllers keep their own 1.1 ms clock: a 10 ms host step runs 9-10 samples.
 
-    fmpy.simulate_fmu runs in a subprocess: it unloads the FMU's library (dlclose) when done,
-    which a pythonfmu FMU does not survive in the same process (see test_fmus)."""
+    fmpy.simulate_fmu runs in a subprocess, which must end normally (exit code 0) after fmpy
+    unloaded the library (the export layer survives dlclose and a normal interpreter exit)."""
     import json
     import subprocess
     import sys
@@ -104,8 +104,7 @@ def test_joint_controllers_accept_other_communication_steps(fmu_dir):
     code = ("import fmpy, json, sys, numpy as np\n"
             "r = fmpy.simulate_fmu(sys.argv[1], stop_time=0.5, output_interval=0.01, start_values={'q_d': 0.01})\n"
             "print(json.dumps([len(r), float(r['time'][-1]), bool(np.all(np.isfinite(r['u']))),"
-            " float(np.max(np.abs(r['u'])))]), flush=True)\n"
-            "import os; os._exit(0)  # skip finalisation after fmpy unloaded the library\n")
+            " float(np.max(np.abs(r['u'])))]), flush=True)\n")
     for name in ("JointADRC", "JointPID"):
         p = subprocess.run([sys.executable, "-c", code, str(fmu_dir / f"{name}.fmu")],
                            capture_output=True, text=True, timeout=120)

@@ -347,8 +347,7 @@ base_step = 0.01
 fmu = "{fmu}"
 parameters = {{ dt_internal = 1e-300 }}
 """)
-    code = ("import os, sys\nfrom cosim.cli import main\nc = main(sys.argv[1:])\n"
-            "sys.stdout.flush(); sys.stderr.flush(); os._exit(c)")
+    code = "import sys\nfrom cosim.cli import main\nsys.exit(main(sys.argv[1:]))"
     proc = subprocess.run([sys.executable, "-c", code, "run", str(scenario), "--fmu-dir", str(fmu_dir),
                            "--out", str(tmp_path / "out"), "--no-figures"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)

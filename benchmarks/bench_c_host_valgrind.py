@@ -1,0 +1,72 @@
+"""The C test host (tests/integration/c_host/reload_host.c) on every FMU under valgrind.
+
+Builds the FMUs (with adrc-cosim's export layer, or with ``--stock`` pythonfmu's stock
+binary, which then needs ``LD_PRELOAD`` of libpython), runs the host (``--rounds`` rounds of
+load / two instances and the next FMU alive / step / free / dlclose, then each FMU once more
+left loaded until exit) under ``valgrind --error-exitcode=99`` with ``PYTHONMALLOC=malloc``,
+and prints the host's exit code and the number of *invalid* reads, writes and frees valgrind
+reports. Python itself makes valgrind report uses of uninitialised values (its allocator
+and dict code; no suppression file is shipped), so valgrind's own exit code is not the
+measure: "no invalid read or write" is. Takes minutes (valgrind runs Python ~50x slower).
+
+Run: ``python benchmarks/bench_c_host_valgrind.py [--rounds N] [--only A,B] [--stock]``.
+Not a test: it prints, it does not assert.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))
+
+VALGRIND = ("valgrind", "--error-exitcode=99", "--leak-check=no", "--num-callers=30")
+_KINDS = ("Invalid read", "Invalid write", "Invalid free", "Mismatched free")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=3)
+    ap.add_argument("--only", help="comma-separated FMU names (default: every FMU)")
+    ap.add_argument("--stock", action="store_true", help="pythonfmu's stock binary instead of ours")
+    ap.add_argument("--log", help="also write valgrind's full report here")
+    args = ap.parse_args(argv)
+    if args.stock:
+        os.environ["COSIM_EXPORT_LAYER"] = "stock"
+    from c_host import compile_host, fmu_argument, run_host
+
+    from cosim.build import build_all
+
+    with tempfile.TemporaryDirectory(prefix="bench_valgrind_") as tmp:
+        tmp = Path(tmp)
+        built = build_all(tmp / "fmus", log=print)
+        names = args.only.split(",") if args.only else [name for name, _, _ in built]
+        host = compile_host(tmp / "reload_host")
+        fmu_args = [fmu_argument(tmp / "fmus" / f"{n}.fmu", tmp / "x" / n) for n in names]
+        t0 = time.perf_counter()
+        proc = run_host(host, fmu_args, rounds=args.rounds, steps=args.steps, preload=args.stock,
+                        wrapper=VALGRIND, extra_env={"PYTHONMALLOC": "malloc"}, timeout=7200)
+        wall = time.perf_counter() - t0
+    if args.log:
+        Path(args.log).write_text(proc.stderr)
+    counts = {k: len(re.findall(rf"==\d+== {k}", proc.stderr)) for k in _KINDS}
+    errors = re.search(r"ERROR SUMMARY: (\d+) errors", proc.stderr)
+    print(f"layer: {'pythonfmu stock' if args.stock else 'adrc-cosim'}; FMUs: {len(names)}; rounds: {args.rounds}; "
+          f"wall {wall:.0f} s")
+    print(f"host: exit code {proc.returncode} (99: valgrind found errors of any kind); stdout: {proc.stdout.strip()!r}")
+    print("valgrind: " + ", ".join(f"{k}: {n}" for k, n in counts.items())
+          + f"; all errors: {errors.group(1) if errors else '?'}")
+    tail = [line for line in proc.stderr.splitlines() if "==" not in line][-5:]
+    if tail:
+        print("host stderr (last lines): " + " | ".join(tail))
+
+
+if __name__ == "__main__":
+    main()
