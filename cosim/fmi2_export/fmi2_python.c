@@ -961,23 +961,30 @@ static void free_box(StateBox *b) {
     free(b);
 }
 
+/* put a new state (and its bytes, if known) into *s, replacing one already there as FMI 2.0
+ * says; takes both references (GIL held) */
+static fmi2Status store_box(fmi2FMUstate *s, PyObject *state, PyObject *bytes) {
+    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
+    if (!b) {
+        py.Py_DecRef(state);
+        py.Py_DecRef(bytes);
+        return fmi2Error;
+    }
+    if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s);
+    b->magic = STATE_MAGIC;
+    b->state = state;
+    b->bytes = bytes;
+    *s = b;
+    return fmi2OK;
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     INSTANCE(comp, STATE_MASK, "fmi2GetFMUstate")
     if (!c->can_state) return refuse(c, "fmi2GetFMUstate: not provided (canGetAndSetFMUstate is false)");
     if (!s) return refuse(c, "fmi2GetFMUstate: NULL state pointer");
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *state = call(c, M_GET_STATE, "fmi2GetFMUstate", NULL, NULL, NULL);
-    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
-    fmi2Status status = fmi2Error;
-    if (b) {
-        if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s); /* FMI 2.0: overwrite it */
-        b->magic = STATE_MAGIC;
-        b->state = state;
-        *s = b;
-        status = fmi2OK;
-    } else {
-        py.Py_DecRef(state);
-    }
+    fmi2Status status = state ? store_box(s, state, NULL) : fmi2Error;
     py.PyGILState_Release(gil);
     return status;
 }
@@ -1055,20 +1062,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[], size
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *bytes = py.PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
     PyObject *state = bytes ? call(c, M_STATE_FROM_BYTES, "fmi2DeSerializeFMUstate", bytes, NULL, NULL) : NULL;
-    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
-    fmi2Status status = fmi2Error;
-    if (b) {
-        if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s);
-        b->magic = STATE_MAGIC;
-        b->state = state;
-        b->bytes = bytes;
-        bytes = NULL;
-        *s = b;
-        status = fmi2OK;
-    } else {
-        py.Py_DecRef(state);
-    }
-    py.Py_DecRef(bytes);
+    fmi2Status status = state ? store_box(s, state, bytes) : (py.Py_DecRef(bytes), fmi2Error);
     py.PyGILState_Release(gil);
     return status;
 }

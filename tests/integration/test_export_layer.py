@@ -22,6 +22,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 
+from conftest import AUV_CONNECTIONS
 from cosim import export_layer
 
 HERE = Path(__file__).parent
@@ -452,16 +453,7 @@ fmu = "AuvAttitudeController"
 [components.plant]
 fmu = "AuvPlant"
 
-[[connections]]
-from = "plant.xi"
-to = "controller.xi"
-[[connections]]
-from = "plant.omega"
-to = "controller.omega"
-[[connections]]
-from = "controller.tau"
-to = "plant.tau"
-"""
+""" + AUV_CONNECTIONS
 
 
 def test_run_json_names_each_components_export_layer(fmu_dir, write_scenario, tmp_path):
@@ -511,3 +503,34 @@ def test_without_a_compiler_the_build_keeps_the_stock_binary_and_says_so(tmp_pat
     assert all(again for _, _, again in rebuilt)
     assert any("the export layer changed" in line for line in lines), lines
     assert all(export_layer.layer_of_fmu(path) == export_layer.LAYER_VERSION for _, path, _ in rebuilt)
+
+
+def test_any_host_thread_may_call(fmu_dir, tmp_path):
+    """Two instances stepped at once from two threads other than the one that made them
+    (each call takes the GIL): both runs equal a run on the main thread."""
+    import threading
+
+    path = fmu_dir / "AuvPlant.fmu"
+
+    def run(host, out):
+        for k in range(20):
+            out.append(host.step(t=k * 0.01))
+        out.append(host.get("Real", host.var("output").valueReference))
+
+    hosts = [Host(path, tmp_path / str(i)) for i in range(3)]
+    results = [[] for _ in hosts]
+    for host in hosts:
+        assert host.instantiate()
+        host.init()
+    try:
+        run(hosts[0], results[0])
+        threads = [threading.Thread(target=run, args=(h, r)) for h, r in zip(hosts[1:], results[1:])]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(60)
+        assert results[0][:-1] == [OK] * 20
+        assert results[1] == results[0] and results[2] == results[0]
+    finally:
+        for host in hosts:
+            host.free()
