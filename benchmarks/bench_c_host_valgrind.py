@@ -30,6 +30,20 @@ VALGRIND = ("valgrind", "--error-exitcode=99", "--leak-check=no", "--num-callers
 _KINDS = ("Invalid read", "Invalid write", "Invalid free", "Mismatched free")
 
 
+def _invalid_accesses(report):
+    """``({kind: count}, count in the dynamic loader)`` of valgrind's invalid-access reports."""
+    counts = dict.fromkeys(_KINDS, 0)
+    in_loader = 0
+    for block in re.split(r"==\d+== \n", report):
+        kind = next((k for k in _KINDS if re.search(rf"==\d+== {k}", block)), None)
+        if kind is None:
+            continue
+        counts[kind] += 1
+        first = next((line for line in block.splitlines() if " at 0x" in line), "")
+        in_loader += "strcmp" in first and "is_dst (dl-load.c" in block
+    return counts, in_loader
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
@@ -56,13 +70,15 @@ def main(argv=None):
         wall = time.perf_counter() - t0
     if args.log:
         Path(args.log).write_text(proc.stderr)
-    counts = {k: len(re.findall(rf"==\d+== {k}", proc.stderr)) for k in _KINDS}
+    counts, in_loader = _invalid_accesses(proc.stderr)
     errors = re.search(r"ERROR SUMMARY: (\d+) errors", proc.stderr)
     print(f"layer: {'pythonfmu stock' if args.stock else 'adrc-cosim'}; FMUs: {len(names)}; rounds: {args.rounds}; "
           f"wall {wall:.0f} s")
     print(f"host: exit code {proc.returncode} (99: valgrind found errors of any kind); stdout: {proc.stdout.strip()!r}")
     print("valgrind: " + ", ".join(f"{k}: {n}" for k, n in counts.items())
           + f"; all errors: {errors.group(1) if errors else '?'}")
+    print(f"  of the invalid accesses, {in_loader} are glibc's dynamic loader reading past a string "
+          "in strncmp (is_dst, dl-load.c) while Python imports numpy's extensions: a known false positive")
     tail = [line for line in proc.stderr.splitlines() if "==" not in line][-5:]
     if tail:
         print("host stderr (last lines): " + " | ".join(tail))

@@ -503,6 +503,11 @@ def test_without_a_compiler_the_build_keeps_the_stock_binary_and_says_so(tmp_pat
     assert all(again for _, _, again in rebuilt)
     assert any("the export layer changed" in line for line in lines), lines
     assert all(export_layer.layer_of_fmu(path) == export_layer.LAYER_VERSION for _, path, _ in rebuilt)
+    win64 = (Path(pythonfmu.__file__).parent / "resources" / "binaries" / "win64" / "pythonfmu-export.dll").read_bytes()
+    for name, path, _ in rebuilt:
+        with zipfile.ZipFile(path) as z:
+            assert z.read(f"binaries/linux64/{name}.so") == export_layer.compiled_layer().path.read_bytes()
+            assert z.read(f"binaries/win64/{name}.dll") == win64, name  # the win64 binary stays pythonfmu's
 
 
 def test_any_host_thread_may_call(fmu_dir, tmp_path):
