@@ -539,3 +539,28 @@ def test_any_host_thread_may_call(fmu_dir, tmp_path):
     finally:
         for host in hosts:
             host.free()
+
+
+def test_the_slave_is_loaded_by_pythonfmus_contract(injector, tmp_path):
+    """The module named by resources/slavemodule.txt (here a private name, as the FMUs will
+    get), from a resource URI with percent-encoded characters (a space and '%')."""
+    private = tmp_path / "Private.fmu"
+    with zipfile.ZipFile(injector) as zin, zipfile.ZipFile(private, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "resources/slavemodule.txt":
+                data = b"fault_injector_private_1a2b\n"
+            if info.filename == "resources/fault_injector_slave.py":
+                info.filename = "resources/fault_injector_private_1a2b.py"
+            zout.writestr(info, data)
+    folder = tmp_path / "a b%c"
+    folder.mkdir()
+    host = Host(private, folder)
+    assert "%25" in Path(host.unzip, "resources").as_uri() and "%20" in Path(host.unzip, "resources").as_uri()
+    try:
+        assert host.instantiate(), host.messages
+        host.init()
+        assert host.step(0.01) == OK
+        assert sys.modules["fault_injector_private_1a2b"].FaultInjector.__name__ == "FaultInjector"
+    finally:
+        host.free()
