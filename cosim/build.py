@@ -12,7 +12,12 @@ After pythonfmu has written the archive, two things are added to it:
 * ``documentation/index.html``: the slave module's docstring and a table of every
   variable with causality, unit, start value and description;
 * the exception guard of :mod:`cosim.fmu_guard`, appended to the slave script inside the
-  FMU and applied to its class (no Python exception may reach pythonfmu's C++ layer).
+  FMU and applied to its class (no Python exception may reach pythonfmu's C++ layer);
+* ``binaries/linux64/<id>.so``: adrc-cosim's own FMI 2.0 export layer compiled by
+  :mod:`cosim.export_layer` in place of pythonfmu's stock binary (kept, and the build says
+  so, without a C compiler), and ``resources/cosim_export_layer.txt`` naming the binary.
+  The manifest records it per FMU (``export_layer``, ``export_layer_key``); a change of the
+  layer's sources or of the compiler's availability rebuilds the FMUs.
 
 ``manifest.json`` in the FMU folder records, per FMU, a hash over the slave, the bundled
 package, the pythonfmu version and this module's format number (``digest``), and the
@@ -767,7 +772,7 @@ def _log_export_layer(log):
 
     layer = compiled_layer(log)
     if layer is not None:
-        log(f"export layer: {layer.version} ({layer.path})")
+        log(f"building with the export layer {layer.version} ({layer.path})")
 
 
 def _with_export_layer(entries, md):

@@ -31,6 +31,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from .locations import LocationError
+
 
 
 def _cosim_version():
@@ -154,24 +156,21 @@ def compiled_layer(log=None):
     ``COSIM_EXPORT_LAYER=stock``. ``log`` gets one line saying why it is None."""
     log = log or (lambda message: None)
     if os.environ.get("COSIM_EXPORT_LAYER", "") == "stock":
-        log(f"COSIM_EXPORT_LAYER=stock: the FMUs get the {STOCK} binary")
+        log(f"building with the {STOCK} binary: COSIM_EXPORT_LAYER=stock")
         return None
     cc = compiler()
     if cc is None:
-        log(f"no C compiler (cc/gcc, or $CC): the FMUs get the {STOCK} binary")
+        log(f"building with the {STOCK} binary: no C compiler (cc/gcc, or $CC)")
         return None
     try:
         target = _cache_dir() / f"fmi2_python-{_cache_key(cc)}-{sys.implementation.cache_tag}.so"
         if not target.is_file():
             problem = _compile(cc, target)
             if problem:
-                log(f"compiling {SOURCE} failed ({problem}): the FMUs get the {STOCK} binary")
+                log(f"building with the {STOCK} binary: compiling {SOURCE} failed ({problem})")
                 return None
-    except OSError as exc:
-        log(f"no cache folder for the export layer ({exc}): the FMUs get the {STOCK} binary")
-        return None
-    except Exception as exc:  # LocationError: no usable home folder
-        log(f"no cache folder for the export layer ({exc}): the FMUs get the {STOCK} binary")
+    except (OSError, LocationError) as exc:  # LocationError: no usable home folder
+        log(f"building with the {STOCK} binary: no cache folder for the export layer ({exc})")
         return None
     return Layer(target, LAYER_VERSION)
 

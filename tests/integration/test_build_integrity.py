@@ -106,7 +106,7 @@ def test_manifest_records_digest_hash_and_size(fmu_dir):
     assert EXPECTED <= set(records)
     for name in EXPECTED:
         path = fmu_dir / f"{name}.fmu"
-        assert set(records[name]) == {"digest", "sha256", "size"}
+        assert set(records[name]) == {"digest", "sha256", "size", "export_layer", "export_layer_key"}
         assert records[name]["size"] == path.stat().st_size
         assert records[name]["sha256"] == sha256(path)
     assert stale_slaves(fmu_dir) == []
