@@ -874,17 +874,21 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     return status;
 }
 
+/* a status inquiry this layer has nothing for: fmi2Discard with a warning */
+#define STATUS_NOT_PROVIDED(fn, T, what)                                              \
+    fmi2Status fn(fmi2Component comp, const fmi2StatusKind s, T *value) {             \
+        INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, #fn)            \
+        (void)s; (void)value;                                                          \
+        log_to(c, fmi2Warning, "%s: %s", #fn, what);                                   \
+        return fmi2Discard;                                                            \
+    }
+
 fmi2Status fmi2CancelStep(fmi2Component comp) {
     INSTANCE(comp, 0, "fmi2CancelStep (no step is ever in progress: fmi2DoStep is synchronous)")
     return fmi2Error;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
-    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetStatus")
-    (void)s; (void)value;
-    log_to(c, fmi2Warning, "fmi2GetStatus: no status kind is provided (fmi2DoStep is synchronous)");
-    return fmi2Discard;
-}
+STATUS_NOT_PROVIDED(fmi2GetStatus, fmi2Status, "no status kind is provided (fmi2DoStep is synchronous)")
 
 fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
     INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetRealStatus")
@@ -896,12 +900,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Rea
     return fmi2OK;
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value) {
-    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetIntegerStatus")
-    (void)s; (void)value;
-    log_to(c, fmi2Warning, "fmi2GetIntegerStatus: no integer status is provided");
-    return fmi2Discard;
-}
+STATUS_NOT_PROVIDED(fmi2GetIntegerStatus, fmi2Integer, "no integer status is provided")
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value) {
     INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetBooleanStatus")
@@ -913,12 +912,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2
     return fmi2OK;
 }
 
-fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value) {
-    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetStringStatus")
-    (void)s; (void)value;
-    log_to(c, fmi2Warning, "fmi2GetStringStatus: no string status is provided");
-    return fmi2Discard;
-}
+STATUS_NOT_PROVIDED(fmi2GetStringStatus, fmi2String, "no string status is provided")
 
 /* ------------------------------------------------------------------ not provided */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference u[], size_t nu,

@@ -288,6 +288,26 @@ def _(h):
     return h.step()
 
 
+@case("fmi2GetRealStatus(fmi2LastSuccessfulTime) after a step", OK)
+def _(h):
+    h.init()
+    assert h.step(t=0.5) == OK
+    out = ctypes.c_double()
+    status = h.call("fmi2GetRealStatus", 2, ctypes.byref(out))  # 2: fmi2LastSuccessfulTime
+    assert out.value == 0.5 + float(h.md.defaultExperiment.stepSize)
+    return status
+
+
+@case("fmi2GetStatus (no status kind is provided)", DISCARD)
+def _(h):
+    h.init()
+    h.messages.clear()
+    status = h.call("fmi2GetStatus", 0, ctypes.byref(ctypes.c_int()))
+    assert [s for s, _, _ in h.messages] == [1]  # a warning says why
+    h.messages.clear()
+    return status
+
+
 @case("fmi2CancelStep", ERROR)
 def _(h):
     h.init()
