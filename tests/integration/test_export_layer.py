@@ -584,3 +584,19 @@ def test_the_slave_is_loaded_by_pythonfmus_contract(injector, tmp_path):
         assert sys.modules["fault_injector_private_1a2b"].FaultInjector.__name__ == "FaultInjector"
     finally:
         host.free()
+
+
+def test_a_module_without_a_slave_class_is_refused_at_instantiate(injector, tmp_path):
+    """pythonfmu's rule: a line 'class Name(Fmi2Slave):' in the module; without it,
+    fmi2Instantiate returns NULL and says why."""
+    broken = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(injector) as zin, zipfile.ZipFile(broken, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "resources/slavemodule.txt":
+                data = b"not_a_slave_3f9\n"
+            zout.writestr(info, data)
+        zout.writestr("resources/not_a_slave_3f9.py", "x = 1\n")
+    host = Host(broken, tmp_path)
+    assert not host.instantiate()
+    assert any("no line 'class Name(Fmi2Slave):'" in m for m in host.errors()), host.messages
