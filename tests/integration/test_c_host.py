@@ -1,9 +1,11 @@
 """A controller FMU loaded and stepped by a process that is not Python.
 
 A tiny C host (``c_host/fmu_host.c``, compiled here with the system's C compiler against
-the FMI 2.0 headers fmpy ships) runs the AUV controller FMU, started as the README says:
-``LD_PRELOAD`` of libpython, ``PYTHONHOME`` of that Python and ``PYTHONPATH`` to where its
-numpy and scipy are. Its outputs must equal the pure algorithm's for the same inputs.
+the FMI 2.0 headers fmpy ships) runs the AUV controller FMU, started the way the stock
+binary needs: ``LD_PRELOAD`` of libpython, ``PYTHONHOME`` of that Python and ``PYTHONPATH``
+to where its numpy and scipy are. Its outputs must equal the pure algorithm's for the same
+inputs. ``reload_host.c`` (see ``tests/c_host.py``) loads, frees, unloads and reloads every
+FMU, with and without ``LD_PRELOAD``.
 """
 from __future__ import annotations
 
