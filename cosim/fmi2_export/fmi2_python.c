@@ -383,7 +383,8 @@ static int bind(Instance *c, int visible) {
 }
 
 static void free_instance(Instance *c) {
-    if (c->slave || c->cls) {
+    /* after the host finalised Python (an instance freed at its exit) the objects are gone */
+    if ((c->slave || c->cls) && py.Py_IsInitialized && py.Py_IsInitialized()) {
         PyGILState_STATE gil = py.PyGILState_Ensure();
         unbind(c);
         py.Py_DecRef(c->cls);
@@ -1002,9 +1003,11 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     if (!s || !*s) return fmi2OK;
     StateBox *b = box_of(c, *s, "fmi2FreeFMUstate");
     if (!b) return fmi2Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    free_box(b);
-    py.PyGILState_Release(gil);
+    if (py.Py_IsInitialized()) {
+        PyGILState_STATE gil = py.PyGILState_Ensure();
+        free_box(b);
+        py.PyGILState_Release(gil);
+    }
     *s = NULL;
     return fmi2OK;
 }
