@@ -18,7 +18,12 @@ After pythonfmu has written the archive, two things are added to it:
 * ``documentation/index.html``: the slave module's docstring and a table of every
   variable with causality, unit, start value and description;
 * the exception guard of :mod:`cosim.fmu_guard`, appended to the slave script inside the
-  FMU and applied to its class (no Python exception may reach pythonfmu's C++ layer).
+  FMU and applied to its class (no Python exception may reach pythonfmu's C++ layer);
+* ``binaries/linux64/<id>.so``: adrc-cosim's own FMI 2.0 export layer compiled by
+  :mod:`cosim.export_layer` in place of pythonfmu's stock binary (kept, and the build says
+  so, without a C compiler), and ``resources/cosim_export_layer.txt`` naming the binary.
+  The manifest records it per FMU (``export_layer``, ``export_layer_key``); a change of the
+  layer's sources or of the compiler's availability rebuilds the FMUs.
 
 ``manifest.json`` in the FMU folder records, per FMU, a hash over the slave, the bundled
 package, the pythonfmu version and this module's format number (``digest``), and the
@@ -66,7 +71,7 @@ from .errors import BuildError, CosimError
 from .private_names import PREFIX, is_private, package_mapping, private_name, rewrite_imports
 
 #: bump when the post-processing of the archive changes
-BUILD_FORMAT = 6
+BUILD_FORMAT = 7
 
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
@@ -459,6 +464,8 @@ def _stale_reason(slave, digest, record, target):
         return "no record of the built file in the manifest"
     if record.get("digest") != digest:
         return "sources changed"
+    if record.get("export_layer_key") != _export_layer_key():
+        return "the export layer changed"
     try:
         size = os.stat(target).st_size
         if record.get("size") != size:
@@ -633,6 +640,8 @@ def _build_locked(folder, force, log, built):
         if reason:
             _check_overwrite(slave, target, entries, force)
     out = []
+    if any(reason for *_, reason in plan):
+        _log_export_layer(log)
     for slave, target, digest, reason in plan:
         if reason:
             log(f"building {target} ({reason})")
@@ -647,7 +656,7 @@ def _build_and_record(slave, target, digest, entries, folder):
     tmp = _temp_path(target)
     try:
         _build_to(slave, tmp)
-        entries[slave.class_name] = {"digest": digest, **_file_record(tmp)}
+        entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **_export_layer_record(tmp)}
         _write_manifest(folder, entries)
         os.replace(tmp, target)
     except BaseException as exc:
@@ -816,6 +825,7 @@ def _postprocess(src, dest, doc, slave):
     ET.indent(md, space="  ")
     xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
     entries = _private_entries(entries, slave)
+    entries = _with_export_layer(entries, md)
     with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
@@ -866,6 +876,39 @@ def _renamed_member(info, name):
     return new
 
 
+# --- the FMUs' Linux binary: adrc-cosim's export layer (cosim/export_layer.py) or pythonfmu's
+
+def _export_layer_key():
+    from .export_layer import expected_key
+
+    return expected_key()
+
+
+def _log_export_layer(log):
+    """Say in the build output which Linux binary the FMUs get (compiling the layer if needed)."""
+    from .export_layer import compiled_layer
+
+    layer = compiled_layer(log)
+    if layer is not None:
+        log(f"building with the export layer {layer.version} ({layer.path})")
+
+
+def _with_export_layer(entries, md):
+    from .export_layer import with_layer
+
+    return with_layer(entries, md)
+
+
+def _export_layer_record(path):
+    """The manifest's note of an FMU's Linux binary: ``export_layer`` (the marker's text) and
+    ``export_layer_key`` (what it was built from, see :func:`cosim.export_layer.expected_key`)."""
+    from .export_layer import MARKER
+
+    with zipfile.ZipFile(path) as z:
+        version = z.read(MARKER).decode().splitlines()[0].strip()
+    return {"export_layer": version, "export_layer_key": _export_layer_key()}
+
+
 def _doc_html(name, doc, rows):
     cells = "\n".join(
         "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows
@@ -876,7 +919,9 @@ def _doc_html(name, doc, rows):
         "<h2>Variables</h2>\n<table border='1'><tr><th>name</th><th>causality</th><th>type</th>"
         f"<th>unit</th><th>start</th><th>description</th></tr>\n{cells}\n</table>"
         "<p>Needs Python 3 with numpy and scipy on the host. On Linux, a host that is not "
-        "Python itself needs LD_PRELOAD=libpython3.x.so.</p></body></html>\n"
+        "Python itself finds numpy and scipy through PYTHONPATH; with adrc-cosim's export layer "
+        "(resources/cosim_export_layer.txt) it loads the libpython it was built with itself, with "
+        "pythonfmu's stock binary it needs LD_PRELOAD=libpython3.x.so.</p></body></html>\n"
     )
 
 

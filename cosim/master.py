@@ -420,9 +420,8 @@ _EXTRACT_ROOT = None
 
 
 def remove_extracted():
-    """Remove this process's extracted FMU folders (at exit; also called by processes that
-    leave through ``os._exit``, which skips ``atexit``). The libraries stay mapped: on POSIX
-    a loaded shared library outlives its file."""
+    """Remove this process's extracted FMU folders (at exit, registered with ``atexit``). The
+    libraries stay mapped: on POSIX a loaded shared library outlives its file."""
     if _EXTRACT_ROOT is not None:
         shutil.rmtree(_EXTRACT_ROOT, ignore_errors=True)
 
@@ -711,6 +710,14 @@ def _columns(scenario):
     return names, units, types
 
 
+def _export_layers(scenario):
+    """Per component, the FMI export layer of its FMU's Linux binary (``adrc-cosim <version>``,
+    ``pythonfmu stock``, or None for an FMU that is not pythonfmu's): see :mod:`cosim.export_layer`."""
+    from .export_layer import layer_of_fmu
+
+    return {c.name: layer_of_fmu(c.fmu_path) for c in scenario.components}
+
+
 def _run_info(scenario, coupling):
     """``run.json`` as written when the run begins (it says the run did not end)."""
     return {
@@ -722,6 +729,7 @@ def _run_info(scenario, coupling):
         "base_step": scenario.base_step,
         "steps": scenario.n_steps,
         "fmus": {c.name: str(Path(c.fmu_path).resolve()) for c in scenario.components},
+        "export_layer": _export_layers(scenario),
         "seeds": _seeds(scenario),
         "versions": versions(),
         "completed": False,
