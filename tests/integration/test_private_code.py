@@ -84,7 +84,9 @@ def test_resources_hold_only_private_names(fmu_dir):
             module = z.read("resources/slavemodule.txt").decode().strip()
         assert module.startswith(f"{PREFIX}{path.stem}_"), path.name
         tops = {n.split("/")[1] for n in names if n.startswith("resources/")}
-        assert tops - {"slavemodule.txt", f"{module}.py"} == {f"{module}_{p}" for p in tops_of(tops, module)}
+        # slavemodule.txt and the export layer's marker are data files read by path, never imported
+        data = {"slavemodule.txt", "cosim_export_layer.txt"}
+        assert tops - data - {f"{module}.py"} == {f"{module}_{p}" for p in tops_of(tops, module)}
         assert f"{module}_pythonfmu" in tops, path.name
 
 
