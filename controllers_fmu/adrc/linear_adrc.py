@@ -80,6 +80,9 @@ class LinearADRCDesign:
         Magnitude limits (infinite: none).
     rate : float
         Rate limit of :math:`u` in units/s (infinite: none).
+    feedback_gains : tuple of float or None
+        Explicit :math:`(k_1, \\dots, k_n)` in place of the bandwidth gains (e.g. a paper's
+        PD gains); ``omega_c`` is then not used for the feedback.
     """
 
     order: int
@@ -93,6 +96,7 @@ class LinearADRCDesign:
     u_min: float = -math.inf
     u_max: float = math.inf
     rate: float = math.inf
+    feedback_gains: tuple = None
 
     def __post_init__(self):
         if isinstance(self.order, bool) or self.order not in (1, 2, 3):
@@ -106,6 +110,12 @@ class LinearADRCDesign:
         if self.error_source not in ERROR_SOURCES:
             raise ADRCParameterError(
                 f"error_source: expected one of {', '.join(ERROR_SOURCES)}, got {self.error_source!r}")
+        if self.feedback_gains is not None:
+            gains = tuple(_finite("feedback_gains", g) for g in self.feedback_gains)
+            if len(gains) != self.order:
+                raise ADRCParameterError(f"feedback_gains: expected {self.order} gains (one per order), "
+                                         f"got {len(gains)}")
+            object.__setattr__(self, "feedback_gains", gains)
 
     @classmethod
     def from_k_eso(cls, *, omega_c, k_eso, **settings):
@@ -115,7 +125,9 @@ class LinearADRCDesign:
 
     @property
     def gains(self):
-        """:math:`(k_1, \\dots, k_n)` of :math:`(s + \\omega_c)^n`."""
+        """:math:`(k_1, \\dots, k_n)`: ``feedback_gains``, or those of :math:`(s + \\omega_c)^n`."""
+        if self.feedback_gains is not None:
+            return self.feedback_gains
         return tuple(controller_gains_from_bandwidth(self.omega_c, self.order).tolist())
 
 
@@ -145,6 +157,7 @@ class LinearADRC:
         self._enabled = True
         self._pending_init = self._bumpless_start
         self._reanchor = False
+        self._reset_level = False
         self._u_unsat = 0.0
 
     @property
@@ -222,6 +235,13 @@ class LinearADRC:
         """Restart the observer from :math:`[y, 0, \\dots, 0]` at the next sample."""
         self._pending_init = True
 
+    def reset_on_rising_edge(self, level):
+        """An external reset signal: :meth:`reset` when ``level`` goes from false to true."""
+        level = bool(level)
+        if level and not self._reset_level:
+            self.reset()
+        self._reset_level = level
+
     @property
     def x_hat(self):
         """The observer estimate :math:`[\\hat x_1, \\dots, \\hat x_{n+1}]` after the last sample."""
@@ -246,7 +266,7 @@ class LinearADRC:
         """JSON-able copy of the whole internal state."""
         return {"eso": self._eso.get_state(), "limit": self._limit.get_state(),
                 "enabled": self._enabled, "pending_init": self._pending_init,
-                "reanchor": self._reanchor, "u_unsat": self._u_unsat}
+                "reanchor": self._reanchor, "reset_level": self._reset_level, "u_unsat": self._u_unsat}
 
     def set_state(self, state):
         """Restore a state from :meth:`get_state`."""
@@ -256,6 +276,7 @@ class LinearADRC:
             self._enabled = bool(state["enabled"])
             self._pending_init = bool(state["pending_init"])
             self._reanchor = bool(state["reanchor"])
+            self._reset_level = bool(state["reset_level"])
             self._u_unsat = float(state["u_unsat"])
         except (KeyError, TypeError):
             raise ADRCParameterError("state must be a dict from LinearADRC.get_state()") from None

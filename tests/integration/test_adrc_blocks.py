@@ -1,0 +1,61 @@
+"""The general ADRC blocks as FMUs: on the two new plants, and in place of paper B's JointADRC."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+
+ROOT = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _short(scn, stop):
+    n = round((stop - scn.start) / scn.base_step)
+    return dataclasses.replace(scn, stop=scn.start + n * scn.base_step, n_steps=n)
+
+
+def test_linear_adrc_in_place_of_joint_adrc_gives_the_same_run(fmu_dir):
+    """Paper B's E1 with LinearADRC (explicit gains, error on y, backward Euler, qd_dot fed
+    forward) equals the run with JointADRC: the structure is the same, so u must be too."""
+    runs = {}
+    for key, path in (("joint", ROOT / "manipulator" / "e1_adrc.toml"),
+                      ("block", ROOT / "blocks" / "manipulator_e1_linear_adrc.toml")):
+        runs[key] = cosim.run(_short(cosim.load_scenario(path, fmu_dir=fmu_dir), 3.3)).signals
+    for name in ("joint1.u", "joint2.u", "joint1.f_hat", "joint2.f_hat", "plant.x", "plant.y"):
+        a, b = runs["joint"][name], runs["block"][name]
+        assert np.max(np.abs(a - b)) <= 1e-12 * max(1.0, np.max(np.abs(a))), name
+    assert np.ptp(runs["block"]["joint1.u"]) > 1.0  # the arm moved
+
+
+@pytest.mark.parametrize("scenario, settle_max, disturbance_final", [
+    ("dc_motor_speed", 0.25, 2e-3),             # rad/s: 1e-5 of the 200 rad/s set point
+    ("mass_spring_damper_position", 1.5, 1e-4),  # m
+])
+def test_blocks_settle_and_reject_a_disturbance_on_plants_no_paper_covers(scenario, settle_max, disturbance_final,
+                                                                          fmu_dir):
+    res = cosim.run(cosim.load_scenario(ROOT / "blocks" / f"{scenario}.toml", fmu_dir=fmu_dir))
+    m = res.metrics
+    assert res.completed
+    assert m["settling_s"] is not None and m["settling_s"] < settle_max
+    final = m.get("load_error_final", m.get("disturbance_error_final_m"))
+    peak = m.get("load_error_peak", m.get("disturbance_error_peak_m"))
+    assert final < disturbance_final < peak  # the disturbance was felt, then removed
+
+
+def test_manual_mode_and_bumpless_return_through_the_fmu(fmu_dir, write_scenario):
+    """enable = false for 0.3-0.6 s: u equals u_track; at the switch back u does not jump."""
+    text = (ROOT / "blocks" / "dc_motor_speed.toml").read_text()
+    text = text.replace('set = { "plant.tau_L" = 0.01 }',
+                        'set = { "plant.tau_L" = 0.01 }\n[[events]]\nat = 0.3\n'
+                        'set = { "controller.enable" = false, "controller.u_track" = 5.0 }\n'
+                        '[[events]]\nat = 0.6\nset = { "controller.enable" = true }')
+    res = cosim.run(cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir))
+    t, u = res.signals["time"], res.signals["controller.u"]
+    manual = (t > 0.301) & (t < 0.6)
+    assert np.all(u[manual] == 5.0)
+    k = np.searchsorted(t, 0.6)
+    jumps = np.abs(np.diff(u[k - 2:k + 3]))
+    assert jumps.max() < 0.05, jumps  # bumpless: the first automatic sample continues from 5 V
