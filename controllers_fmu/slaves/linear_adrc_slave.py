@@ -54,6 +54,12 @@ class LinearADRC(ModelSlave):
     description = "General linear ADRC block: order 1-3, b0, omega_c, omega_o, limits, manual mode"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=0.001)
 
+    #: Real variables in the plant's units (its output, its derivatives, its actuator): declared
+    #: without a unit, so the block connects to any plant; their descriptions say so
+    PLANT_UNITS = frozenset({"b0", "k1", "k2", "k3", "u_min", "u_max", "rate", "r", "y", "r_dot", "r_ddot",
+                             "r_dddot", "u_track", "u", "e", "u_unsat", "f_hat", "x_hat[1]", "x_hat[2]",
+                             "x_hat[3]", "x_hat[4]"})
+
     VARIABLES = (
         scalar("order", 2, "plant order n: 1, 2 or 3", PARAMETER),
         scalar("b0", 1.0, "input gain estimate b0 of y^(n) = f + b0 u (unit: plant output per s^n per control unit)", PARAMETER),

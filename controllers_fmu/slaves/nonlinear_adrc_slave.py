@@ -36,6 +36,10 @@ class NonlinearADRC(ModelSlave):
     description = "Han's nonlinear ADRC block: tracking differentiator, fal-based ESO, NLSEF"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=0.001)
 
+    #: Real variables in the plant's units, declared without a unit (see LinearADRC)
+    PLANT_UNITS = frozenset({"b0", "beta1", "beta2", "beta3", "k1", "k2", "delta", "r0", "u_min", "u_max", "r", "y",
+                             "u", "f_hat", "z[1]", "z[2]", "z[3]"})
+
     VARIABLES = (
         scalar("order", 2, "plant order n: 1 or 2", PARAMETER),
         scalar("b0", 1.0, "input gain estimate b0 (unit: plant output per s^n per control unit)", PARAMETER),

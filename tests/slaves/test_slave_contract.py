@@ -30,11 +30,15 @@ BAD_PARAMETER = {
     "AgvSteeringADRC": ("observer", 3),
     "AgvSteeringTestPlant": ("b", 0.0),
     "AuvAttitudeController": ("J[2]", -1.0),
+    "DCMotor": ("J", -1.0),
     "AuvPlant": ("J[1]", -1.0),
     "JointADRC": ("method", 3),
     "JointPID": ("anti_windup", 3),
+    "LinearADRC": ("order", 4),
     "ManipulatorPlant": ("L1", -1.0),
     "ManipulatorTrajectory": ("Rx", -1.0),
+    "MassSpringDamper": ("m", -1.0),
+    "NonlinearADRC": ("order", 3),
     "Schedule": ("ev_channel[1]", 9),
 }
 
@@ -89,8 +93,11 @@ def test_every_variable_is_described_and_every_real_has_a_unit(cls):
     assert variables
     for var in variables:
         assert var.description and var.description.strip(), (cls.__name__, var.name)
-        if isinstance(var, Real):
+        if isinstance(var, Real) and var.name not in getattr(cls, "PLANT_UNITS", ()):
             assert _unit_of(var.description), (cls.__name__, var.name, var.description)
+    # a general block's signals are in its plant's units: declared without one, and listed
+    plant_units = getattr(cls, "PLANT_UNITS", frozenset())
+    assert plant_units <= {v.name for v in variables if isinstance(v, Real) and not _unit_of(v.description)}
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
