@@ -94,6 +94,24 @@ SLAVE_BASES = ("Fmi2Slave", "ModelSlave")
 #: pythonfmu's own package, which its builder copies into every FMU
 PYTHONFMU = "pythonfmu"
 
+#: pythonfmu3's own package, which its builder copies into every FMI 3.0 FMU
+PYTHONFMU3 = "pythonfmu3"
+
+#: the folder of the FMI 3.0 editions inside the FMU folder (its own manifest, same format)
+FMI3_FOLDER = "fmi3"
+
+#: the slave kit's FMI 3.0 base (``slavekit/fmi3/``), left out of the FMI 2.0 edition
+KIT_FMI3 = "fmi3"
+
+#: inside :data:`KIT_FMI3`: the stand-in bundled as the FMI 3.0 edition's ``pythonfmu``
+KIT_FMI2_NAMES = "fmi2_names"
+
+#: the bundled kit's base import, and what the FMI 3.0 edition makes of it
+KIT_BASE_IMPORT = ("from .model_slave import ModelSlave", "from .fmi3.model_slave import ModelSlave")
+
+#: FMU_OPTIONS of the slaves (pythonfmu's FMI 2.0 spelling) -> pythonfmu3's option names
+FMI3_OPTIONS = {"canGetAndSetFMUstate": "canGetAndSetFMUState", "canSerializeFMUstate": "canSerializeFMUState"}
+
 #: base-unit exponents of the units used by the slaves (FMI 2.0 ``BaseUnit``)
 _BASE_UNITS = {
     "s": {"s": 1},
@@ -165,13 +183,30 @@ class BuildInterrupted(KeyboardInterrupt):
                          "the rest will be built next time")
 
 
-def _package_files(package_dir):
-    """(path relative to the package, file) of its ``.py`` files outside ``slaves/``, sorted."""
+def _package_files(package_dir, skip=()):
+    """(path relative to the package, file) of its ``.py`` files outside ``slaves/``, sorted.
+
+    ``skip``: more folders (tuples of path parts relative to the package) to leave out."""
     out = []
     for f in sorted(package_dir.rglob("*.py")):
         rel = f.relative_to(package_dir)
-        if rel.parts[0] != "slaves" and "__pycache__" not in rel.parts:
+        if rel.parts[0] != "slaves" and "__pycache__" not in rel.parts \
+                and not any(rel.parts[:len(s)] == s for s in skip):
             out.append((rel, f))
+    return out
+
+
+def _kit_files(edition):
+    """(name under the shared names, file) of the slave kit in ``edition`` ("2.0" or "3.0").
+
+    The FMI 2.0 edition leaves out the kit's FMI 3.0 base; the FMI 3.0 edition has it, with
+    its stand-in for pythonfmu's names as the package ``pythonfmu``."""
+    kit = _package_dir(KIT_PACKAGE) / KIT_FOLDER
+    names = kit / KIT_FMI3 / KIT_FMI2_NAMES
+    skip = ((KIT_FMI3,),) if edition == "2.0" else ((KIT_FMI3, KIT_FMI2_NAMES),)
+    out = [(f"{KIT_PACKAGE}/{KIT_FOLDER}/{rel.as_posix()}", f) for rel, f in _package_files(kit, skip)]
+    if edition == "3.0":
+        out += [(f"{PYTHONFMU}/{rel.as_posix()}", f) for rel, f in _package_files(names)]
     return out
 
 
@@ -183,43 +218,51 @@ class SlaveSource:
     script: Path
     package_dir: Path
 
-    def bundled_files(self):
+    def bundled_files(self, edition="2.0"):
         """(``package/relative/path.py`` under the shared name, file) of every bundled file.
 
-        The slave's package without ``slaves/``; a slave of another package also gets
-        the slave kit, as ``controllers_fmu/__init__.py`` and ``controllers_fmu/slavekit/``.
+        The slave's package without ``slaves/`` (and without the kit's FMI 3.0 base in the
+        FMI 2.0 edition); a slave of another package also gets the slave kit, as
+        ``controllers_fmu/__init__.py`` and ``controllers_fmu/slavekit/``. The FMI 3.0
+        edition (``edition="3.0"``) also gets the kit's stand-in for pythonfmu's names as
+        ``pythonfmu/`` (:func:`_kit_files`).
         """
         pkg = self.package_dir.name
-        out = [(f"{pkg}/{rel.as_posix()}", f) for rel, f in _package_files(self.package_dir)]
+        kit_prefix = f"{KIT_PACKAGE}/{KIT_FOLDER}/"
+        out = [(f"{pkg}/{rel.as_posix()}", f) for rel, f in _package_files(self.package_dir)
+               if not f"{pkg}/{rel.as_posix()}".startswith(kit_prefix)]
         if pkg != KIT_PACKAGE:
-            kit = _package_dir(KIT_PACKAGE)
-            out.append((f"{KIT_PACKAGE}/__init__.py", kit / "__init__.py"))
-            out += [(f"{KIT_PACKAGE}/{KIT_FOLDER}/{rel.as_posix()}", f)
-                    for rel, f in _package_files(kit / KIT_FOLDER)]
-        return out
+            out.append((f"{KIT_PACKAGE}/__init__.py", _package_dir(KIT_PACKAGE) / "__init__.py"))
+        return out + _kit_files(edition)
 
-    def packages(self):
+    def packages(self, edition="2.0"):
         """The top-level names of the bundled packages, sorted."""
-        return sorted({name.partition("/")[0] for name, _ in self.bundled_files()})
+        return sorted({name.partition("/")[0] for name, _ in self.bundled_files(edition)})
 
-    def source_files(self):
+    def source_files(self, edition="2.0"):
         """Every file whose content goes into the FMU, in a fixed order."""
-        return [self.script] + [f for _, f in self.bundled_files()]
+        return [self.script] + [f for _, f in self.bundled_files(edition)]
 
-    def digest(self, pythonfmu_version):
+    def digest(self, pythonfmu_version, edition="2.0"):
+        """sha256 over the build format, the builder's version, the guard (FMI 2.0) and every
+        bundled file; ``pythonfmu_version`` is pythonfmu3's for ``edition="3.0"``."""
         h = hashlib.sha256()
         from .fmu_guard import GUARD_SOURCE
 
-        h.update(f"format={BUILD_FORMAT};pythonfmu={pythonfmu_version}".encode())
-        h.update(GUARD_SOURCE.encode())
-        for name, f in [(f"{self.package_dir.name}/slaves/{self.script.name}", self.script)] + self.bundled_files():
+        if edition == "2.0":
+            h.update(f"format={BUILD_FORMAT};pythonfmu={pythonfmu_version}".encode())
+            h.update(GUARD_SOURCE.encode())
+        else:
+            h.update(f"format={BUILD_FORMAT};fmi={edition};pythonfmu3={pythonfmu_version}".encode())
+        for name, f in [(f"{self.package_dir.name}/slaves/{self.script.name}", self.script)] \
+                + self.bundled_files(edition):
             h.update(name.encode())
             h.update(f.read_bytes())
         return h.hexdigest()
 
-    def private_name(self, pythonfmu_version):
+    def private_name(self, pythonfmu_version, edition="2.0"):
         """The FMU's private module name (:func:`cosim.private_names.private_name`)."""
-        return private_name(self.class_name, self.digest(pythonfmu_version))
+        return private_name(self.class_name, self.digest(pythonfmu_version, edition))
 
 
 def _package_dir(name):
@@ -271,6 +314,15 @@ def default_fmu_dir():
 
 def _pythonfmu_version():
     from pythonfmu import __version__
+
+    return __version__
+
+
+def _builder_version(edition):
+    """The version of the builder of ``edition``: pythonfmu's (2.0) or pythonfmu3's (3.0)."""
+    if edition == "2.0":
+        return _pythonfmu_version()
+    from pythonfmu3 import __version__
 
     return __version__
 
@@ -690,13 +742,15 @@ def build_one(slave, target):
     return target
 
 
-def _stage(slave, stage, private):
+def _stage(slave, stage, private, edition="2.0"):
     """Copy the slave and its bundle into ``stage`` under the private names, imports renamed.
 
     The script becomes ``<private>.py`` (pythonfmu names the module in
     ``slavemodule.txt`` after the file), each bundled package ``<private>_<name>/``. The
     shared ``pythonfmu`` stays: pythonfmu's builder instantiates the class and checks it
-    against its own ``Fmi2Slave``; :func:`_private_entries` renames it in the archive.
+    against its own ``Fmi2Slave``; :func:`_private_entries` renames it in the archive. The
+    FMI 3.0 edition (``edition="3.0"``) keeps ``pythonfmu3`` shared the same way, bundles the
+    kit's stand-in as the private ``pythonfmu`` and is staged by :func:`_fmi3_staged`.
 
     Returns
     -------
@@ -704,10 +758,11 @@ def _stage(slave, stage, private):
     folders : list of Path
         The bundled packages' folders (pythonfmu's ``project_files``).
     """
-    mapping = package_mapping(private, slave.packages())
-    final = package_mapping(private, slave.packages() + [PYTHONFMU])
+    packages = slave.packages(edition)
+    mapping = package_mapping(private, packages)
+    final = package_mapping(private, packages + [PYTHONFMU if edition == "2.0" else PYTHONFMU3])
     files = [(slave.script, stage / f"{private}.py")]
-    for name, f in slave.bundled_files():
+    for name, f in slave.bundled_files(edition):
         top, _, rest = name.partition("/")
         files.append((f, stage / mapping[top] / rest))
     for src, dst in files:
@@ -716,20 +771,48 @@ def _stage(slave, stage, private):
         except UnicodeDecodeError as exc:
             raise BuildError(f"{src}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
         rewrite_imports(text, final, str(src))  # refused here, naming the source, not in the archive
+        if edition != "2.0":
+            text = _fmi3_staged(text, src, slave)
         dst.parent.mkdir(parents=True, exist_ok=True)
         dst.write_text(rewrite_imports(text, mapping, str(src)), encoding="utf-8")
-    return files[0][1], [stage / mapping[top] for top in slave.packages()]
+    return files[0][1], [stage / mapping[top] for top in packages]
 
 
-def _build_to(slave, dest):
-    """Build ``slave`` with pythonfmu and write the post-processed FMU to ``dest``."""
-    from pythonfmu.builder import FmuBuilder
+def _fmi3_staged(text, src, slave):
+    """A source of the FMI 3.0 edition: the kit's ``__init__`` with its base import rewritten
+    (:data:`KIT_BASE_IMPORT`), the slave script with the line by which pythonfmu3 (its
+    builder and its binary) finds the class, ``class <Name>(<Name>, pythonfmu3.Fmi3Slave)``
+    (the class itself, unchanged: its kit base already is an ``Fmi3Slave``)."""
+    kit_init = _package_dir(KIT_PACKAGE) / KIT_FOLDER / "__init__.py"
+    if src == kit_init:
+        old, new = KIT_BASE_IMPORT
+        if text.count(old) != 1:
+            raise BuildError(f"{src}: expected the line '{old}' once, for the FMI 3.0 edition's base")
+        return text.replace(old, new)
+    if src == slave.script:
+        name = slave.class_name
+        return text + (f"\n\n# --- appended by adrc-cosim's build: the FMI 3.0 edition of {name} "
+                       "(pythonfmu3 finds the class by this line)\n"
+                       f"import {PYTHONFMU3}\n\n\nclass {name}({name}, {PYTHONFMU3}.Fmi3Slave):\n"
+                       f"    __doc__ = {name}.__doc__\n")
+    return text
 
-    private = slave.private_name(_pythonfmu_version())
+
+def _build_to(slave, dest, edition="2.0"):
+    """Build ``slave`` with pythonfmu (pythonfmu3 for ``edition="3.0"``) and write the
+    post-processed FMU to ``dest``."""
+    if edition == "2.0":
+        from pythonfmu.builder import FmuBuilder
+    else:
+        from pythonfmu3.builder import FmuBuilder
+
+    private = slave.private_name(_builder_version(edition), edition)
     with tempfile.TemporaryDirectory(prefix="cosim_build_") as tmp:
         tmp = Path(tmp)
-        script, folders = _stage(slave, tmp / "stage", private)
+        script, folders = _stage(slave, tmp / "stage", private, edition)
         options = _build_options(slave.script)
+        if edition != "2.0":
+            options = {FMI3_OPTIONS.get(k, k): v for k, v in options.items()}
         path_before = list(sys.path)
         # an FMU of this very build may be loaded in this process: its modules have the
         # private names too; put aside while pythonfmu imports the staged copies
@@ -749,7 +832,8 @@ def _build_to(slave, dest):
                 del sys.modules[name]
             sys.modules.update(loaded)
             sys.path[:] = path_before
-        _postprocess(Path(built), dest, _module_docstring(slave.script), slave)
+        post = _postprocess if edition == "2.0" else _postprocess_fmi3
+        post(Path(built), dest, _module_docstring(slave.script), slave)
     problem = fmu_problem(dest, deep=True)
     if problem:
         raise BuildError(f"{slave.script}: the FMU built is not readable: {problem}")
@@ -816,15 +900,9 @@ def _postprocess(src, dest, doc, slave):
             )
         )
     if units:
-        ud = ET.Element("UnitDefinitions")
-        for unit in units:
-            u = ET.SubElement(ud, "Unit", name=unit)
-            base = _BASE_UNITS.get(unit)
-            if base:
-                ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
         children = list(md)
         pos = next(i for i, c in enumerate(children) if c.tag == "CoSimulation") + 1
-        md.insert(pos, ud)
+        md.insert(pos, _unit_definitions(units))
     ET.indent(md, space="  ")
     xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
     entries = _private_entries(entries, slave)
@@ -836,14 +914,62 @@ def _postprocess(src, dest, doc, slave):
         zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
 
 
-def _private_entries(entries, slave):
+def _postprocess_fmi3(src, dest, doc, slave):
+    """The FMI 3.0 edition's archive: no feedthrough, units, private names, documentation.
+
+    pythonfmu3 writes each Float64's ``unit`` (the kit's registration takes it from the
+    description); the units are declared in ``<UnitDefinitions>`` with the base units of
+    :data:`_BASE_UNITS`, as in the FMI 2.0 edition. Every output gets ``dependencies=""``
+    (see :func:`_declare_no_feedthrough`). The binary stays pythonfmu3's stock one (the
+    export layer is FMI 2.0 only); ``resources/cosim_export_layer.txt`` is not written.
+    """
+    with zipfile.ZipFile(src) as zin:
+        md = ET.fromstring(zin.read("modelDescription.xml"))
+        entries = [(i, zin.read(i.filename)) for i in zin.infolist() if i.filename != "modelDescription.xml"]
+    for structure in md.iter("ModelStructure"):
+        for output in structure.iter("Output"):
+            output.set("dependencies", "")
+    units, rows = [], []
+    for var in md.find("ModelVariables"):
+        unit = var.get("unit")
+        if unit and unit not in units:
+            units.append(unit)
+        rows.append((var.get("name"), var.get("causality", "local"), var.tag, unit or "",
+                     var.get("start", ""), var.get("description", "")))
+    for old in md.findall("UnitDefinitions"):
+        md.remove(old)
+    if units:
+        md.insert(list(md).index(md.find("CoSimulation")) + 1, _unit_definitions(units))
+    ET.indent(md, space="  ")
+    xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
+    entries = _private_entries(entries, slave, "3.0")
+    with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        zout.writestr("modelDescription.xml", xml)
+        for info, data in entries:
+            zout.writestr(info, data)
+        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+
+
+def _unit_definitions(units):
+    """``<UnitDefinitions>`` of ``units``, each with its ``BaseUnit`` from :data:`_BASE_UNITS`."""
+    ud = ET.Element("UnitDefinitions")
+    for unit in units:
+        u = ET.SubElement(ud, "Unit", name=unit)
+        base = _BASE_UNITS.get(unit)
+        if base:
+            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
+    return ud
+
+
+def _private_entries(entries, slave, edition="2.0"):
     """The archive's members with everything in ``resources/`` under the FMU's private names.
 
     pythonfmu's bundled ``resources/pythonfmu/`` becomes ``resources/<private>_pythonfmu/``,
     the guard of :mod:`cosim.fmu_guard` is appended to the script ``resources/<private>.py``,
     and the imports of every bundled ``.py`` (the script with its guard included) are
     renamed (:func:`cosim.private_names.rewrite_imports`). Raises :class:`BuildError` if
-    anything in ``resources/`` is left under another top-level name.
+    anything in ``resources/`` is left under another top-level name. The FMI 3.0 edition
+    (``edition="3.0"``): pythonfmu3's ``resources/pythonfmu3/`` the same way, no guard.
     """
     from .fmu_guard import guard_source
 
@@ -852,17 +978,18 @@ def _private_entries(entries, slave):
     script = f"resources/{private}.py"
     if not private.startswith(PREFIX) or script not in data_of:
         raise BuildError(f"{slave.script}: pythonfmu did not put the script at {script}")
-    mapping = package_mapping(private, slave.packages() + [PYTHONFMU])
+    builder = PYTHONFMU if edition == "2.0" else PYTHONFMU3
+    mapping = package_mapping(private, slave.packages(edition) + [builder])
     own = {f"{private}.py", "slavemodule.txt", *mapping.values()}
     out = []
-    shared_pythonfmu = f"resources/{PYTHONFMU}/"
+    shared_builder = f"resources/{builder}/"
     for info, data in entries:
         name = info.filename
-        if name.startswith(shared_pythonfmu):
-            name = f"resources/{mapping[PYTHONFMU]}/" + name[len(shared_pythonfmu):]
+        if name.startswith(shared_builder):
+            name = f"resources/{mapping[builder]}/" + name[len(shared_builder):]
         if name.startswith("resources/") and name.split("/")[1] not in own:
             raise BuildError(f"{slave.script}: the FMU would bundle {name} under a shared name")
-        if name == script:
+        if name == script and edition == "2.0":
             data = data + guard_source(slave.class_name).encode()
         if name.startswith("resources/") and name.endswith(".py"):
             data = rewrite_imports(data.decode("utf-8"), mapping, f"{slave.class_name}.fmu:{name}").encode("utf-8")
