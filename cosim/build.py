@@ -25,6 +25,18 @@ After pythonfmu has written the archive, two things are added to it:
   The manifest records it per FMU (``export_layer``, ``export_layer_key``); a change of the
   layer's sources or of the compiler's availability rebuilds the FMUs.
 
+**FMI 3.0 editions** (``build_all(..., editions=("2.0", "3.0"))``, as ``cosim build`` does):
+the same slave declarations built with pythonfmu3 into ``<folder>/fmi3/<ClassName>.fmu``.
+The bundled kit's ``from .model_slave import ModelSlave`` becomes ``from
+.fmi3.model_slave import ModelSlave`` (the kit's FMI 3.0 base on ``Fmi3Slave``), the kit's
+stand-in ``slavekit/fmi3/fmi2_names`` is bundled as the private ``pythonfmu`` (the names a
+slave script imports from it, as pythonfmu3's), pythonfmu3's own package gets its private
+name like pythonfmu's, and the script gets the line ``class <Name>(<Name>,
+pythonfmu3.Fmi3Slave)`` by which pythonfmu3 finds the class. Their binary is pythonfmu3's
+stock one (the export layer is FMI 2.0 only; the build output and the FMU's marker, hence
+run.json, say so); no guard is appended. Units as in FMI 2.0. ``fmi3/manifest.json``
+records them the same way.
+
 ``manifest.json`` in the FMU folder records, per FMU, a hash over the slave, the bundled
 package, the pythonfmu version and this module's format number (``digest``), and the
 ``sha256`` and ``size`` of the ``.fmu`` file written. An FMU is rebuilt when its file is
@@ -511,7 +523,7 @@ def _one_line(exc):
     return " ".join(text.split()) or type(exc).__name__
 
 
-def _stale_reason(slave, digest, record, target):
+def _stale_reason(slave, digest, record, target, edition="2.0"):
     """Why ``target`` must be (re)built, or ``None`` when it is up to date."""
     if not target.is_file():
         return "missing" if not os.path.lexists(target) else "not a regular file"
@@ -519,7 +531,7 @@ def _stale_reason(slave, digest, record, target):
         return "no record of the built file in the manifest"
     if record.get("digest") != digest:
         return "sources changed"
-    if record.get("export_layer_key") != _export_layer_key():
+    if edition == "2.0" and record.get("export_layer_key") != _export_layer_key():
         return "the export layer changed"
     try:
         size = os.stat(target).st_size
@@ -640,8 +652,14 @@ def stale_slaves(fmu_dir=None):
     ]
 
 
-def build_all(fmu_dir=None, *, force=False, log=None):
+def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
     """Build every slave whose FMU is missing, stale or damaged.
+
+    The FMI 2.0 editions go to the folder itself; with ``"3.0"`` in ``editions`` the FMI 3.0
+    editions (pythonfmu3, the same slave declarations) go to its subfolder
+    :data:`FMI3_FOLDER`, ``<folder>/fmi3/<Class>.fmu``, recorded in that folder's own
+    ``manifest.json`` the same way (``digest``, ``sha256``, ``size``, and ``export_layer``:
+    :func:`fmi3_binary`).
 
     Parameters
     ----------
@@ -656,6 +674,7 @@ def build_all(fmu_dir=None, *, force=False, log=None):
     Returns
     -------
     list of (class_name, path, rebuilt)
+        Every edition's FMUs, FMI 2.0 first.
 
     Raises
     ------
@@ -668,50 +687,58 @@ def build_all(fmu_dir=None, *, force=False, log=None):
         Ctrl-C; the FMUs finished so far are kept and recorded.
     """
     log = log or (lambda message: None)
-    folder = fmu_folder(fmu_dir, create=True)
-    built = []
-    try:
-        with _build_lock(folder, log):
-            return _build_locked(folder, force, log, built)
-    except KeyboardInterrupt:
-        raise BuildInterrupted(folder, built) from None
+    out, built = [], []
+    for edition in editions:
+        folder = fmu_folder(fmu_dir, create=True)
+        folder = folder if edition == "2.0" else fmu_folder(folder / FMI3_FOLDER, create=True)
+        try:
+            with _build_lock(folder, log):
+                out += _build_locked(folder, force, log, built, edition)
+        except KeyboardInterrupt:
+            raise BuildInterrupted(folder, built) from None
+    return out
 
 
-def _build_locked(folder, force, log, built):
+def _build_locked(folder, force, log, built, edition="2.0"):
     """:func:`build_all` once the folder is locked; appends each class built to ``built``."""
     entries, note = _read_manifest(folder, force=force)  # refused before anything is written
     slaves = discover_slaves()
     _remove_leftover_temps(folder, slaves)
     if note:
         log(f"{folder / MANIFEST_NAME} is {note}: its FMUs are rebuilt")
-    version = _pythonfmu_version()
+    version = _builder_version(edition)
     plan = []
     for slave in slaves:
         target = folder / f"{slave.class_name}.fmu"
-        digest = slave.digest(version)
-        reason = "forced" if force else _stale_reason(slave, digest, entries.get(slave.class_name), target)
+        digest = slave.digest(version, edition)
+        reason = "forced" if force else _stale_reason(slave, digest, entries.get(slave.class_name), target, edition)
         plan.append((slave, target, digest, reason))
     for slave, target, _, reason in plan:
         if reason:
             _check_overwrite(slave, target, entries, force)
     out = []
     if any(reason for *_, reason in plan):
-        _log_export_layer(log)
+        if edition == "2.0":
+            _log_export_layer(log)
+        else:
+            log(f"building the FMI 3.0 editions with the {fmi3_binary()} binary: adrc-cosim's export "
+                "layer is FMI 2.0 only")
     for slave, target, digest, reason in plan:
         if reason:
             log(f"building {target} ({reason})")
-            _build_and_record(slave, target, digest, entries, folder)
+            _build_and_record(slave, target, digest, entries, folder, edition)
             built.append(slave.class_name)
         out.append((slave.class_name, target, bool(reason)))
     return out
 
 
-def _build_and_record(slave, target, digest, entries, folder):
+def _build_and_record(slave, target, digest, entries, folder, edition="2.0"):
     """Build ``slave`` into ``<target>.tmp``, record it in the manifest, then install it."""
     tmp = _temp_path(target)
     try:
-        _build_to(slave, tmp)
-        entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **_export_layer_record(tmp)}
+        _build_to(slave, tmp, edition)
+        layer = _export_layer_record(tmp) if edition == "2.0" else {"export_layer": fmi3_binary()}
+        entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **layer}
         _write_manifest(folder, entries)
         os.replace(tmp, target)
     except BaseException as exc:
@@ -721,8 +748,8 @@ def _build_and_record(slave, target, digest, entries, folder):
         raise
 
 
-def build_one(slave, target):
-    """Build one slave into ``target`` (written atomically; no manifest entry).
+def build_one(slave, target, edition="2.0"):
+    """Build one slave into ``target`` (written atomically; no manifest entry), in ``edition``.
 
     Raises
     ------
@@ -732,7 +759,7 @@ def build_one(slave, target):
     target = Path(target)
     tmp = _temp_path(target)
     try:
-        _build_to(slave, tmp)
+        _build_to(slave, tmp, edition)
         os.replace(tmp, target)
     except BaseException as exc:
         _remove_quietly(tmp)
@@ -921,7 +948,8 @@ def _postprocess_fmi3(src, dest, doc, slave):
     description); the units are declared in ``<UnitDefinitions>`` with the base units of
     :data:`_BASE_UNITS`, as in the FMI 2.0 edition. Every output gets ``dependencies=""``
     (see :func:`_declare_no_feedthrough`). The binary stays pythonfmu3's stock one (the
-    export layer is FMI 2.0 only); ``resources/cosim_export_layer.txt`` is not written.
+    export layer is FMI 2.0 only); ``resources/cosim_export_layer.txt`` says so
+    (:func:`fmi3_binary`, run.json's ``export_layer`` of the component).
     """
     with zipfile.ZipFile(src) as zin:
         md = ET.fromstring(zin.read("modelDescription.xml"))
@@ -943,11 +971,19 @@ def _postprocess_fmi3(src, dest, doc, slave):
     ET.indent(md, space="  ")
     xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
     entries = _private_entries(entries, slave, "3.0")
+    from .export_layer import MARKER
+
     with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
             zout.writestr(info, data)
+        zout.writestr(MARKER, fmi3_binary() + "\n")
         zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+
+
+def fmi3_binary():
+    """What an FMI 3.0 edition's binary is: ``pythonfmu3 <version> stock (FMI 3.0)``."""
+    return f"{PYTHONFMU3} {_builder_version('3.0')} stock (FMI 3.0)"
 
 
 def _unit_definitions(units):
@@ -1056,7 +1092,8 @@ def _doc_html(name, doc, rows):
 
 
 def validate_all(fmu_dir=None):
-    """Check every ``*.fmu`` in the folder: readable, then ``fmpy.validation.validate_fmu``.
+    """Check every ``*.fmu`` in the folder and in its FMI 3.0 subfolder (:data:`FMI3_FOLDER`):
+    readable, then ``fmpy.validation.validate_fmu`` (which handles FMI 2.0 and 3.0).
 
     A file that is not a readable FMU archive (damaged, foreign, not a zip) gives the one
     problem ``not a readable FMU: <reason>``; nothing raises for a bad file.
@@ -1074,7 +1111,8 @@ def validate_all(fmu_dir=None):
     folder = fmu_folder(fmu_dir)
     if not folder.is_dir():
         raise BuildError(f"FMU folder {folder}: no such folder (build it with: cosim build)")
-    return {str(p): validate_one(p) for p in sorted(folder.glob("*.fmu"))}
+    paths = sorted(folder.glob("*.fmu")) + sorted((folder / FMI3_FOLDER).glob("*.fmu"))
+    return {str(p): validate_one(p) for p in paths}
 
 
 def validate_one(path):

@@ -40,13 +40,13 @@ def _parser():
                         help="where the FMUs are built and looked up (default: see cosim.locations; "
                              "$COSIM_FMU_DIR)")
 
-    b = sub.add_parser("build", help="build every FMU (only what changed or is damaged)",
+    b = sub.add_parser("build", help="build every FMU, FMI 2.0 and 3.0 (only what changed or is damaged)",
                        description="Build every controller and plant slave into an FMU; "
                                    "FMUs whose sources did not change are kept.")
     b.add_argument("--force", action="store_true", help="rebuild every FMU")
     fmu_dir(b)
 
-    v = sub.add_parser("validate", help="run fmpy's validation on every FMU",
+    v = sub.add_parser("validate", help="run fmpy's validation on every FMU, FMI 2.0 and FMI 3.0",
                        description="Build stale FMUs, then run fmpy.validation.validate_fmu on each; "
                                    "exit code 1 if any has a problem.")
     fmu_dir(v)
@@ -105,10 +105,14 @@ def _parser():
     return p
 
 
-def _build(fmu_dir):
+#: the FMU editions ``cosim build`` and ``cosim validate`` build: FMI 2.0 and FMI 3.0
+EDITIONS = ("2.0", "3.0")
+
+
+def _build(fmu_dir, editions=("2.0",)):
     from .build import build_all
 
-    build_all(fmu_dir, log=lambda m: print(m, file=sys.stderr))
+    build_all(fmu_dir, log=lambda m: print(m, file=sys.stderr), editions=editions)
 
 
 def _fmu_dir_built(args):
@@ -118,8 +122,22 @@ def _fmu_dir_built(args):
 
     fmu_dir = args.fmu_dir or default_fmu_dir()
     if _names_project_fmus(getattr(args, "scenario", None)):
-        _build(fmu_dir)
+        _build(fmu_dir, EDITIONS if _asks_fmi3(getattr(args, "scenario", None)) else ("2.0",))
     return fmu_dir
+
+
+def _asks_fmi3(scenario_path):
+    """Whether the scenario file has a component with ``fmi = "3.0"`` (so that edition is built)."""
+    if scenario_path is None:
+        return False
+    try:
+        import tomllib
+
+        with open(scenario_path, "rb") as f:
+            comps = tomllib.load(f).get("components", {})
+        return any(isinstance(c, dict) and c.get("fmi") == "3.0" for c in comps.values())
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def _names_project_fmus(scenario_path):
@@ -144,7 +162,8 @@ def _main(args):
         from .build import BuildInterrupted, build_all
 
         try:
-            results = build_all(args.fmu_dir, force=args.force, log=lambda m: print(m, file=sys.stderr))
+            results = build_all(args.fmu_dir, force=args.force, log=lambda m: print(m, file=sys.stderr),
+                                editions=EDITIONS)
         except BuildInterrupted as exc:  # what is kept: every FMU finished, recorded
             print(f"cosim: {exc}", file=sys.stderr)
             return 130
@@ -155,7 +174,7 @@ def _main(args):
         from .build import BuildInterrupted, build_all, validate_all
 
         try:
-            build_all(args.fmu_dir, log=lambda m: print(m, file=sys.stderr))
+            build_all(args.fmu_dir, log=lambda m: print(m, file=sys.stderr), editions=EDITIONS)
             report = validate_all(args.fmu_dir)
         except BuildInterrupted as exc:
             print(f"cosim: {exc}", file=sys.stderr)
