@@ -1,7 +1,6 @@
 """The papers' claims as data: the paper's statement, what is measured, the rule, the status.
 
-A paper module (``cosim/papers/<paper>.py``, or the older ``cosim/claims_<paper>.py``)
-exports ``CLAIMS`` (a list of :class:`Claim`: statements the paper makes, each with the
+A paper module (``cosim/papers/<paper>.py``) exports ``CLAIMS`` (a list of :class:`Claim`: statements the paper makes, each with the
 paper's number or stated fact), ``MEASURED`` (a list of :class:`Measured`: numbers the
 project measures that the paper does not state; they are not claims) and optionally
 ``report_section(out_dir, results, metrics)`` returning the markdown lines of its part of

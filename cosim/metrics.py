@@ -50,7 +50,7 @@ _CUSTOM = {}
 
 
 def register_kind(kind, *, required, optional=(), compute, check=None):
-    """Add a metric kind (used by the paper modules ``cosim/metrics_*.py``).
+    """Add a metric kind (used by the modules of :mod:`cosim.papers`).
 
     Parameters
     ----------
@@ -277,17 +277,13 @@ def cross_correlation_lag(t, signal, reference, window, max_lag):
 
 
 def _load_kind_modules():
-    """Import ``cosim/metrics_*.py`` and the modules of ``cosim/papers/``: each registers
-    its kinds with :func:`register_kind`."""
+    """Import the modules of ``cosim/papers/``: each registers its kinds with
+    :func:`register_kind`."""
     import importlib
     import pkgutil
     from pathlib import Path
 
-    here = Path(__file__).parent
-    for info in pkgutil.iter_modules([str(here)]):
-        if info.name.startswith("metrics_"):
-            importlib.import_module(f"{__package__}.{info.name}")
-    for info in pkgutil.iter_modules([str(here / "papers")]):
+    for info in pkgutil.iter_modules([str(Path(__file__).parent / "papers")]):
         importlib.import_module(f"{__package__}.papers.{info.name}")
 
 

@@ -1,10 +1,11 @@
 """``cosim reproduce``: run the paper scenarios, measure every claim, write the report.
 
-The papers are found, not named: every public module of :mod:`cosim.papers` (and, for a
-paper not moved there yet, a module ``cosim/claims_<paper>.py``) is one paper, its name
-the module's. A paper module exports ``CLAIMS`` (:class:`cosim.claims.Claim`),
-``MEASURED`` (:class:`cosim.claims.Measured`, optional) and
-``report_section(out_dir, results, metrics)`` (optional; it gets the runs of its rows).
+The papers are found, not named: every public module of :mod:`cosim.papers` is one
+paper, its name the module's. A paper module exports ``CLAIMS``
+(:class:`cosim.claims.Claim`), ``MEASURED`` (:class:`cosim.claims.Measured`, optional),
+``REPORT_SCENARIOS`` (optional: keys of the scenarios its report section shows besides
+those of its rows) and ``report_section(out_dir, results, metrics)`` (optional; it gets
+the runs of its rows and of its ``REPORT_SCENARIOS``).
 
 The output directory gets ``reproduction.json`` (one object per claim: ``id``,
 ``statement``, ``source``, ``paper``, ``measured``, ``unit``, ``rule``, ``status``,
@@ -13,10 +14,10 @@ The output directory gets ``reproduction.json`` (one object per claim: ``id``,
 comparable L``, then both tables, the papers' sections and figures) and one
 sub-directory per scenario with its run files.
 
-Speed: a run whose inputs have not changed since the previous reproduction in the same
-folder is not run again but reused (:mod:`cosim.reuse`); the others run in ``workers``
-processes (longest first), and each paper's report section is drawn in a worker as soon as
-that paper's runs are done.
+Speed: every run, a row's or a ``REPORT_SCENARIOS`` one, whose inputs have not changed
+since the previous reproduction in the same folder is not run again but reused
+(:mod:`cosim.reuse`); the others run in ``workers`` processes (longest first), and each
+paper's report section is drawn in a worker as soon as that paper's runs are done.
 """
 from __future__ import annotations
 
@@ -35,17 +36,13 @@ from .reuse import run_files
 
 #: the shipped scenarios (a source checkout's ``scenarios/`` or the installed package data)
 SCENARIO_ROOT = scenario_root()
-_HERE = Path(__file__).parent
-_LEGACY_PREFIX = "claims_"
+_PAPERS_DIR = Path(__file__).parent / "papers"
 
 
 def paper_names():
-    """The papers' names, sorted: the public modules of ``cosim/papers/`` and the
-    ``cosim/claims_<paper>.py`` modules of papers not moved there (found without importing)."""
-    names = {i.name for i in pkgutil.iter_modules([str(_HERE / "papers")]) if not i.name.startswith("_")}
-    names |= {i.name.removeprefix(_LEGACY_PREFIX) for i in pkgutil.iter_modules([str(_HERE)])
-              if i.name.startswith(_LEGACY_PREFIX)}
-    return tuple(sorted(names))
+    """The papers' names, sorted: the public modules of ``cosim/papers/`` (found without
+    importing them)."""
+    return tuple(sorted(i.name for i in pkgutil.iter_modules([str(_PAPERS_DIR)]) if not i.name.startswith("_")))
 
 
 #: the papers found at import (for the CLI's ``--only`` choices)
@@ -53,13 +50,13 @@ PAPERS = paper_names()
 
 
 def paper_module(paper):
-    """The module of paper ``paper``: ``cosim.papers.<paper>``, else ``cosim.claims_<paper>``."""
-    for name in (f"{__package__}.papers.{paper}", f"{__package__}.{_LEGACY_PREFIX}{paper}"):
-        try:
-            return importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name != name:
-                raise
+    """The module ``cosim.papers.<paper>``; ``None`` if there is no such paper."""
+    name = f"{__package__}.papers.{paper}"
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name != name:
+            raise
     return None
 
 
@@ -76,13 +73,13 @@ def measured_for(paper):
 
 
 def _scenario_keys(papers):
-    """Scenario keys (``"auv/hover"``) of the selected papers' rows, in order (a section that
-    shows more runs, as paper A's ``EXTRA_SCENARIOS``, runs them itself)."""
+    """Scenario keys (``"auv/hover"``) of the selected papers' rows and their
+    ``REPORT_SCENARIOS``, in order, each once."""
     keys = []
     for p in papers:
         mod = paper_module(p)
         rows = [*getattr(mod, "CLAIMS", ()), *getattr(mod, "MEASURED", ())]
-        for key in [r.scenario.removesuffix(".toml") for r in rows]:
+        for key in [*(r.scenario.removesuffix(".toml") for r in rows), *getattr(mod, "REPORT_SCENARIOS", ())]:
             if key not in keys:
                 keys.append(key)
     return keys
@@ -177,8 +174,7 @@ def _paper_of(key):
 def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     """Run every scenario and draw every paper's section; ``(results, {paper: lines})``.
 
-    At most ``workers`` jobs are in flight; the runs go longest first (those of a paper whose
-    section runs scenarios of its own before all others), and a paper's section
+    At most ``workers`` jobs are in flight; the runs go longest first, and a paper's section
     (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
     remaining runs as soon as that paper's runs are done.
     """
@@ -193,11 +189,8 @@ def _run_papers(papers, loaded, stage, workers, progress, out_dir):
         return {k: results[k] for k in loaded}, dict(_section(p, stage, _of_paper(results, p)) for p in papers)
     pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
     queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
-    # a paper whose section runs scenarios of its own (``EXTRA_SCENARIOS``) goes first, so
-    # that its section overlaps the other papers' runs
-    heavy = {p for p in papers if getattr(paper_module(p), "EXTRA_SCENARIOS", ())}
-    queue += [(_run_one, k, s, stage, digests[k]) for k, s in
-              sorted(todo.items(), key=lambda kv: (_paper_of(kv[0]) not in heavy, -_cost(kv[0], kv[1], out_dir)))]
+    queue += [(_run_one, k, s, stage, digests[k])
+              for k, s in sorted(todo.items(), key=lambda kv: -_cost(kv[0], kv[1], out_dir))]
     sections, running = {}, set()
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork")) as pool:
         while queue or running:

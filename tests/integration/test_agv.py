@@ -278,7 +278,7 @@ def test_metric_kind_keys_are_checked(fmu_dir, write_scenario):
 # --------------------------------------------------------------------------- claims
 
 def test_claims_are_written_in_the_contract():
-    from cosim.claims_agv import CLAIMS, MEASURED
+    from cosim.papers.agv import CLAIMS, MEASURED
 
     ids = [c.id for c in CLAIMS]
     assert ids == ["agv.lq_gain", "agv.speed.k160_unsaturated", "agv.eso.converge_s.vppeso", "agv.eso.faster_than_fixed",
@@ -305,7 +305,7 @@ def test_claims_are_written_in_the_contract():
 def test_claim_rules():
     from types import SimpleNamespace
 
-    from cosim.claims_agv import CLAIMS
+    from cosim.papers.agv import CLAIMS
 
     by = {c.id: c for c in CLAIMS}
     ctx = SimpleNamespace(claims={}, metrics={"agv/eso_table2": {"rms_vgeso": [0.002, 0.07, 1.0]}})

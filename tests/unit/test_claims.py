@@ -3,6 +3,7 @@ new metric kinds of papers B and C on constructed signals."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from cosim import metrics
 from cosim.claims import STATUSES, Claim, Measured, count_line, metric
 from cosim.papers._manipulator_metrics import control_energy, corner_mask
-from cosim.report import PAPERS, _write_report, claim_rows, claims_for, measured_rows_of, paper_module, paper_names
+from cosim.report import PAPERS, _scenario_keys, _write_report, claim_rows, claims_for, measured_rows_of, paper_module, paper_names
 from cosim.results import structured
 
 
@@ -73,9 +74,32 @@ def test_papers_are_found_where_they_live():
     assert {"agv", "auv", "manipulator"} <= set(paper_names()) and PAPERS == paper_names()
     assert paper_module("manipulator").__name__ == "cosim.papers.manipulator"
     assert paper_module("auv").__name__ == "cosim.papers.auv"
-    assert paper_module("agv") is not None                   # cosim/claims_agv.py or cosim/papers/agv.py
+    assert paper_module("agv").__name__ == "cosim.papers.agv"
     assert paper_module("no_such_paper") is None and claims_for("no_such_paper") == []
     assert not any(n.startswith("_") for n in paper_names())  # helpers are not papers
+
+
+def test_the_old_layout_is_gone():
+    from cosim import report
+
+    root = Path(report.__file__).parent
+    assert not list(root.glob("claims_*.py")) and not list(root.glob("metrics_*.py"))
+    assert {"error_rms", "error_convergence_time", "peak_to_peak"} <= set(metrics._CUSTOM)  # paper A's kinds
+
+
+@pytest.mark.parametrize("paper", ["agv", "auv", "manipulator"])
+def test_a_papers_report_scenarios_are_runs_of_the_reproduction(paper):
+    """Each scenario of a paper's rows and REPORT_SCENARIOS is one run of cosim reproduce."""
+    mod = paper_module(paper)
+    keys = _scenario_keys([paper])
+    rows = {r.scenario.removesuffix(".toml") for r in [*mod.CLAIMS, *getattr(mod, "MEASURED", ())]}
+    assert len(keys) == len(set(keys)) and set(keys) == rows | set(getattr(mod, "REPORT_SCENARIOS", ()))
+    assert all(k.startswith(f"{paper}/") for k in keys)       # a section gets the runs under its folder
+
+
+def test_paper_a_declares_its_figure_only_runs():
+    assert set(paper_module("agv").REPORT_SCENARIOS) == {"agv/step_pi_disturbance", "agv/tracking_vehicle"}
+    assert "agv/step_pi_disturbance" in _scenario_keys(["agv"])
 
 
 def test_every_row_of_papers_b_and_c_quotes_the_paper():

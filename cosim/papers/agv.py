@@ -5,9 +5,10 @@ Scenarios (``scenarios/agv/``), on the paper's own model unless said otherwise:
 step disturbance, no noise; the LQ gain), ``eso_table2`` (Table 2 under the conditions its
 numbers imply: the step plus heading noise and a white disturbance, fitted to the VPPESO
 row), ``step`` (Fig. 11 under those conditions), ``tracking`` (Fig. 12 on AgvPaperPlant).
-The report also runs ``step_pi_disturbance`` (Fig. 10) and ``tracking_vehicle`` (beyond
-the paper: the cascade on a physical vehicle with b0 matched to it) and shows the plants'
-parameter tables.
+The report section also shows ``step_pi_disturbance`` (Fig. 10) and ``tracking_vehicle``
+(beyond the paper: the cascade on a physical vehicle with b0 matched to it), declared in
+``REPORT_SCENARIOS`` so that ``cosim reproduce`` runs and reuses them as the rows' runs, and
+the plants' parameter tables.
 
 Eq. 43 is internally inconsistent with the paper's own figures: Figs. 4-5 show the poles
 moving by about 0.002 around 0.5, on top of the fixed set [0.52, 0.53, 0.51] of Fig. 7. A
@@ -19,7 +20,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .claims import Claim, Measured, metric
+from ..claims import Claim, Measured, metric
+from ._sections import run_lines
 
 PAPER_K = (1.6188, 0.7541)
 ESO = "agv/eso_test"
@@ -241,33 +243,8 @@ _TITLES = {
     "agv/tracking_vehicle": "Beyond the paper: AGV tracking on a physical vehicle, b0 matched to it",
 }
 
-#: scenarios the report runs in addition to the claims' ones
-EXTRA_SCENARIOS = ("agv/step_pi_disturbance", "agv/tracking_vehicle")
-
-
-def _run_extra(out_dir, results):
-    """Run the report-only scenarios with the FMUs the claim runs used."""
-    from .master import run
-    from .report import SCENARIO_ROOT
-    from .scenario import load_scenario
-
-    fmu_dir = None
-    for res in results.values():
-        fmu_dir = Path(res.scenario.components[0].fmu_path).parent
-        break
-    extra = {}
-    for key in EXTRA_SCENARIOS:
-        scn = load_scenario(SCENARIO_ROOT / f"{key}.toml", fmu_dir=fmu_dir)
-        extra[key] = run(scn, out_dir=Path(out_dir) / key)
-    return extra
-
-
-def _fmt(v):
-    if v is None:
-        return "-"
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return f"{v:.5g}" if isinstance(v, float) else str(v)
+#: scenarios the report section shows besides its rows' ones (run and reused by ``cosim reproduce``)
+REPORT_SCENARIOS = ("agv/step_pi_disturbance", "agv/tracking_vehicle")
 
 
 def _parameter_table_lines(res, title):
@@ -301,7 +278,7 @@ def _parameter_lines(results):
 
 
 def _figures(out_dir, results):
-    from .plots import overlay
+    from ..plots import overlay
 
     out_dir = Path(out_dir)
     lines = []
@@ -344,22 +321,12 @@ def _figures(out_dir, results):
 
 
 def report_section(out_dir, results, metrics):
-    """Markdown lines of the AGV part of the report (runs the report-only scenarios too)."""
-    agv = {k: v for k, v in results.items() if k.startswith("agv/")}
+    """Markdown lines of the AGV part of the report: parameter tables, figures and one part
+    per run (in the order of ``_TITLES``), from the runs of the rows and ``REPORT_SCENARIOS``."""
+    agv = {k: results[k] for k in _TITLES if k in results}
     if not agv:
         return []
-    all_results = dict(agv)
-    all_results.update(_run_extra(out_dir, agv))
-    lines = _parameter_lines(all_results) + _figures(out_dir, all_results)
-    for stem, res in all_results.items():
-        lines += [f"## {_TITLES.get(stem, stem)}", "",
-                  f"Scenario `{res.scenario.path.name}`, {res.steps_done} steps, "
-                  f"coupling {res.coupling}, {res.wall_time:.2f} s wall.", ""]
-        if res.metrics:
-            lines += ["| metric | value |", "|---|---|"]
-            for k, v in res.metrics.items():
-                lines.append(f"| {k} | {_fmt(v)} |")
-            lines.append("")
-        for spec in res.scenario.figures:
-            lines += [f"![{spec['name']}]({stem}/{spec['name']}.png)", ""]
+    lines = _parameter_lines(agv) + _figures(out_dir, agv)
+    for key, res in agv.items():
+        lines += run_lines(_TITLES[key], key, res, metrics)
     return lines

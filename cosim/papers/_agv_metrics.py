@@ -1,4 +1,5 @@
-"""Metric kinds of paper A (AGV): estimation-error RMS, error convergence time, peak-to-peak.
+"""Metric kinds of paper A (AGV): estimation-error RMS, error convergence time, peak-to-peak
+(registered with :func:`cosim.metrics.register_kind`; the scenarios under ``scenarios/agv/`` use them).
 
 error_rms
     ``sqrt(mean_{t in window} (s_i(t) - r_i(t))^2)`` for each pair of ``signals`` (the
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .metrics import _one_or_list, _window, register_kind
+from ..metrics import _one_or_list, _window, register_kind
 
 
 def _pairs(spec):
