@@ -81,6 +81,11 @@ def _last_of_range(scenario, name):
     return measure
 
 
+def _within_factor(target, factor):
+    """Rule: ``target / factor <= v <= target * factor``."""
+    return lambda v, _: v is not None and target / factor <= v <= target * factor
+
+
 def _inside(lo, hi):
     return lambda v, _: v is not None and lo <= v[0] and v[1] <= hi
 
@@ -163,13 +168,15 @@ CLAIMS = [
                  "manipulator_fig4_reference.png draws both."),
     Claim(id="manipulator.E2.cpe_rms_mm.pid", statement="For the PID it is equal to 47.12 mm",
           source="Sec. 7.2, Fig. 12", paper=47.12, unit="mm", scenario=f"{_E2P}.toml",
-          measure=metric(_E2P, "cpe_rms_mm"),
-          holds=lambda v, ctx: v is not None and _value(ctx, "manipulator.E1.cpe_rms_mm.pid") is not None
-          and v > 2.0 * ctx.claims["manipulator.E1.cpe_rms_mm.pid"],
-          rule="> 2 x manipulator.E1.cpe_rms_mm.pid",
-          method=f"CPE_RMS of the PID run with the 0.2 kg payload, no retuning, {_WINDOW}.",
+          measure=metric(_E2P, "cpe_rms_mm"), holds=_within_factor(47.12, 1.5),
+          rule="within a factor 1.5 of 47.12 mm (31.4-70.7 mm)",
+          method=(f"CPE_RMS of the PID run with the 0.2 kg payload, no retuning, {_WINDOW}. "
+                  "A factor 1.5, as for 'similar' energy: the plant parameters the paper omits "
+                  "were fixed independently, so its exact value is not expected, but the band "
+                  "excludes a PID that merely degrades (the E1 value, 4.86 mm, is 10x below it)."),
           why_not=("the payload raises the joint-2 inertia about the elbow 3.8-fold and its "
-                   f"gravity torque 5-fold and the PID's error grows, but less than 2x: {_RESERVE}.")),
+                   "gravity torque 5-fold and the PID's error grows, but to about a quarter of "
+                   f"the paper's 47.12 mm: {_RESERVE}.")),
     Claim(id="manipulator.E2.cpe_max_mm.pid",
           statement="CPE for PID controller, which maximum value reached more than 80 mm",
           source="Sec. 7.2, Fig. 12", paper=80.0, unit="mm", scenario=f"{_E2P}.toml",

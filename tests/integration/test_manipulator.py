@@ -176,6 +176,9 @@ def test_claims_cover_every_manipulator_row():
     ("manipulator.E1.e_rho_max_m.pid", "e1_pid", "e_rho_range_m", [-0.011, 0.0]),
     ("manipulator.E1.energy_ratio_adrc_pid", "e1_adrc", "control_energy_v2s", 400.0),
     ("manipulator.fig4.reference_gap_mm", "e1_adrc", "reference_gap_max_mm", 2.0),
+    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid", "cpe_rms_mm", 11.04),  # our run: a quarter of 47.12
+    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid", "cpe_rms_mm", 31.0),   # below 47.12 / 1.5
+    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid", "cpe_rms_mm", 71.0),   # above 47.12 x 1.5
     ("manipulator.E2.cpe_max_mm.pid", "e2_pid", "cpe_max_mm", 22.0),
     ("manipulator.E2.pid_third_cycle", "e2_pid", "e_phi_end_rad", [-0.01, 0.0]),
     ("manipulator.E2.pid_u2_saturated_fraction", "e2_pid", "u2_saturated_fraction", 0.01),
