@@ -66,3 +66,18 @@ def test_one_worker_gives_the_rows_of_two(first, fmu_dir, tmp_path):
     assert _rows(tmp_path / "one") == _rows(first)
     assert (tmp_path / "one" / "report.md").read_text().splitlines()[0] == \
         (first / "report.md").read_text().splitlines()[0]
+
+
+def test_paper_a_report_scenarios_are_reused_on_a_rerun(fmu_dir, tmp_path):
+    """Paper A's figure-only runs (REPORT_SCENARIOS) are runs of reproduce: a rerun into the
+    same folder reuses them (it used to run them again inside the section and stop on the
+    reused files, exit 2) and the section still shows them."""
+    out = tmp_path / "agv"
+    keys = ("agv/step_pi_disturbance", "agv/tracking_vehicle")
+    reproduce(out, only=["agv"], fmu_dir=fmu_dir, workers=2)
+    before, rows = {k: (out / k / "signals.csv").stat().st_ino for k in keys}, _rows(out)
+    reproduce(out, only=["agv"], fmu_dir=fmu_dir, workers=2)
+    assert {k: (out / k / "signals.csv").stat().st_ino for k in keys} == before
+    assert _rows(out) == rows
+    report = (out / "report.md").read_text()
+    assert "(paper A, Fig. 10)" in report and "Beyond the paper: AGV tracking on a physical vehicle" in report
