@@ -31,6 +31,7 @@ from types import SimpleNamespace
 from .claims import count_line
 from .errors import CosimError, OptionError
 from .locations import scenario_root
+from .papers._sections import fmt as _fmt
 from .results import clean_json, write_json
 from .reuse import run_files
 
@@ -248,16 +249,6 @@ def measured_rows_of(measured, metrics):
 
 
 # --- the report ----------------------------------------------------------------------------
-
-def _fmt(v):
-    if v is None:
-        return "-"
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    if isinstance(v, float):
-        return f"{v:.5g}"
-    return str(v)
-
 
 def _cell(text):
     return " ".join(str(text).split()).replace("|", "\\|")
