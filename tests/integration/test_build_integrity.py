@@ -29,7 +29,7 @@ from cosim.cli import main
 
 EXPECTED = {"AuvAttitudeController", "AuvPlant", "Schedule", "AgvGuidance", "AgvPlant", "AgvSpeedController",
             "AgvSteeringADRC", "AgvSteeringTestPlant", "JointADRC", "JointPID", "ManipulatorPlant",
-            "ManipulatorTrajectory"}
+            "ManipulatorTrajectory", "AgvPaperPlant", "LinearADRC", "NonlinearADRC", "DCMotor", "MassSpringDamper"}
 
 
 # --- helpers -------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ import pytest
 
 EXPECTED = {"AuvAttitudeController", "AuvPlant", "Schedule", "AgvGuidance", "AgvPlant", "AgvSpeedController",
             "AgvSteeringADRC", "AgvSteeringTestPlant", "JointADRC", "JointPID", "ManipulatorPlant",
-            "ManipulatorTrajectory"}
+            "ManipulatorTrajectory", "AgvPaperPlant", "LinearADRC", "NonlinearADRC", "DCMotor", "MassSpringDamper"}
 
 
 def _fmus(fmu_dir):
