@@ -219,21 +219,52 @@ _TRUE = ctypes.c_int(1)  # noSetFMUStatePriorToCurrentCommunicationPoint
 #: FMI 2.0 functions by variable type (an Enumeration is an Integer)
 _TYPED_CALLS = {"Integer": ("fmi2GetInteger", "fmi2SetInteger", ctypes.c_int),
                 "Enumeration": ("fmi2GetInteger", "fmi2SetInteger", ctypes.c_int),
-                "Boolean": ("fmi2GetBoolean", "fmi2SetBoolean", ctypes.c_int)}
+                "Boolean": ("fmi2GetBoolean", "fmi2SetBoolean", ctypes.c_int),
+                "String": ("fmi2GetString", "fmi2SetString", ctypes.c_char_p)}
+
+
+class StringTable:
+    """The String values of one run, each kept once: the exchange buffer carries a String
+    as its index here (a double), so recording, holding and both couplings move it as they
+    move any value, and the run's rows are decoded to text only when written.
+
+    ``values[k]`` is the text of index ``k``; :meth:`index` adds a text seen for the first
+    time. A run's table only grows (a few distinct texts in any sensible run).
+    """
+
+    def __init__(self):
+        self.values = []
+        self._index = {}
+
+    def index(self, text):
+        """The index of ``text`` (added if new), as a float for the exchange buffer."""
+        k = self._index.get(text)
+        if k is None:
+            k = self._index[text] = len(self.values)
+            self.values.append(text)
+        return float(k)
+
+    def text(self, value):
+        """The text a buffer value stands for."""
+        return self.values[int(value)]
 
 
 class _TypedExchange:
-    """The per-step exchange of one instance's Integer, Enumeration and Boolean variables.
+    """The per-step exchange of one instance's Integer, Enumeration, Boolean and String
+    variables.
 
     Their values travel through the same exchange buffer of doubles as the Real ones (a
-    32-bit integer and a Boolean 0/1 are exact in a double), so recording and the couplings
-    treat every type alike; one ``fmi2GetInteger``/``fmi2GetBoolean`` per type after each
-    step, one ``fmi2SetInteger``/``fmi2SetBoolean`` per type before it. Runs with such
-    variables step in the Python loop (the compiled helper moves Reals only).
+    32-bit integer and a Boolean 0/1 are exact in a double; a String is its index in the
+    run's :class:`StringTable`), so recording and the couplings treat every type alike; one
+    ``fmi2Get{Integer,Boolean,String}`` per type after each step, one ``fmi2Set...`` per
+    type before it. A String an FMU returns is its memory only until its next call: it is
+    copied (``bytes``) and decoded in the same statement. Runs with such variables step in
+    the Python loop (the compiled helper moves Reals only).
     """
 
-    def __init__(self, inst):
+    def __init__(self, inst, strings):
         self.inst = inst
+        self.strings = strings
         lib = ctypes.PyDLL(getattr(inst.fmu.dll, "_name", "fmu"), handle=inst.fmu.dll._handle)
         self.lib = lib
         self.reads, self.writes = [], []
@@ -241,49 +272,59 @@ class _TypedExchange:
     def _group(self, pairs):
         by_call = {}
         for var, pos in pairs:
-            by_call.setdefault(_TYPED_CALLS[var.type][:2], []).append((var.value_reference, pos))
+            by_call.setdefault(_TYPED_CALLS[var.type], []).append((var.value_reference, pos))
         return by_call
+
+    def _bound(self, name, items, ctype):
+        fn = getattr(self.lib, name)
+        fn.restype = ctypes.c_int
+        n = len(items)
+        return fn, (ctypes.c_uint * n)(*[vr for vr, _ in items]), ctypes.c_size_t(n), (ctype * n)()
 
     def outputs(self, pairs, view):
         """Read ``(variable, position in view)`` pairs into ``view`` after each step."""
         self.out_view = view
-        for (get, _), items in self._group(pairs).items():
-            n = len(items)
-            fn = getattr(self.lib, get)
-            fn.restype = ctypes.c_int
-            vrs = (ctypes.c_uint * n)(*[vr for vr, _ in items])
-            vals = (ctypes.c_int * n)()
-            self.reads.append((fn, vrs, ctypes.c_size_t(n), vals, [p for _, p in items], get,
-                               get == "fmi2GetBoolean"))
+        for (get, _, ctype), items in self._group(pairs).items():
+            kind = {"fmi2GetBoolean": "boolean", "fmi2GetString": "string"}.get(get, "integer")
+            self.reads.append((*self._bound(get, items, ctype), [p for _, p in items], get, kind))
 
     def inputs(self, pairs, buf_view):
         """Set ``(variable, buffer slot)`` pairs from the exchange buffer before each step."""
         self.buf_view = buf_view
-        for (_, set_), items in self._group(pairs).items():
-            n = len(items)
-            fn = getattr(self.lib, set_)
-            fn.restype = ctypes.c_int
-            vrs = (ctypes.c_uint * n)(*[vr for vr, _ in items])
-            vals = (ctypes.c_int * n)()
-            self.writes.append((fn, vrs, ctypes.c_size_t(n), vals, [s for _, s in items], set_))
+        for (_, set_, ctype), items in self._group(pairs).items():
+            self.writes.append((*self._bound(set_, items, ctype), [s for _, s in items], set_,
+                                set_ == "fmi2SetString"))
 
     def read(self):
         """After a step (and after initialisation): 0, or ``(status, call)`` of a failed read."""
         c, view = self.inst.c, self.out_view
-        for fn, vrs, n, vals, positions, name, boolean in self.reads:
+        for fn, vrs, n, vals, positions, name, kind in self.reads:
             st = fn(c, vrs, n, vals)
             if st > 1:
                 return st, name
-            for k, p in enumerate(positions):
-                view[p] = (1.0 if vals[k] else 0.0) if boolean else vals[k]
+            if kind == "integer":
+                for k, p in enumerate(positions):
+                    view[p] = vals[k]
+            elif kind == "boolean":
+                for k, p in enumerate(positions):
+                    view[p] = 1.0 if vals[k] else 0.0
+            else:  # vals[k] copies the FMU's bytes (a NULL pointer reads as "")
+                index = self.strings.index
+                for k, p in enumerate(positions):
+                    view[p] = index((vals[k] or b"").decode("utf-8", "replace"))
         return 0
 
     def write(self):
         """Before a step: 0, or ``(status, call)`` of a failed set."""
         c, view = self.inst.c, self.buf_view
-        for fn, vrs, n, vals, slots, name in self.writes:
-            for k, s in enumerate(slots):
-                vals[k] = int(view[s])
+        for fn, vrs, n, vals, slots, name, string in self.writes:
+            if string:
+                text = self.strings.text
+                for k, s in enumerate(slots):
+                    vals[k] = text(view[s]).encode("utf-8")
+            else:
+                for k, s in enumerate(slots):
+                    vals[k] = int(view[s])
             st = fn(c, vrs, n, vals)
             if st > 1:
                 return st, name
@@ -321,6 +362,7 @@ class _Instance:
         self.n_in = self.n_out = 0
         self.in_copies = self.in_scaled = ()
         self.typed = None  # the Integer/Enumeration/Boolean/String exchange, if any
+        self.strings = None  # the run's StringTable (set by _wire)
 
     def set_outputs(self, names, buf, offset, *, pending=False):
         """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``, or,
@@ -347,7 +389,7 @@ class _Instance:
 
     def _typed(self):
         if self.typed is None:
-            self.typed = _TypedExchange(self)
+            self.typed = _TypedExchange(self, self.strings)
         return self.typed
 
     def publish(self):
@@ -400,7 +442,7 @@ class _Instance:
             return self.fmu.getInteger(vr)[0]
         if var.type == "Boolean":
             return self.fmu.getBoolean(vr)[0]
-        return self.fmu.getString(vr)[0]
+        return (self.fmu.getString(vr)[0] or b"").decode("utf-8", "replace")
 
     def set_value(self, var, value):
         """Set a parameter or input of any type (initialisation and events)."""
@@ -711,8 +753,10 @@ def _columns(scenario):
     return names, units, types
 
 
-def _run_info(scenario, coupling):
-    """``run.json`` as written when the run begins (it says the run did not end)."""
+def _run_info(scenario, coupling, types):
+    """``run.json`` as written when the run begins (it says the run did not end);
+    ``types``: the recorded columns' FMI types (``signal_types``, read by
+    :func:`cosim.results.read_signals`)."""
     return {
         "scenario": str(Path(scenario.path).resolve()),
         "name": scenario.name,
@@ -728,6 +772,7 @@ def _run_info(scenario, coupling):
         "steps_done": 0,
         "wall_time_s": None,
         "error": _NOT_ENDED,
+        "signal_types": {"time": "Real", **types},
     }
 
 
@@ -740,13 +785,14 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         logger.messages.pop(c.name, None)
     instances = []
     wall0 = _time.perf_counter()
+    strings = StringTable()
     names, units, types = _columns(scenario)
     mem_names = names if kept_names is None else ["time", *kept_names]
-    run_info = _run_info(scenario, coupling)
+    run_info = _run_info(scenario, coupling, types)
     if out_dir is not None:
         try:
             write_json(out_dir / "run.json", run_info)
-            writer = SignalWriter(out_dir / "signals.csv", names, units, types)
+            writer = SignalWriter(out_dir / "signals.csv", names, units, types, strings.values)
         except OSError as exc:
             raise OutputError(describe_os_error(exc)) from None
 
@@ -764,7 +810,7 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
             instances.append(_acquire(comp, unzipped[comp.name]))
         by_name = {i.name: i for i in instances}
 
-        buf, rec_cols = _wire(instances, scenario, jacobi=coupling == "jacobi")
+        buf, rec_cols = _wire(instances, scenario, jacobi=coupling == "jacobi", strings=strings)
         mem_cols = rec_cols if kept_names is None else \
             [rec_cols[0]] + [rec_cols[names.index(n)] for n in kept_names]
         width = len(buf)
@@ -925,7 +971,7 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
                 fault = OutputError(error)
 
     data = np.concatenate(kept) if kept else np.empty((0, len(mem_names)))
-    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data, types),
+    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data, types, strings.values),
                        units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
                        wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
     return _finish(result, run_info, fault, logger, out_dir, figures)
@@ -962,8 +1008,13 @@ def _compute_metrics(scenario, signals):
     ``metric_errors``), instead of losing the run to a traceback."""
     values, errors = {}, {}
     if any(signals.dtype[n] != np.float64 for n in signals.dtype.names):
-        # Integer and Boolean columns in float64 (squares and |x| of int32 would overflow)
-        signals = signals.astype([(n, "f8") for n in signals.dtype.names])
+        # Integer and Boolean columns in float64 (squares and |x| of int32 would overflow);
+        # String columns left out (no metric takes one: refused at load)
+        numeric = [n for n in signals.dtype.names if signals.dtype[n].kind != "U"]
+        as_float = np.empty(len(signals), dtype=[(n, "f8") for n in numeric])
+        for n in numeric:
+            as_float[n] = signals[n]
+        signals = as_float
     for m in scenario.metrics:
         try:
             values[m["name"]] = _metrics.compute(m, signals)
@@ -1112,16 +1163,19 @@ def _guard(inst, call, fn, t, logger, *, variable=None, step=0):
     return res
 
 
-def _wire(instances, scenario, jacobi=False):
+def _wire(instances, scenario, jacobi=False, strings=None):
     """Lay out one exchange buffer and connect every instance to it.
 
     ``buf[0]`` is the time; then each instance's outputs that anybody reads, in one block
     per instance (its fmi2GetReal writes there). A destination whose inputs all come from
     one source gets them as a contiguous run in that source's block, so its fmi2SetReal
     reads straight from the buffer; other inputs are copied slot by slot. Returns the
-    buffer and the buffer columns of the recorded signals (time first).
+    buffer and the buffer columns of the recorded signals (time first). String values are
+    indices in ``strings`` (:class:`StringTable`).
     """
     by_name = {i.name: i for i in instances}
+    for inst in instances:
+        inst.strings = strings
     needed = {i.name: [] for i in instances}
     runs = {}  # destination -> (source, start index in the source's list)
 

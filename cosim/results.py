@@ -8,15 +8,19 @@ A run directory holds
 ``metrics.json``
     the scenario's metrics, by name;
 ``run.json``
-    scenario, coupling, versions, seeds, wall time, steps done, completed or not, error;
+    scenario, coupling, versions, seeds, wall time, steps done, completed or not, error,
+    ``signal_types`` (the FMI type of each recorded column, which :func:`read_signals` uses);
 ``*.png``
     the scenario's figures.
 """
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import platform
+import re
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -61,46 +65,83 @@ class RunResult:
         return self.signals[name]
 
 
-#: numpy field type of a recorded variable, by FMI type
-FIELD_TYPES = {"Real": "f8", "Integer": "i4", "Enumeration": "i4", "Boolean": "?"}
+#: numpy field type of a recorded variable, by FMI type (a String: text, its length set
+#: by the longest value)
+FIELD_TYPES = {"Real": "f8", "Integer": "i4", "Enumeration": "i4", "Boolean": "?", "String": "U"}
 
 
-def structured(names, rows, types=None):
+def _field(name, column, fmi_type):
+    kind = FIELD_TYPES.get(fmi_type, "f8")
+    if kind == "U":
+        return name, f"U{max([1, *(len(v) for v in column)])}"
+    return name, kind
+
+
+def structured(names, rows, types=None, strings=None):
     """A structured array with one field per name from a 2-D array of rows: float64, or by
-    ``types`` (``{name: FMI type}``) int32 for Integer and Enumeration, bool for Boolean."""
+    ``types`` (``{name: FMI type}``) int32 for Integer and Enumeration, bool for Boolean,
+    text for String. ``rows`` is numeric (a String value is its index in ``strings``, the
+    run's texts) or, from :func:`read_signals`, text cells."""
     types = types or {}
-    dtype = np.dtype([(n, FIELD_TYPES.get(types.get(n, "Real"), "f8")) for n in names])
-    out = np.empty(rows.shape[0], dtype=dtype)
+    columns = []
     for i, n in enumerate(names):
-        out[n] = rows[:, i]
+        col = rows[:, i]
+        if types.get(n) == "String" and strings is not None:
+            col = [strings[int(v)] for v in col]
+        columns.append(col)
+    dtype = np.dtype([_field(n, col, types.get(n, "Real")) for n, col in zip(names, columns)])
+    out = np.empty(len(rows), dtype=dtype)
+    for n, col in zip(names, columns):
+        out[n] = col
     return out
 
 
-class SignalWriter:
-    """Writes ``signals.csv`` incrementally: header first, then blocks of rows."""
+def _cell_format(fmi_type, strings):
+    """How a value of the exchange buffer is written in ``signals.csv``."""
+    if fmi_type == "Real":
+        return lambda v: repr(float(v))
+    if fmi_type == "String":
+        return lambda v: strings[int(v)]
+    return lambda v: str(int(v))
 
-    def __init__(self, path, names, units, types=None):
+
+class SignalWriter:
+    """Writes ``signals.csv`` incrementally: header first, then blocks of rows.
+
+    Real columns as ``repr`` of the double (shortest round trip), Integer, Enumeration and
+    Boolean ones as integers (Booleans 0/1), String ones as the text, quoted as the
+    :mod:`csv` module quotes (only when it holds a comma, a quote or a line break).
+    ``strings`` is the run's list of texts (a String value in ``rows`` is its index).
+    """
+
+    def __init__(self, path, names, units, types=None, strings=None):
         self.path = Path(path)
         self._f = open(self.path, "w", encoding="utf-8", newline="\n")
         header = ",".join(f"{n} [{units.get(n) or '1'}]" for n in names)
         self._f.write(header + "\n")
         self._f.flush()
         types = types or {}
-        # Integer, Enumeration and Boolean columns are written as integers (Booleans 0/1)
         self._formats = None
+        self._csv = any(types.get(n) == "String" for n in names)
         if any(types.get(n, "Real") != "Real" for n in names):
-            self._formats = [(lambda v: repr(float(v))) if types.get(n, "Real") == "Real"
-                             else (lambda v: str(int(v))) for n in names]
+            self._formats = [_cell_format(types.get(n, "Real"), strings) for n in names]
+
+    def _text(self, rows):
+        if self._formats is None:
+            return "\n".join(",".join(repr(float(v)) for v in row) for row in rows) + "\n"
+        fmts = self._formats
+        cells = ([f(v) for f, v in zip(fmts, row)] for row in rows)
+        if not self._csv:
+            return "\n".join(",".join(row) for row in cells) + "\n"
+        out = io.StringIO()
+        csv.writer(out, lineterminator="\n").writerows(cells)
+        return out.getvalue()
 
     def write(self, rows):
         if len(rows):
-            if self._formats is None:
-                text = "\n".join(",".join(repr(float(v)) for v in row) for row in rows)
-            else:
-                fmts = self._formats
-                text = "\n".join(",".join(f(v) for f, v in zip(fmts, row)) for row in rows)
+            text = self._text(rows)
             with self._named_errors():
-                self._f.write(text + "\n")
+                self._f.write(text)
                 self._f.flush()
 
     def close(self):
@@ -132,13 +173,58 @@ class SignalWriter:
 
 
 def read_signals(path):
-    """Read a ``signals.csv`` back into a structured array (field names without units)."""
+    """Read a ``signals.csv`` back into a structured array (field names without units),
+    each column with the type it was recorded with.
+
+    The types come from ``signal_types`` in the ``run.json`` beside the file (written by
+    every run; float64 for Real, int32 for Integer and Enumeration, bool for Boolean, text
+    for String). Without it (a file copied alone, or another tool's) they are inferred
+    from the cells: a column whose every cell is an integer (``-?[0-9]+``) is int32, one
+    whose cells are all ASCII decimal floats (as ``repr`` writes them, ``nan``, ``inf``)
+    is float64, any other is text. Booleans then read as
+    int32 0/1, and a String column holding only numbers as numbers.
+    """
     path = Path(path)
-    with open(path, encoding="utf-8") as f:
-        header = f.readline().rstrip("\n").split(",")
+    with open(path, encoding="utf-8", newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, [])
+        cells = [row for row in reader if row]
     names = [h.rsplit(" [", 1)[0] for h in header]
-    rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return structured(names, rows.reshape(-1, len(names)))
+    rows = np.array(cells, dtype=object).reshape(-1, len(names))
+    types = _recorded_types(path, names) or {n: _inferred_type(rows[:, i]) for i, n in enumerate(names)}
+    out = np.empty(len(rows), dtype=[(n, FIELD_TYPES[types[n]]) if types[n] != "String" else
+                                     _field(n, rows[:, i], "String") for i, n in enumerate(names)])
+    for i, n in enumerate(names):
+        col = rows[:, i]
+        out[n] = [int(v) != 0 for v in col] if types[n] == "Boolean" else \
+            [int(v) for v in col] if types[n] in ("Integer", "Enumeration") else \
+            [float(v) for v in col] if types[n] == "Real" else col
+    return out
+
+
+def _recorded_types(csv_path, names):
+    """``{column: FMI type}`` from the ``run.json`` beside ``csv_path`` (None when there is
+    none, or it does not list exactly these columns)."""
+    try:
+        info = json.loads((csv_path.parent / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    types = info.get("signal_types") if isinstance(info, dict) else None
+    if not isinstance(types, dict) or set(types) != set(names) \
+            or not all(t in FIELD_TYPES for t in types.values()):
+        return None
+    return types
+
+
+_INTEGER = re.compile(r"-?[0-9]+")
+_REAL = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|[-+]?(?:nan|inf)")
+
+
+def _inferred_type(column):
+    """The FMI type a column of ``signals.csv`` cells reads as (see :func:`read_signals`)."""
+    if len(column) and all(_INTEGER.fullmatch(v) for v in column):
+        return "Integer"
+    return "Real" if all(_REAL.fullmatch(v) for v in column) else "String"
 
 
 _VERSIONS = None

@@ -75,8 +75,8 @@ from . import metrics as _metrics
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
-#: output types that can be recorded (a column of signals.csv; a String cannot)
-RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean")
+#: output types that can be recorded (a column of signals.csv; a String's is its text)
+RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
 #: the range of an FMI 2.0 Integer (``fmi2Integer`` is a 32-bit signed int)
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 
@@ -724,10 +724,6 @@ def _read_connections(doc, comps, chk):
             if sv.type != dv.type:
                 chk.fail(key, f"expected both ends of one type, '{src}.{s}' is {sv.type} and "
                               f"'{dst}.{d}' is {dv.type}")
-            if sv.type == "String":
-                chk.fail(key, f"expected a Real, Integer, Enumeration or Boolean connection, "
-                              f"'{src}.{s}' -> '{dst}.{d}' is String (String connections are not "
-                              "supported yet; set the input's start value instead)")
             if converted and sv.type != "Real":
                 chk.fail(key, f"expected scale/offset only on a Real connection, '{src}.{s}' is {sv.type}")
             if not converted:
@@ -802,8 +798,9 @@ def _read_recording(doc, comps, chk):
         for el in elems:
             var = comps[comp].variables[el]
             if var.causality != "output" or var.type not in RECORDABLE_TYPES:
-                chk.fail(f"recording.signals[{i}]", f"expected a Real, Integer, Enumeration or Boolean "
-                                                    f"output, '{comp}.{el}' is {var.type} {var.causality}")
+                chk.fail(f"recording.signals[{i}]", f"expected a Real, Integer, Enumeration, Boolean "
+                                                    f"or String output, '{comp}.{el}' is {var.type} "
+                                                    f"{var.causality}")
             if (comp, el) not in record:
                 record.append((comp, el))
     decimation = chk.integer(rec.get("decimation", 1), "recording.decimation", minimum=1)
@@ -885,7 +882,8 @@ def load_scenario(path, *, fmu_dir=None):
     _check_inputs(components, comps, driven, chk)
     events = _read_events(doc, comps, driven, exp, chk)
     record, decimation = _read_recording(doc, comps, chk)
-    recorded = {f"{c}.{v}" for c, v in record}
+    # metrics and figures take numbers: a recorded String is not one of their signals
+    recorded = {f"{c}.{v}" for c, v in record if comps[c].variables[v].type != "String"}
     metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
     figures = _read_figures(doc, recorded, chk)
     return Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,

@@ -221,7 +221,7 @@ def test_units_come_from_the_declared_types(c_fmus):
     # the direct feed-through is declared: y and y_int depend on u, count and toggle on no input
     deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
     assert deps == {"y": ["u"], "count": [], "k_out": ["k"], "b_out": ["b"], "s_len": ["s"], "m_out": ["m"],
-                    "toggle": [], "y_int": ["u"]}
+                    "toggle": [], "y_int": ["u"], "s_out": ["s"]}
 
 
 def _types_expected(j, gain=2.0, offset_i=10, u=1.25, k=3, b=False, s="abc", m=3):
@@ -254,6 +254,7 @@ def test_types_feed_through_in_initialization_mode_and_between_steps(slave):
         8.0, 8, 42, False, 4, 2)
     assert (s.get("label"), s.get("flag_p"), s.get("mode_p"), s.get("count"), s.get("toggle")) == (
         "types", True, 2, 10, False)
+    assert s.get("s_out") == "four#0"  # s + "#" + steps done
     s.set(gain=0.5, label="relabelled", flag_p=False, mode_p=1)  # fixed: settable until initialized
     assert (s.get("y"), s.get("label"), s.get("flag_p"), s.get("mode_p")) == (2.0, "relabelled", False, 1)
     s.fmu.exitInitializationMode()

@@ -149,7 +149,7 @@ def test_input_driven_twice_is_refused(refused):
 def test_recording_a_non_output_is_refused(refused, signal):
     err = refused(scenario_text(recording=f'signals = ["plant.xi_true", "{signal}"]'))
     assert err.key == "recording.signals[1]"
-    assert "expected a Real, Integer, Enumeration or Boolean output" in str(err)
+    assert "expected a Real, Integer, Enumeration, Boolean or String output" in str(err)
 
 
 def test_event_on_a_connected_input_is_refused(refused):

@@ -8,13 +8,15 @@
  *   m_out  = m                        (direct feed-through from m)
  *   toggle = false at start, flips at every step
  *   y_int  = (int)floor(y)            (0 for NaN, saturated at INT_MIN/INT_MAX)
+ *   s_out  = s + "#" + steps done     (direct feed-through from s; a new string at every
+ *                                      get, the previous one freed: a master must copy it)
  *
  * flag_p, label and mode_p are not used by the equations (read them back with fmi2Get*).
  */
 #define MODEL_NAME "Types"
 #define MODEL_GUID "{4d69fc2f-f6e8-4ade-9089-cd36e1374eb3}"
 
-enum { GAIN, OFFSET_I, FLAG_P, LABEL, MODE_P, U, K, B, S, M, Y, COUNT, K_OUT, B_OUT, S_LEN, M_OUT, TOGGLE, Y_INT, NVARS };
+enum { GAIN, OFFSET_I, FLAG_P, LABEL, MODE_P, U, K, B, S, M, Y, COUNT, K_OUT, B_OUT, S_LEN, M_OUT, TOGGLE, Y_INT, S_OUT, NVARS };
 
 typedef struct {
     int steps;
@@ -42,6 +44,7 @@ static const VarInfo VARS[NVARS] = {
     [M_OUT] = {"m_out", TY_ENUM, CA_OUTPUT, VA_DISCRETE, 0.0, 0, NULL, 1, 3},
     [TOGGLE] = {"toggle", TY_BOOLEAN, CA_OUTPUT, VA_DISCRETE, 0.0, 0, NULL, 0, 0},
     [Y_INT] = {"y_int", TY_INTEGER, CA_OUTPUT, VA_DISCRETE, 0.0, 0, NULL, 0, 0},
+    [S_OUT] = {"s_out", TY_STRING, CA_OUTPUT, VA_DISCRETE, 0.0, 0, NULL, 0, 0},
 };
 
 static void model_reset(Instance *inst) {
@@ -58,6 +61,10 @@ static void model_calculate(Instance *inst) {
     inst->i[S_LEN] = (int)strlen(inst->s[S] ? inst->s[S] : "");
     inst->i[M_OUT] = inst->i[M];
     inst->i[TOGGLE] = inst->m.toggle;
+    char text[256];
+    snprintf(text, sizeof text, "%s#%d", inst->s[S] ? inst->s[S] : "", inst->m.steps);
+    if (inst->s[S_OUT] != NULL) inst->cb.freeMemory(inst->s[S_OUT]);
+    inst->s[S_OUT] = copy_string(inst, text); /* NULL when out of memory: read as "" */
     inst->i[Y_INT] = isnan(y) ? 0 : y >= (double)INT_MAX ? INT_MAX : y <= (double)INT_MIN ? INT_MIN : (int)floor(y);
 }
 

@@ -62,6 +62,7 @@
     <!-- index 16 --><ScalarVariable name="m_out" valueReference="15" causality="output" variability="discrete" initial="calculated" description="m"><Enumeration declaredType="Mode"/></ScalarVariable>
     <!-- index 17 --><ScalarVariable name="toggle" valueReference="16" causality="output" variability="discrete" initial="calculated" description="false at start, flips at every step"><Boolean/></ScalarVariable>
     <!-- index 18 --><ScalarVariable name="y_int" valueReference="17" causality="output" variability="discrete" initial="calculated" description="floor(y)"><Integer/></ScalarVariable>
+    <!-- index 19 --><ScalarVariable name="s_out" valueReference="18" causality="output" variability="discrete" initial="calculated" description="s + '#' + steps done"><String/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -73,6 +74,7 @@
       <Unknown index="16" dependencies="10"/>
       <Unknown index="17" dependencies=""/>
       <Unknown index="18" dependencies="6"/>
+      <Unknown index="19" dependencies="9"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="11" dependencies="1 6"/>
@@ -83,6 +85,7 @@
       <Unknown index="16" dependencies="10"/>
       <Unknown index="17" dependencies=""/>
       <Unknown index="18" dependencies="1 6"/>
+      <Unknown index="19" dependencies="9"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
