@@ -9,7 +9,9 @@ The archive holds
   ``ssd:ParameterBinding`` (``ssv:ParameterSet``);
 * the connections;
 * the default experiment (start, stop) with the base step in the OSP annotation that
-  libcosim and ecos read (``osp:FixedStepAlgorithm baseStepSize``);
+  libcosim and ecos read (``osp:FixedStepAlgorithm baseStepSize``), and the step of a
+  component slower than the base step in its own OSP annotation (``osp:StepSizeHint``);
+* an Enumeration variable as an Integer connector and binding (see :data:`SSP_TYPES`);
 * the timed events, which SSP 1.0 cannot express, as a ``schedule`` component: the
   ``Schedule`` FMU, whose outputs carry the piecewise-constant values into the inputs the
   events set. So another tool reproduces the whole experiment, not just its first phase.
@@ -121,15 +123,33 @@ def schedule_plan(scenario):
     return params, conns
 
 
+#: the SSP 1.0 type a variable of each FMI 2.0 type is written as, in connectors and
+#: parameter bindings. An Enumeration as an Integer: FMI 2.0 sets and reads it with the
+#: Integer functions, SSP 1.0 allows an ``ssc:Integer`` connector and ``ssv:Integer`` value
+#: for it (``ssc:Enumeration`` needs a system-level ``Enumerations`` definition and
+#: ``ssv:Enumeration`` an item *name*), and libcosim (0.10) panics on ``ssc:Enumeration``
+#: ("Don't know how to handle Enumeration type!") and has no String path for it.
+SSP_TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
+             "String": "String"}
+
+
 def _type_element(var):
-    return ET.Element(_q("ssc", {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"}.get(
-        var.type, "String")))
+    return ET.Element(_q("ssc", SSP_TYPES[var.type]))
+
+
+def _step_annotation(comp_el, step):
+    """The component's own communication step, as libcosim reads it (``ssp_parser.cpp``:
+    ``ssd:Annotations/ssc:Annotation[@type="com.opensimulationplatform"]/osp:StepSizeHint
+    @value``; its decimation factor is ``step // baseStepSize``)."""
+    anns = ET.SubElement(comp_el, _q("ssd", "Annotations"))
+    ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
+    ET.SubElement(ann, _q("osp", "StepSizeHint"), {"value": _fmt(float(step))})
 
 
 def _component_element(name, fmu_name, connectors, parameters):
     comp = ET.Element(_q("ssd", "Component"), {
         "name": name, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{fmu_name}"})
-    cons = ET.SubElement(comp, _q("ssd", "Connectors"))
+    cons = ET.SubElement(comp, _q("ssd", "Connectors")) if connectors else None  # never empty
     for vname, kind, var in connectors:
         c = ET.SubElement(cons, _q("ssd", "Connector"), {"name": vname, "kind": kind})
         c.append(_type_element(var))
@@ -141,19 +161,13 @@ def _component_element(name, fmu_name, connectors, parameters):
         plist = ET.SubElement(ps, _q("ssv", "Parameters"))
         for pname, (var, value) in parameters.items():
             p = ET.SubElement(plist, _q("ssv", "Parameter"), {"name": pname})
-            ET.SubElement(p, _q("ssv", var.type if var.type in ("Real", "Integer", "Boolean") else "String"),
-                          {"value": _fmt(value)})
+            ET.SubElement(p, _q("ssv", SSP_TYPES[var.type]), {"value": _fmt(value)})
     return comp
 
 
 def build_ssd(scenario, schedule_fmu=None):
     """The ``SystemStructure.ssd`` tree of ``scenario``; returns (root, fmu sources)."""
     sched_params, sched_conns = schedule_plan(scenario)
-    steps = sorted({c.step for c in scenario.components})
-    if len(steps) > 1:
-        raise ScenarioError(scenario.path, "components", "expected one step for every component for "
-                            "export-ssp (multi-rate scenarios cannot be exported to SSP 1.0 yet), got "
-                            + ", ".join(f"{h:g} s" for h in steps))
     root = ET.Element(_q("ssd", "SystemStructureDescription"),
                       {"version": "1.0", "name": scenario.name, "generationTool": GENERATION_TOOL})
     system = ET.SubElement(root, _q("ssd", "System"), {"name": scenario.name})
@@ -186,7 +200,10 @@ def build_ssd(scenario, schedule_fmu=None):
         cons = [(v, k, c.variables[v]) for v, k in connectors[c.name].items()]
         fmu_name = c.fmu_path.name
         sources[fmu_name] = c.fmu_path
-        elements.append(_component_element(c.name, fmu_name, cons, params))
+        comp_el = _component_element(c.name, fmu_name, cons, params)
+        if c.ratio != 1:  # a multi-rate component: its own step (the others step at the base step)
+            _step_annotation(comp_el, c.step)
+        elements.append(comp_el)
     if sched_params:
         if schedule_fmu is None or not Path(schedule_fmu).is_file():
             raise CosimError(f"{scenario.path}: events need the {SCHEDULE_CLASS} FMU (cosim build)")

@@ -19,8 +19,8 @@ What the comparisons show (the numbers are asserted below):
   step later).
 * Terminator: fmpy ends with a row at t_end (0.55 s, its LastSuccessfulTime); cosim ends
   at the last communication point before it (0.5 s) and names the component in run.json.
-* The SSP export refuses a multi-rate scenario (one line, exit 2), so multi-rate runs are
-  compared with fmpy only.
+* Multi-rate runs are compared with fmpy here and with libcosim on the exported SSP in
+  ``test_multirate_ssp.py``.
 * Types: Integer and Boolean connections agree with libcosim exactly (read with its
   integer and boolean observers: ``cosim.crossrun``'s runners read Reals only); libcosim
   ignores FMI 2.0 Enumeration variables, so Enumeration connections are compared with
@@ -455,18 +455,6 @@ def test_multi_rate_a_slow_consumer_holds_its_outputs(c_fmus, tmp_path, coupling
     assert ft == want
 
 
-def test_multi_rate_export_is_refused_in_one_line(c_fmus, tmp_path, fmu_dir, capsys):
-    from cosim.ssp import export_ssp
-
-    path = _multi_rate(tmp_path, c_fmus)
-    with pytest.raises(ScenarioError) as exc:
-        export_ssp(cosim.load_scenario(path), tmp_path / "x.ssp", fmu_dir=fmu_dir)
-    assert exc.value.key == "components" and "multi-rate" in str(exc.value) and "\n" not in str(exc.value)
-    code, out, err = cli(capsys, "export-ssp", path, "--out", tmp_path / "y.ssp", "--fmu-dir", fmu_dir)
-    assert code == 2 and err.count("\n") == 1 and "multi-rate" in err
-    assert not (tmp_path / "x.ssp").exists() and not (tmp_path / "y.ssp").exists()
-
-
 # ---- 6. Types: Integer, Boolean, Enumeration, String ------------------------------------
 
 TYPES_OUT = ["y", "count", "k_out", "b_out", "s_len", "m_out", "toggle", "y_int"]
@@ -580,7 +568,8 @@ for name in signals:
     comp, var = name.split(".", 1)
     v = {v.name.decode(): v for v in ex.slave_variables(index[comp])}[var]
     plan.append((index[comp], v.reference, T(v.type)))
-get = {T.REAL: obs.last_real_values, T.INTEGER: obs.last_integer_values, T.BOOLEAN: obs.last_boolean_values}
+get = {T.REAL: obs.last_real_values, T.INTEGER: obs.last_integer_values, T.BOOLEAN: obs.last_boolean_values,
+       T.STRING: lambda s, r: [v.decode() for v in obs.last_string_values(s, r)]}
 rows = []
 for k in range(n):
     assert ex.step()
@@ -592,8 +581,8 @@ os._exit(0)
 
 
 def libcosim_typed(ssp, n, signals):
-    """libcosim's values of Real, Integer and Boolean signals after each of ``n`` steps (a
-    child process, as cosim.crossrun does; its runners read Real values only)."""
+    """libcosim's values of Real, Integer, Boolean and String signals after each of ``n``
+    steps (a child process, as cosim.crossrun does; its runners read Real values only)."""
     import subprocess
     import sys
 

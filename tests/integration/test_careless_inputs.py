@@ -402,12 +402,18 @@ def test_export_with_events_on_more_inputs_than_the_schedule_has_is_bad_input(fm
     assert not out.exists()
 
 
-def test_export_of_a_multi_rate_scenario_is_bad_input(fmu_dir, write_scenario, tmp_path, capsys):
+def test_export_of_a_multi_rate_scenario_names_the_slow_step(fmu_dir, write_scenario, tmp_path, capsys):
+    # (issue 12: exported with libcosim's per-component osp:StepSizeHint, see test_multirate_ssp.py)
+    import zipfile
+
+    from cosim.cli import main
+
     path = write_scenario(BASE.replace('fmu = "AuvPlant"', 'fmu = "AuvPlant"\nstep = 0.02'))
     out = tmp_path / "multi.ssp"
-    line = refused_by_cli(["export-ssp", path, "--out", out, "--fmu-dir", fmu_dir], path, "components", capsys)
-    assert "multi-rate scenarios cannot be exported" in line and "0.01 s, 0.02 s" in line
-    assert not out.exists()
+    assert main(["export-ssp", str(path), "--out", str(out), "--fmu-dir", str(fmu_dir)]) == 0
+    capsys.readouterr()
+    ssd = zipfile.ZipFile(out).read("SystemStructure.ssd").decode()
+    assert ssd.count("<osp:StepSizeHint") == 1 and 'value="0.02"' in ssd
 
 
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o002, 0o664), (0o077, 0o600)])
