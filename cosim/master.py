@@ -25,8 +25,10 @@ At each ``t_j`` the master, in this order,
      plant reads ``y(t_j)`` and its output ``u_j`` drives the plant over ``[t_j, t_{j+1}]``.
    * **Jacobi**: every due component receives its sources' outputs **published** at
      ``t_j``, then all step; a controller's output reaches the plant one communication step
-     later. With communication steps that divide one another this is libcosim's rule
-     (an output is passed at the communication points both ends share).
+     later. With communication steps of which one divides the other this is libcosim's
+     rule, row for row (``tests/integration/test_multirate_ssp.py``); when neither
+     divides the other libcosim passes an output only every ``lcm(r_src, r_dst)`` base
+     steps, so its destination may see an older value than here.
 
 Initialisation: every instance gets its experiment, Initialisation Mode and start values;
 then each connected input is set from its source's initial output, in the order of the
@@ -37,6 +39,16 @@ then every instance leaves Initialisation Mode.
 Status codes (FMI 2.0): Warning is accepted (the FMU's messages are kept); Discard with
 ``fmi2Terminated`` true ends the run normally at ``t_j`` (``run.json``: ``ended_by``);
 Discard without it, Error and Fatal are faults; Pending (an asynchronous step) is refused.
+
+Types: Integer, Enumeration (an Integer in FMI 2.0) and Boolean values travel through the
+exchange buffer as doubles (exact), a String as its index in the run's
+:class:`StringTable` (copied out of the FMU's memory at the ``fmi2GetString`` that returns
+it); such runs step in the Python loop.
+
+Phases: :func:`_run` opens the outputs, instantiates and wires the components
+(:func:`_prepare`: the buffer, the recorder, the stepper chosen once), initialises them
+and runs :func:`_step_loop`, whose body is ``events.apply``, ``recorder.sample`` and
+``stepper.step`` (:class:`_NativeStepper`, :class:`_GaussSeidel` or :class:`_Jacobi`).
 
 Fast path: value references are resolved once into ctypes arrays; per component and
 step there is one ``fmi2SetReal`` (connected inputs), one ``fmi2DoStep`` and one
@@ -62,6 +74,7 @@ import sys
 import tempfile
 import time as _time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -778,106 +791,119 @@ def _run_info(scenario, coupling, types):
 
 def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names):
     """Run ``scenario`` (its FMUs extracted in ``unzipped``) writing into ``out_dir`` (a
-    staging folder, or ``None``)."""
-    writer = None
+    staging folder, or ``None``): open the outputs, instantiate and wire, initialise,
+    step (:func:`_step_loop`), then close and finish, whatever stopped the run."""
     logger = _logger()
     for c in scenario.components:
         logger.messages.pop(c.name, None)
-    instances = []
     wall0 = _time.perf_counter()
     strings = StringTable()
     names, units, types = _columns(scenario)
     mem_names = names if kept_names is None else ["time", *kept_names]
     run_info = _run_info(scenario, coupling, types)
-    if out_dir is not None:
-        try:
-            write_json(out_dir / "run.json", run_info)
-            writer = SignalWriter(out_dir / "signals.csv", names, units, types, strings.values)
-        except OSError as exc:
-            raise OutputError(describe_os_error(exc)) from None
-
-    n_rec_total = scenario.n_steps // scenario.decimation + 2
-    rows = np.empty((min(_BLOCK, n_rec_total), len(names)))
-    kept = []  # flushed blocks (the kept columns), in memory for the returned result
-    rec_cols = mem_cols = None
-    r = 0  # rows of the current block (read in ``finally``, also after an early fault)
-    n_rows = 0
-    j = 0
-    error = None
+    writer = _open_outputs(out_dir, run_info, names, units, types, strings)
+    recorder = _Recorder(scenario.n_steps // scenario.decimation + 2, names, kept_names, writer)
+    clock = _Clock(scenario)
+    instances = []
     fault = None
     try:
         for comp in scenario.components:
             instances.append(_acquire(comp, unzipped[comp.name]))
-        by_name = {i.name: i for i in instances}
-
-        buf, rec_cols = _wire(instances, scenario, jacobi=coupling == "jacobi", strings=strings)
-        mem_cols = rec_cols if kept_names is None else \
-            [rec_cols[0]] + [rec_cols[names.index(n)] for n in kept_names]
-        width = len(buf)
-        rows = np.empty((rows.shape[0], width))
-        row_bytes = 8 * width
-        rows_addr = rows.ctypes.data
-        buf_addr = ctypes.addressof(buf)
-        memmove = ctypes.memmove
-
+        stepper, multirate = _prepare(instances, scenario, coupling, strings, recorder, clock, logger)
         _initialise(instances, scenario, init_order, logger)
+        run_info["native_step"] = isinstance(stepper, _NativeStepper)
+        events = _EventQueue(scenario.events, instances, logger)
+        _step_loop(clock, events, multirate, recorder, stepper, _Progress(scenario.n_steps, progress))
+    except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j
+        run_info["ended_by"] = str(end)
+        run_info["end_time"] = clock.time(clock.j)
+    except RunFault as exc:
+        fault = exc
+    except OSError as exc:  # signals.csv: disk full, file system gone
+        fault = OutputError(describe_os_error(exc))
+    except KeyboardInterrupt:
+        _STOP.clear()  # consumed: the interruption propagates from here
+        fault = KeyboardInterrupt()
+    finally:
+        for inst in instances:
+            _release(inst, unzipped[inst.name], healthy=fault is None)
+        fault = recorder.close(fault)
+    error = None if fault is None else "interrupted" if isinstance(fault, KeyboardInterrupt) else str(fault)
+    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, recorder.data(), types,
+                                                                                strings.values),
+                       units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=clock.j,
+                       wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
+    return _finish(result, run_info, fault, logger, out_dir, figures)
 
-        events = scenario.events
-        n_ev = len(events)
-        ev_i = 0
-        next_ev = events[0].step if n_ev else -1
-        t0 = scenario.start
-        base = scenario.base_step
-        dec = scenario.decimation
-        n_steps = scenario.n_steps
-        jacobi = coupling == "jacobi"
-        bar = _Progress(n_steps, progress)
-        show = bar.enabled
-        block = rows.shape[0]
-        r = 0
-        stop = _STOP
-        t_arg = ctypes.c_double(t0)
-        view = _doubles(buf)
-        # the compiled helper moves Reals only: a run with other types steps in Python
-        native = _native.step_function() if NATIVE and not any(i.typed for i in instances) else None
-        if native:
-            comps, keep = _native_plan(instances)
-            n_comps, j_arg, jac_arg = ctypes.c_size_t(len(instances)), ctypes.c_long(0), ctypes.c_int(jacobi)
-            status = ctypes.c_int(0)
-            status_ref = ctypes.byref(status)
-        else:
-            plan = _python_plan(instances)
-        run_info["native_step"] = bool(native)
-        publishers, holders = _multirate_plan(instances)
+
+def _open_outputs(out_dir, run_info, names, units, types, strings):
+    """``run.json`` (saying the run did not end) and the ``signals.csv`` writer, or None
+    without an output folder."""
+    if out_dir is None:
+        return None
+    try:
+        write_json(out_dir / "run.json", run_info)
+        return SignalWriter(out_dir / "signals.csv", names, units, types, strings.values)
+    except OSError as exc:
+        raise OutputError(describe_os_error(exc)) from None
+
+
+def _prepare(instances, scenario, coupling, strings, recorder, clock, logger):
+    """Wire the instances to one exchange buffer (:func:`_wire`) and choose, once, how
+    the run steps: ``(stepper, (publishers, holders))``. The compiled helper moves Reals
+    only: a run with other types steps in Python."""
+    jacobi = coupling == "jacobi"
+    buf, rec_cols = _wire(instances, scenario, jacobi=jacobi, strings=strings)
+    publishers, holders = _multirate_plan(instances)
+    recorder.bind(buf, rec_cols, holders)
+    native = _native.step_function() if NATIVE and not any(i.typed for i in instances) else None
+    if native:
+        stepper = _NativeStepper(native, instances, jacobi, buf, clock.t_arg, logger)
+    else:
+        stepper = (_Jacobi if jacobi else _GaussSeidel)(instances, buf, clock.t_arg, logger)
+    return stepper, (publishers, holders)
+
+
+class _Clock:
+    """The base steps of a run: ``t_j = t0 + j*T`` (a product, never a sum), the
+    ``ctypes`` time the FMU calls take, and ``j``, where the run is (set when the step loop
+    ends, however it ends)."""
+
+    def __init__(self, scenario):
+        self.t0, self.base, self.n_steps = scenario.start, scenario.base_step, scenario.n_steps
+        self.decimation = scenario.decimation
+        self.t_arg = ctypes.c_double(self.t0)
+        self.j = 0
+
+    def time(self, j):
+        return self.t0 + j * self.base
+
+
+def _step_loop(clock, events, multirate, recorder, stepper, bar):
+    """The base steps ``j = 0..n``: at each ``t_j`` apply the events due, publish the
+    pending outputs of the slow components whose step has ended (Jacobi), record a row
+    (every ``decimation``-th step, the last one, and where a stop request ends the run),
+    keep the slow components' outputs at their communication points (Gauss-Seidel), and
+    step the due components (see the module docstring)."""
+    t0, base, dec, n_steps, t_arg = clock.t0, clock.base, clock.decimation, clock.n_steps, clock.t_arg
+    publishers, holders = multirate
+    next_ev = events.next
+    sample, step = recorder.sample, stepper.step
+    show = bar.enabled
+    stop = _STOP
+    j = 0
+    try:
         for j in range(n_steps + 1):
             t = t0 + j * base
             t_arg.value = t
-            while 0 <= next_ev <= j:
-                ev = events[ev_i]
-                inst = by_name[ev.component]
-                _guard(inst, f"event set {ev.variable}",
-                       lambda: inst.set_value(inst.comp.variables[ev.variable], ev.value), t, logger,
-                       variable=ev.variable, step=j)
-                ev_i += 1
-                next_ev = events[ev_i].step if ev_i < n_ev else -1
+            if next_ev == j:
+                next_ev = events.apply(j, t)
             if publishers:
                 for ratio, publish in publishers:
                     if j % ratio == 0:
                         publish()
             if j % dec == 0 or j == n_steps or stop:
-                view[0] = t
-                memmove(rows_addr + r * row_bytes, buf_addr, row_bytes)
-                if holders:
-                    for ratio, _, held, off, nbytes in holders:
-                        if j % ratio:  # in mid-step: its outputs at its last communication point
-                            memmove(rows_addr + r * row_bytes + off, held, nbytes)
-                r += 1
-                n_rows += 1
-                if r == block:
-                    kept.append(rows[:, mem_cols])
-                    if writer:
-                        writer.write(rows[:, rec_cols])
-                    r = 0
+                sample(j, t)
             if j == n_steps:
                 break
             if stop:  # after recording t_j: an interrupted run's last row is where it stopped
@@ -886,39 +912,149 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
                 for ratio, hold, *_ in holders:
                     if j % ratio == 0:
                         hold()
-            if native:
-                j_arg.value = j
-                code = native(comps, n_comps, t_arg, j_arg, jac_arg, buf, status_ref)
-                if code:
-                    _native_fault(code, status.value, instances, t, j, logger)
-                if show:
-                    bar.update(j)
+            step(j, t)
+            if show:
+                bar.update(j)
+        bar.close()
+    finally:
+        clock.j = j
+
+
+class _EventQueue:
+    """The scenario's events (sorted by base step) and the next one due."""
+
+    def __init__(self, events, instances, logger):
+        self.events = events
+        self.by_name = {i.name: i for i in instances}
+        self.logger = logger
+        self.i = 0
+        self.next = events[0].step if events else -1
+
+    def apply(self, j, t):
+        """Set every event due at base step ``j``; the next event's step (-1: none)."""
+        events = self.events
+        while 0 <= self.next <= j:
+            ev = events[self.i]
+            inst = self.by_name[ev.component]
+            _guard(inst, f"event set {ev.variable}",
+                   lambda: inst.set_value(inst.comp.variables[ev.variable], ev.value), t, self.logger,
+                   variable=ev.variable, step=j)
+            self.i += 1
+            self.next = events[self.i].step if self.i < len(events) else -1
+        return self.next
+
+
+class _Recorder:
+    """The recorded rows: a preallocated block of exchange-buffer rows (one ``memmove``
+    per row), written to ``signals.csv`` and kept in memory (the kept columns) when full.
+    A component in mid-step shows the outputs it held at its last communication point."""
+
+    def __init__(self, n_rows, names, kept_names, writer):
+        self.block = min(_BLOCK, n_rows)
+        self.names, self.kept_names, self.writer = names, kept_names, writer
+        self.width = len(names) if kept_names is None else 1 + len(kept_names)
+        self.kept = []  # flushed blocks (the kept columns), for the returned result
+        self.r = 0  # rows in the current block
+        self.rows = None
+
+    def bind(self, buf, rec_cols, holders):
+        """Record from ``buf``: ``rec_cols`` are the recorded signals' slots (time first)."""
+        self.rec_cols = rec_cols
+        self.mem_cols = rec_cols if self.kept_names is None else \
+            [rec_cols[0]] + [rec_cols[self.names.index(n)] for n in self.kept_names]
+        self.width = len(self.mem_cols)
+        self.rows = np.empty((self.block, len(buf)))
+        self.row_bytes = 8 * len(buf)
+        self.rows_addr = self.rows.ctypes.data
+        self.buf_addr = ctypes.addressof(buf)
+        self.view = _doubles(buf)
+        self.holders = tuple((ratio, held, off, nbytes) for ratio, _, held, off, nbytes in holders)
+
+    def sample(self, j, t):
+        """Row ``t_j``: the time and the buffer, mid-step components patched with their
+        held outputs; a full block is flushed."""
+        self.view[0] = t
+        at = self.rows_addr + self.r * self.row_bytes
+        _memmove(at, self.buf_addr, self.row_bytes)
+        for ratio, held, off, nbytes in self.holders:
+            if j % ratio:  # in mid-step: its outputs at its last communication point
+                _memmove(at + off, held, nbytes)
+        self.r += 1
+        if self.r == self.block:
+            self.flush()
+
+    def flush(self):
+        r, self.r = self.r, 0
+        if r:
+            rows = self.rows[:r]
+            self.kept.append(rows[:, self.mem_cols])
+            if self.writer:
+                self.writer.write(rows[:, self.rec_cols])
+
+    def close(self, fault):
+        """Flush the last rows and close ``signals.csv``; returns the run's fault (an
+        :class:`OutputError` if writing failed and nothing worse happened before)."""
+        try:
+            try:
+                self.flush()
+            finally:
+                if self.writer:
+                    self.writer.close()
+        except OSError as exc:
+            if fault is None or isinstance(fault, KeyboardInterrupt):
+                return OutputError(describe_os_error(exc))
+        return fault
+
+    def data(self):
+        """The kept rows (2-D)."""
+        return np.concatenate(self.kept) if self.kept else np.empty((0, self.width))
+
+
+_memmove = ctypes.memmove
+
+
+class _NativeStepper:
+    """One base step by the compiled helper (:mod:`cosim.native`): every due component's
+    set, step and get in one C call."""
+
+    def __init__(self, native, instances, jacobi, buf, t_arg, logger):
+        self.comps, self._keep = _native_plan(instances)
+        self.j_arg = ctypes.c_long(0)
+        self.status = ctypes.c_int(0)
+        self._args = (self.comps, ctypes.c_size_t(len(instances)), t_arg, self.j_arg, ctypes.c_int(jacobi), buf,
+                      ctypes.byref(self.status))
+        self._native = native
+        self.instances, self.logger = instances, logger
+
+    def step(self, j, t):
+        self.j_arg.value = j
+        code = self._native(*self._args)
+        if code:
+            _native_fault(code, self.status.value, self.instances, t, j, self.logger)
+
+
+class _GaussSeidel:
+    """One base step in Python: the due components one after the other, each set from the
+    latest outputs of its sources, stepped, read (:func:`_python_plan`)."""
+
+    def __init__(self, instances, buf, t_arg, logger):
+        self.plan = _python_plan(instances)
+        self.view = _doubles(buf)
+        self.t_arg, self.logger = t_arg, logger
+
+    def step(self, j, t):
+        self._advance(self.plan, j, t, True)
+
+    def _advance(self, steps, j, t, set_inputs):
+        view, t_arg, logger = self.view, self.t_arg, self.logger
+        for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
+                get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled, typed in steps:
+            if ratio != 1 and j % ratio:
                 continue
-            if jacobi:
-                due = [e for e in plan if j % e[0] == 0]
-                for e in due:
-                    if e[5]:
-                        in_view = e[8]
-                        for k, i in e[9]:
-                            in_view[k] = view[i]
-                        for k, i, a, b in e[19]:
-                            in_view[k] = a * view[i] + b
-                    if e[20] is not None and e[20].writes:
-                        _typed_status(e[1], e[20].write(), t, j, logger)
-                    if e[5]:
-                        st = e[3](e[2], e[4], e[6], e[7])
-                        if st > 1:
-                            raise RunFault(e[1].name, None, t, j, _fault_detail(e[1], "fmi2SetReal", st, logger))
-                steps = due
-            else:
-                steps = plan
-            for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
-                    get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled, typed in steps:
-                if ratio != 1 and j % ratio:
-                    continue
-                if typed is not None and typed.writes and not jacobi:
+            if set_inputs:
+                if typed is not None and typed.writes:
                     _typed_status(inst, typed.write(), t, j, logger)
-                if n_in and not jacobi:
+                if n_in:
                     for k, i in copies:
                         in_view[k] = view[i]
                     for k, i, a, b in scaled:
@@ -926,55 +1062,41 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
                     st = set_real(c, in_vrs, n_in_arg, in_vals)
                     if st > 1:
                         raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
-                st = do_step(c, t_arg, h_arg, _TRUE)
+            st = do_step(c, t_arg, h_arg, _TRUE)
+            if st > 1:
+                _step_failed(inst, st, t, j, logger)
+            if n_out:
+                st = get_real(c, out_vrs, n_out_arg, out_vals)
                 if st > 1:
-                    _step_failed(inst, st, t, j, logger)
-                if n_out:
-                    st = get_real(c, out_vrs, n_out_arg, out_vals)
-                    if st > 1:
-                        raise RunFault(inst.name, None, t + h, j, _fault_detail(inst, "fmi2GetReal", st, logger))
-                    s = sum(out_view)
-                    if s - s != 0.0:
-                        _check_finite(inst, t + h, j)
-                if typed is not None and typed.reads:
-                    _typed_status(inst, typed.read(), t + h, j, logger)
-            if show:
-                bar.update(j)
-        bar.close()
-        j = n_steps
-    except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j
-        run_info["ended_by"] = str(end)
-        run_info["end_time"] = t0 + j * base
-    except RunFault as exc:
-        fault = exc
-        error = str(exc)
-    except OSError as exc:  # signals.csv: disk full, file system gone
-        error = describe_os_error(exc)
-        fault = OutputError(error)
-    except KeyboardInterrupt:
-        _STOP.clear()  # consumed: the interruption propagates from here
-        error = "interrupted"
-        fault = KeyboardInterrupt()
-    finally:
-        for inst in instances:
-            _release(inst, unzipped[inst.name], healthy=fault is None)
-        if r:
-            kept.append(rows[:r][:, mem_cols])
-        try:
-            if writer:
-                if r:
-                    writer.write(rows[:r][:, rec_cols])
-                writer.close()
-        except OSError as exc:
-            if fault is None or isinstance(fault, KeyboardInterrupt):
-                error = describe_os_error(exc)
-                fault = OutputError(error)
+                    raise RunFault(inst.name, None, t + h, j, _fault_detail(inst, "fmi2GetReal", st, logger))
+                s = sum(out_view)
+                if s - s != 0.0:
+                    _check_finite(inst, t + h, j)
+            if typed is not None and typed.reads:
+                _typed_status(inst, typed.read(), t + h, j, logger)
 
-    data = np.concatenate(kept) if kept else np.empty((0, len(mem_names)))
-    result = RunResult(scenario=scenario, coupling=coupling, signals=structured(mem_names, data, types, strings.values),
-                       units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=j,
-                       wall_time=_time.perf_counter() - wall0, error=error, out_dir=out_dir)
-    return _finish(result, run_info, fault, logger, out_dir, figures)
+
+class _Jacobi(_GaussSeidel):
+    """One base step in Python: every due component set from its sources' outputs
+    published at ``t_j``, then all stepped and read."""
+
+    def step(self, j, t):
+        view, logger = self.view, self.logger
+        due = [e for e in self.plan if j % e.ratio == 0]
+        for e in due:
+            if e.n_in:
+                in_view = e.in_view
+                for k, i in e.copies:
+                    in_view[k] = view[i]
+                for k, i, a, b in e.scaled:
+                    in_view[k] = a * view[i] + b
+            if e.typed is not None and e.typed.writes:
+                _typed_status(e.inst, e.typed.write(), t, j, logger)
+            if e.n_in:
+                st = e.set_real(e.c, e.in_vrs, e.n_in_arg, e.in_vals)
+                if st > 1:
+                    raise RunFault(e.inst.name, None, t, j, _fault_detail(e.inst, "fmi2SetReal", st, logger))
+        self._advance(due, j, t, False)
 
 
 def _finish(result, run_info, fault, logger, out_dir, figures):
@@ -1224,13 +1346,40 @@ def _wire(instances, scenario, jacobi=False, strings=None):
     return buf, rec_cols
 
 
+class _PlanEntry(NamedTuple):
+    """Everything one step of one component in the Python loop needs, bound once (it
+    unpacks as fast as a tuple)."""
+
+    ratio: int
+    inst: object
+    c: object  # the fmi2Component
+    set_real: object
+    in_vrs: object
+    n_in: int
+    n_in_arg: object
+    in_vals: object
+    in_view: object
+    copies: tuple  # (input position, buffer slot)
+    do_step: object
+    h: float
+    h_arg: object
+    get_real: object
+    out_vrs: object
+    n_out: int
+    n_out_arg: object
+    out_vals: object
+    out_view: object
+    scaled: tuple  # (input position, buffer slot, scale, offset)
+    typed: object  # the _TypedExchange, or None
+
+
 def _python_plan(instances):
-    """Per component, everything one step of the Python loop needs, bound once (a tuple)."""
-    return [(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in,
-             i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
-             i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
-             i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view,
-             i.in_scaled, i.typed)
+    """Per component, a :class:`_PlanEntry`."""
+    return [_PlanEntry(i.ratio, i, i.c, i.set_real, i.in_vrs if i.n_in else None, i.n_in,
+                       i.n_in_arg if i.n_in else None, i.in_vals if i.n_in else None, i.in_view, i.in_copies,
+                       i.do_step, i.h, i.h_arg, i.get_real, i.out_vrs if i.n_out else None, i.n_out,
+                       i.n_out_arg if i.n_out else None, i.out_vals if i.n_out else None, i.out_view,
+                       i.in_scaled, i.typed)
             for i in instances]
 
 
