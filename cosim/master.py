@@ -68,6 +68,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import functools
 import os
 import shutil
 import sys
@@ -1035,50 +1036,56 @@ class _NativeStepper:
 
 class _GaussSeidel:
     """One base step in Python: the due components one after the other, each set from the
-    latest outputs of its sources, stepped, read (:func:`_python_plan`)."""
+    latest outputs of its sources, stepped, read (:func:`_advance`)."""
 
     def __init__(self, instances, buf, t_arg, logger):
         self.plan = _python_plan(instances)
         self.view = _doubles(buf)
         self.t_arg, self.logger = t_arg, logger
+        # ``step(j, t)``: one C-level partial, no method layer on the per-step path
+        self.step = functools.partial(_advance, self.plan, self.view, t_arg, logger, True)
 
-    def step(self, j, t):
-        self._advance(self.plan, j, t, True)
 
-    def _advance(self, steps, j, t, set_inputs):
-        view, t_arg, logger = self.view, self.t_arg, self.logger
-        for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
-                get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled, typed in steps:
-            if ratio != 1 and j % ratio:
-                continue
-            if set_inputs:
-                if typed is not None and typed.writes:
-                    _typed_status(inst, typed.write(), t, j, logger)
-                if n_in:
-                    for k, i in copies:
-                        in_view[k] = view[i]
-                    for k, i, a, b in scaled:
-                        in_view[k] = a * view[i] + b
-                    st = set_real(c, in_vrs, n_in_arg, in_vals)
-                    if st > 1:
-                        raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
-            st = do_step(c, t_arg, h_arg, _TRUE)
-            if st > 1:
-                _step_failed(inst, st, t, j, logger)
-            if n_out:
-                st = get_real(c, out_vrs, n_out_arg, out_vals)
+def _advance(steps, view, t_arg, logger, set_inputs, j, t):
+    """Step the components of ``steps`` (:class:`_PlanEntry`) due at base step ``j``: set
+    their inputs from ``view`` (with ``set_inputs``; Jacobi sets them before), step, read."""
+    for ratio, inst, c, set_real, in_vrs, n_in, n_in_arg, in_vals, in_view, copies, do_step, h, h_arg, \
+            get_real, out_vrs, n_out, n_out_arg, out_vals, out_view, scaled, typed in steps:
+        if ratio != 1 and j % ratio:
+            continue
+        if set_inputs:
+            if typed is not None and typed.writes:
+                _typed_status(inst, typed.write(), t, j, logger)
+            if n_in:
+                for k, i in copies:
+                    in_view[k] = view[i]
+                for k, i, a, b in scaled:
+                    in_view[k] = a * view[i] + b
+                st = set_real(c, in_vrs, n_in_arg, in_vals)
                 if st > 1:
-                    raise RunFault(inst.name, None, t + h, j, _fault_detail(inst, "fmi2GetReal", st, logger))
-                s = sum(out_view)
-                if s - s != 0.0:
-                    _check_finite(inst, t + h, j)
-            if typed is not None and typed.reads:
-                _typed_status(inst, typed.read(), t + h, j, logger)
+                    raise RunFault(inst.name, None, t, j, _fault_detail(inst, "fmi2SetReal", st, logger))
+        st = do_step(c, t_arg, h_arg, _TRUE)
+        if st > 1:
+            _step_failed(inst, st, t, j, logger)
+        if n_out:
+            st = get_real(c, out_vrs, n_out_arg, out_vals)
+            if st > 1:
+                raise RunFault(inst.name, None, t + h, j, _fault_detail(inst, "fmi2GetReal", st, logger))
+            s = sum(out_view)
+            if s - s != 0.0:
+                _check_finite(inst, t + h, j)
+        if typed is not None and typed.reads:
+            _typed_status(inst, typed.read(), t + h, j, logger)
 
 
-class _Jacobi(_GaussSeidel):
+class _Jacobi:
     """One base step in Python: every due component set from its sources' outputs
-    published at ``t_j``, then all stepped and read."""
+    published at ``t_j``, then all stepped and read (:func:`_advance`)."""
+
+    def __init__(self, instances, buf, t_arg, logger):
+        self.plan = _python_plan(instances)
+        self.view = _doubles(buf)
+        self.t_arg, self.logger = t_arg, logger
 
     def step(self, j, t):
         view, logger = self.view, self.logger
@@ -1096,7 +1103,7 @@ class _Jacobi(_GaussSeidel):
                 st = e.set_real(e.c, e.in_vrs, e.n_in_arg, e.in_vals)
                 if st > 1:
                     raise RunFault(e.inst.name, None, t, j, _fault_detail(e.inst, "fmi2SetReal", st, logger))
-        self._advance(due, j, t, False)
+        _advance(due, view, self.t_arg, logger, False, j, t)
 
 
 def _finish(result, run_info, fault, logger, out_dir, figures):
