@@ -171,6 +171,10 @@ def _acquire(comp, unzip_dir):
         inst = free.pop()
         inst.bind(comp)
         return inst
+    if getattr(comp, "fmi", "2.0") == "3.0":  # chosen once per component: cosim/fmi3.py
+        from .fmi3 import Fmi3Instance
+
+        return Fmi3Instance(comp, unzip_dir)
     return _Instance(comp, unzip_dir)
 
 
@@ -354,6 +358,9 @@ def _doubles(arr):
 class _Instance:
     """One instantiated component and its preallocated exchange buffers."""
 
+    #: the compiled step helper may step it (FMI 2.0 only; an FMI 3.0 one is Python-stepped)
+    native_step = True
+
     def __init__(self, comp, unzip_dir):
         from fmpy.fmi2 import FMU2Slave
 
@@ -370,13 +377,17 @@ class _Instance:
         self.h = comp.step
         self.c = ctypes.c_void_p(self.fmu.component)
         self.h_arg = ctypes.c_double(self.h)
-        self.do_step, self.get_real, self.set_real = _exchange_functions(self.fmu.dll)
+        self.do_step, self.get_real, self.set_real = self._exchange()
         self.out_names = []
         self.in_names = []
         self.n_in = self.n_out = 0
         self.in_copies = self.in_scaled = ()
         self.typed = None  # the Integer/Enumeration/Boolean/String exchange, if any
         self.strings = None  # the run's StringTable (set by _wire)
+
+    def _exchange(self):
+        """``do_step``, ``get_real``, ``set_real`` for the per-step exchange."""
+        return _exchange_functions(self.fmu.dll)
 
     def set_outputs(self, names, buf, offset, *, pending=False):
         """Read ``names`` with one fmi2GetReal into ``buf[offset:offset + len(names)]``, or,
@@ -865,7 +876,8 @@ def _prepare(instances, scenario, coupling, strings, recorder, clock, logger):
     buf, rec_cols = _wire(instances, scenario, jacobi=jacobi, strings=strings)
     publishers, holders = _multirate_plan(instances)
     recorder.bind(buf, rec_cols, holders)
-    native = _native.step_function() if NATIVE and not any(i.typed for i in instances) else None
+    native = _native.step_function() if NATIVE and not any(i.typed for i in instances) \
+        and all(i.native_step for i in instances) else None
     if native:
         stepper = _NativeStepper(native, instances, jacobi, buf, clock.t_arg, logger)
     else:
@@ -1465,7 +1477,10 @@ def _step_failed(inst, status, t, j, logger):
 
 
 def _terminated(inst):
-    """``fmi2GetBooleanStatus(fmi2Terminated)`` of the instance (False if it cannot say)."""
+    """``fmi2GetBooleanStatus(fmi2Terminated)`` of the instance (False if it cannot say);
+    an FMI 3.0 instance's ``terminateSimulation`` (:mod:`cosim.fmi3`)."""
+    if getattr(inst, "terminated", False):
+        return True
     value = ctypes.c_int(0)
     try:
         fn = inst.fmu.dll.fmi2GetBooleanStatus

@@ -99,7 +99,11 @@ FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 _TOP_KEYS = {"experiment", "components", "connections", "events", "recording", "metrics", "figures",
              "checks"}
 _EXPERIMENT_KEYS = {"name", "description", "start", "stop", "base_step", "coupling", "order"}
-_COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs"}
+_COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs", "fmi"}
+
+#: the FMU editions a component picks with ``fmi`` (default FMI 2.0); a class name of
+#: FMI 3.0 is looked up in the FMU folder's ``fmi3/`` (cosim/build.py, FMI3_FOLDER)
+_EDITIONS = ("2.0", "3.0")
 _CONNECTION_KEYS = {"from", "to", "scale", "offset"}
 _EVENT_KEYS = {"at", "set"}
 _RECORDING_KEYS = {"signals", "decimation"}
@@ -146,6 +150,7 @@ class Component:
     parameters: dict
     inputs: dict
     variables: dict = field(repr=False)
+    fmi: str = "2.0"  # the FMI version of its FMU: "2.0" or "3.0" (cosim/fmi3.py)
 
     def variable(self, name):
         return self.variables[name]
@@ -375,6 +380,7 @@ class _Loaded(NamedTuple):
     fmu_path: Path
     step: float
     ratio: int
+    fmi: str = "2.0"
 
 
 @dataclass(frozen=True)
@@ -511,24 +517,26 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
     return fmu_path
 
 
-def _check_fmi2_cs(md, fmu_path, chk, key):
-    """The modelDescription is FMI 2.0 with a CoSimulation element."""
-    if str(md.fmiVersion) != "2.0":
-        chk.fail(key, f"expected an FMI 2.0 co-simulation FMU, {fmu_path} is an FMI "
-                      f"{md.fmiVersion} FMU")
+def _check_fmi2_cs(md, fmu_path, chk, key, fmi="2.0"):
+    """The modelDescription is FMI ``fmi`` (2.0 or 3.0) with a CoSimulation element."""
+    if str(md.fmiVersion) != fmi:
+        hint = f" (set fmi = \"{md.fmiVersion}\" to run it)" if str(md.fmiVersion) in _EDITIONS else ""
+        chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is an FMI "
+                      f"{md.fmiVersion} FMU{hint}")
     if md.coSimulation is None:
         what = ("a model-exchange-only FMU" if md.modelExchange is not None
                 else "an FMU without a CoSimulation element")
-        chk.fail(key, f"expected an FMI 2.0 co-simulation FMU, {fmu_path} is {what}")
+        chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is {what}")
 
 
 def _check_binary(md, fmu_path, chk, key):
     """The FMU holds the shared library of its model for this platform."""
     import zipfile
 
-    from fmpy import platform, sharedLibraryExtension
+    from fmpy import platform, platform_tuple, sharedLibraryExtension
 
-    want = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+    folder = platform_tuple if str(md.fmiVersion) == "3.0" else platform  # x86_64-linux / linux64
+    want = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
     try:
         with zipfile.ZipFile(fmu_path) as z:
             names = z.namelist()
@@ -549,22 +557,44 @@ def _unit(v):
     return unit or None
 
 
-def _read_variables(fmu_path, chk, key):
+def _read_variables(fmu_path, chk, key, fmi="2.0"):
     from fmpy import read_model_description
 
     try:
         md = read_model_description(str(fmu_path), validate=False)
     except Exception as exc:  # fmpy raises various errors for bad archives
-        chk.fail(key, f"expected a readable FMI 2.0 FMU at {fmu_path}: {exc}".splitlines()[0])
-    _check_fmi2_cs(md, fmu_path, chk, key)
+        chk.fail(key, f"expected a readable FMI {fmi} FMU at {fmu_path}: {exc}".splitlines()[0])
+    _check_fmi2_cs(md, fmu_path, chk, key, fmi)
     _check_binary(md, fmu_path, chk, key)
     variables = {
         v.name: Variable(
-            v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start, _items(v)
+            v.name, v.valueReference, _fmi3_type(v, fmu_path, chk, key) if fmi == "3.0" else v.type,
+            v.causality, v.variability, _unit(v), v.start, _items(v)
         )
         for v in md.modelVariables
     }
     return md, variables
+
+
+def _fmi3_type(v, fmu_path, chk, key):
+    """The master's type name of an FMI 3.0 variable (:func:`cosim.fmi3.variable_type`); a
+    one-line error for an array, or a type the master does not exchange, that is not local."""
+    from .fmi3 import TYPES
+
+    kind = TYPES.get(v.type)
+    if (kind is None or getattr(v, "dimensions", None)) and v.causality not in ("local", "independent"):
+        what = f"an array ({v.type})" if kind else f"of type {v.type}"
+        chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar "
+                      f"{', '.join(TYPES)} (FMI 3.0)")
+    return kind or v.type
+
+
+def _edition(craw, chk, key):
+    """The component's ``fmi`` value: "2.0" (default) or "3.0"."""
+    fmi = craw.get("fmi", "2.0")
+    if fmi not in _EDITIONS:
+        chk.fail(f"{key}.fmi", f"expected \"2.0\" or \"3.0\" (a string), got {fmi!r}")
+    return fmi
 
 
 def _items(v):
@@ -666,8 +696,10 @@ def _read_components(doc, exp, path, fmu_dir, chk):
             chk.fail(key, f"expected a component name of letters, digits and '_', got {cname!r}")
         chk.table(craw, key)
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
-        fmu_path = _locate_fmu(craw["fmu"], path, fmu_dir, chk, f"{key}.fmu")
-        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu")
+        fmi = _edition(craw, chk, key)
+        fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if fmi == "3.0" else fmu_dir,
+                               chk, f"{key}.fmu")
+        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu", fmi)
         step = chk.number(craw.get("step", exp.base), f"{key}.step", positive=True)
         ratio = _ratio(step, exp.base, chk, f"{key}.step")
         if ratio > exp.n_steps:
@@ -676,7 +708,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         if exp.n_steps % ratio:  # else the last step would end after stop
             chk.fail(f"{key}.step", f"expected a step that divides the run length "
                                     f"{exp.stop - exp.start:g} s (stop - start), got {step:g} s")
-        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio)
+        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio, fmi)
     return comps
 
 
@@ -691,7 +723,7 @@ def _make_components(comps, exp, chk):
         inputs = _assign(chk.table(lc.raw.get("inputs", {}), f"{key}.inputs"), cname,
                          lc.variables, chk, f"{key}.inputs", ("input",))
         components.append(Component(cname, lc.fmu_path, lc.md.guid, lc.md.coSimulation.modelIdentifier,
-                                    lc.step, lc.ratio, params, inputs, lc.variables))
+                                    lc.step, lc.ratio, params, inputs, lc.variables, lc.fmi))
     if exp.order is None:
         return components
     names = [c.name for c in components]
