@@ -10,7 +10,9 @@ that failed (as the FMI 2.0 edition's False, which the master treats as a fault)
 
 FMI 3.0 asks for exactly one independent variable: ``time`` [s] is registered after the
 declared variables (so every declared variable keeps its FMI 2.0 value reference); it reads
-the end of the last communication step (the start time before the first).
+the end of the last communication step (the start time before the first). The model attributes a slave sets on its class
+(``author``, ``description``, ``default_experiment``, ...) are copied onto the instance,
+where pythonfmu3's constructor has set them to None.
 """
 from __future__ import annotations
 
@@ -18,6 +20,9 @@ from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3StepResult, Fmi
 
 from ..lifecycle import ModelLifecycle
 from .registration import register
+
+#: the model attributes a slave declares on its class (as for pythonfmu's FMI 2.0 slave)
+_MODEL_ATTRIBUTES = ("author", "license", "version", "copyright", "description", "default_experiment")
 
 _OK = Fmi3StepResult(status=Fmi3Status.ok)
 _FAILED = Fmi3StepResult(status=Fmi3Status.discard)
@@ -28,6 +33,10 @@ class ModelSlave(ModelLifecycle, Fmi3Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        for name in _MODEL_ATTRIBUTES:  # pythonfmu3 sets them to None on the instance
+            value = getattr(type(self), name, None)
+            if value is not None:
+                setattr(self, name, value)
         self._init_storage()
         self._time = 0.0
         for var in self.VARIABLES:
