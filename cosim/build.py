@@ -211,11 +211,12 @@ def _package_files(package_dir, skip=()):
 def _kit_files(edition):
     """(name under the shared names, file) of the slave kit in ``edition`` ("2.0" or "3.0").
 
-    The FMI 2.0 edition leaves out the kit's FMI 3.0 base; the FMI 3.0 edition has it, with
-    its stand-in for pythonfmu's names as the package ``pythonfmu``."""
+    The FMI 2.0 edition leaves out the kit's FMI 3.0 base; the FMI 3.0 edition has it instead
+    of the FMI 2.0 base (``model_slave.py``), with its stand-in for pythonfmu's names as the
+    package ``pythonfmu``."""
     kit = _package_dir(KIT_PACKAGE) / KIT_FOLDER
     names = kit / KIT_FMI3 / KIT_FMI2_NAMES
-    skip = ((KIT_FMI3,),) if edition == "2.0" else ((KIT_FMI3, KIT_FMI2_NAMES),)
+    skip = ((KIT_FMI3,),) if edition == "2.0" else ((KIT_FMI3, KIT_FMI2_NAMES), ("model_slave.py",))
     out = [(f"{KIT_PACKAGE}/{KIT_FOLDER}/{rel.as_posix()}", f) for rel, f in _package_files(kit, skip)]
     if edition == "3.0":
         out += [(f"{PYTHONFMU}/{rel.as_posix()}", f) for rel, f in _package_files(names)]
@@ -736,7 +737,7 @@ def _build_and_record(slave, target, digest, entries, folder, edition="2.0"):
     """Build ``slave`` into ``<target>.tmp``, record it in the manifest, then install it."""
     tmp = _temp_path(target)
     try:
-        _build_to(slave, tmp, edition)
+        (_build_to if edition == "2.0" else _build_fmi3_to)(slave, tmp)
         layer = _export_layer_record(tmp) if edition == "2.0" else {"export_layer": fmi3_binary()}
         entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **layer}
         _write_manifest(folder, entries)
@@ -759,7 +760,7 @@ def build_one(slave, target, edition="2.0"):
     target = Path(target)
     tmp = _temp_path(target)
     try:
-        _build_to(slave, tmp, edition)
+        (_build_to if edition == "2.0" else _build_fmi3_to)(slave, tmp)
         os.replace(tmp, target)
     except BaseException as exc:
         _remove_quietly(tmp)
@@ -864,6 +865,11 @@ def _build_to(slave, dest, edition="2.0"):
     problem = fmu_problem(dest, deep=True)
     if problem:
         raise BuildError(f"{slave.script}: the FMU built is not readable: {problem}")
+
+
+def _build_fmi3_to(slave, dest):
+    """:func:`_build_to` of the FMI 3.0 edition."""
+    _build_to(slave, dest, "3.0")
 
 
 def _build_options(script):

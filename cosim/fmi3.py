@@ -4,11 +4,16 @@ instance that offers the master the calls it makes on an FMI 2.0 instance.
 A scenario picks the edition per component (``fmi = "3.0"`` in ``[components.X]``, see
 :mod:`cosim.scenario`). Everything FMI 3.0 is decided once per component, here:
 
-* :func:`variable_type` maps an FMI 3.0 variable type onto the type names the master
+* :data:`TYPES` maps an FMI 3.0 variable type onto the type names the master
   uses (``Float64`` -> ``Real``, ``Int32`` -> ``Integer``, ``Boolean``, ``String``,
-  ``Enumeration``); any other type, and an array variable (one with ``<Dimension>``), is
-  refused by the scenario with one line (arrays are not exchanged yet: the master's
-  exchange moves one value per value reference);
+  ``Enumeration``); any other type is refused by the scenario with one line;
+* :func:`elements` turns a Float64 array of fixed shape into its elements ``a[1]``,
+  ``a[2]``, ... (row-major ``m[1,1]``, ``m[1,2]``, ...), each a scenario variable of its own
+  (``element = (index, size)``): parameters, inputs, events, connections and recording
+  name elements as they name scalars. The instance gets and sets whole arrays (one call
+  per direction for all of them, ``nValues`` the sum of their sizes) and moves each
+  element to or from its place (an input array whose elements are not all connected is
+  read first, so the others keep their values). Arrays of other types are refused;
 * :class:`Fmi3Instance` is the master's ``_Instance`` on fmpy's ``FMU3Slave``: its
   ``do_step``, ``get_real`` and ``set_real`` take the FMI 2.0 call's arguments
   ``(c, t, h, flag)`` and ``(c, vrs, n, values)`` and call ``fmi3DoStep``,
@@ -36,6 +41,9 @@ from .master import _Instance, _logger, _TypedExchange
 TYPES = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Enumeration", "Boolean": "Boolean",
          "String": "String"}
 
+#: the master types whose FMI 3.0 arrays are exchanged (as their elements)
+ARRAY_TYPES = ("Real",)
+
 #: per master type: FMI 3.0 get and set functions, C value type, how a value enters the buffer
 _CALLS = {"Integer": ("fmi3GetInt32", "fmi3SetInt32", ctypes.c_int32, "integer"),
           "Enumeration": ("fmi3GetInt64", "fmi3SetInt64", ctypes.c_int64, "integer"),
@@ -48,9 +56,57 @@ _SCALAR_CALLS = {"Real": ("getFloat64", "setFloat64", float), "Integer": ("getIn
                  "String": ("getString", "setString", str)}
 
 
-def variable_type(v):
-    """The master's type name of an fmpy FMI 3.0 model variable, or None if not exchanged."""
-    return TYPES.get(v.type)
+def elements(v):
+    """``[(name, start, element)]`` of an fmpy FMI 3.0 model variable: a scalar as itself
+    (``element = ()``), an array of fixed shape as its elements ``name[i]`` / ``name[i,j]``
+    (row-major, 1-based) with ``element = (0-based index, size)`` and the start values its
+    ``start`` lists; None for an array whose size is a structural parameter."""
+    dims = getattr(v, "dimensions", None) or []
+    if not dims:
+        return [(v.name, v.start, ())]
+    if any(d.start is None for d in dims):
+        return None
+    shape = [int(d.start) for d in dims]
+    size = 1
+    for n in shape:
+        size *= n
+    starts = str(v.start).split() if v.start is not None else []
+    starts = starts if len(starts) == size else [None] * size
+    out = []
+    for k in range(size):
+        idx, rest = [], k
+        for n in reversed(shape):
+            idx.append(rest % n + 1)
+            rest //= n
+        out.append((f"{v.name}[{','.join(map(str, reversed(idx)))}]", starts[k], (k, size)))
+    return out
+
+
+def element_dependencies(md, deps):
+    """``deps`` (output -> inputs it depends on directly, by variable name) with every array
+    named by its elements, as the scenario names them (:func:`elements`)."""
+    names = {v.name: [n for n, _, _ in (elements(v) or [(v.name, None, ())])] for v in md.modelVariables}
+    return {e: tuple(x for u in ins for x in names.get(u, [u])) for out, ins in deps.items()
+            for e in names.get(out, [out])}
+
+
+def _array_plan(variables, names):
+    """For ``names`` (Real variables) with array elements among them: the value references
+    of the arrays and scalars once each, the values array of them all, and ``(position in
+    that array, position in names)`` per name; None without array elements."""
+    if not any(variables[n].element for n in names):
+        return None
+    offsets, vrs, total = {}, [], 0
+    for n in names:
+        v = variables[n]
+        if v.value_reference not in offsets:
+            offsets[v.value_reference] = total
+            vrs.append(v.value_reference)
+            total += v.element[1] if v.element else 1
+    pairs = tuple((offsets[variables[n].value_reference] + (variables[n].element or (0,))[0], k)
+                  for k, n in enumerate(names))
+    return ((ctypes.c_uint * len(vrs))(*vrs), ctypes.c_size_t(len(vrs)), (ctypes.c_double * total)(),
+            ctypes.c_size_t(total), pairs, len({s for s, _ in pairs}) == total)
 
 
 def _with_count(fn):
@@ -156,7 +212,41 @@ class Fmi3Instance(_Instance):
                 return 2
             return st
 
+        self._get_f64, self._set_f64 = get, set_
         return do_step, _with_count(get), _with_count(set_)
+
+    def set_outputs(self, names, buf, offset, *, pending=False):
+        super().set_outputs(names, buf, offset, pending=pending)
+        plan = _array_plan(self.comp.variables, self.out_names[:self.n_out])
+        if plan is not None:  # whole arrays read, each element copied to its place
+            vrs, nvr, values, nvalues, pairs, _ = plan
+            get, view = self._get_f64, self.out_view
+
+            def get_real(c, _vrs, _n, _vals):
+                st = get(c, vrs, nvr, values, nvalues)
+                for s, k in pairs:
+                    view[k] = values[s]
+                return st
+
+            self.get_real = get_real
+
+    def set_inputs(self, names, slots, buf, conversions=None):
+        super().set_inputs(names, slots, buf, conversions)
+        plan = _array_plan(self.comp.variables, self.in_names)
+        if plan is not None:  # whole arrays set; those not wholly connected read first
+            vrs, nvr, values, nvalues, pairs, complete = plan
+            get, set_, view = self._get_f64, self._set_f64, self.in_view
+
+            def set_real(c, _vrs, _n, _vals):
+                if not complete:
+                    st = get(c, vrs, nvr, values, nvalues)
+                    if st > 1:
+                        return st
+                for s, k in pairs:
+                    values[s] = view[k]
+                return set_(c, vrs, nvr, values, nvalues)
+
+            self.set_real = set_real
 
     def _typed(self):
         if self.typed is None:
@@ -164,11 +254,19 @@ class Fmi3Instance(_Instance):
         return self.typed
 
     def get_value(self, var):
-        """Read one variable of any type (initialisation)."""
+        """Read one variable of any type, or one array element (initialisation)."""
         get = getattr(self.fmu.fmu3, _SCALAR_CALLS[var.type][0])
-        return get([var.value_reference])[0]
+        index, size = var.element or (0, 1)
+        return get([var.value_reference], size)[index]
 
     def set_value(self, var, value):
-        """Set a parameter or input of any type (initialisation and events)."""
-        _, set_, convert = _SCALAR_CALLS[var.type]
-        getattr(self.fmu.fmu3, set_)([var.value_reference], [convert(value)])
+        """Set a parameter or input of any type, or one array element (the others kept:
+        the array is read, changed and set; initialisation and events)."""
+        get, set_, convert = _SCALAR_CALLS[var.type]
+        if not var.element:
+            getattr(self.fmu.fmu3, set_)([var.value_reference], [convert(value)])
+            return
+        index, size = var.element
+        values = list(getattr(self.fmu.fmu3, get)([var.value_reference], size))
+        values[index] = convert(value)
+        getattr(self.fmu.fmu3, set_)([var.value_reference], values)

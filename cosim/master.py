@@ -1250,6 +1250,10 @@ def _fmu_facts(comp):
                 deps[unknown.variable.name] = inputs
             else:
                 deps[unknown.variable.name] = tuple(d.name for d in unknown.dependencies if d.causality == "input")
+        if str(md.fmiVersion) == "3.0":  # arrays by their elements, as the scenario names them
+            from .fmi3 import element_dependencies
+
+            deps = element_dependencies(md, deps)
         _FACTS[key] = {"dependencies": deps,
                        "pythonfmu": (md.generationTool or "").startswith("PythonFMU")}
     return _FACTS[key]

@@ -21,6 +21,8 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     [components.plant]
     fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
                                   # co-simulation .fmu file (relative to this file)
+    fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/),
+                                  # or an FMI 3.0 co-simulation file (cosim/fmi3.py)
     step = 0.01                   # communication step, integer multiple of base_step
                                   # that divides the run length (stop - start)
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
@@ -135,6 +137,7 @@ class Variable:
     unit: str | None
     start: object
     items: tuple = ()  # an Enumeration's ``(value, name)`` items, from its declared type
+    element: tuple = ()  # an FMI 3.0 array's element ``name[i]``: (0-based index, array size)
 
 
 @dataclass(frozen=True)
@@ -566,27 +569,38 @@ def _read_variables(fmu_path, chk, key, fmi="2.0"):
         chk.fail(key, f"expected a readable FMI {fmi} FMU at {fmu_path}: {exc}".splitlines()[0])
     _check_fmi2_cs(md, fmu_path, chk, key, fmi)
     _check_binary(md, fmu_path, chk, key)
+    if fmi == "3.0":
+        return md, _fmi3_variables(md, fmu_path, chk, key)
     variables = {
         v.name: Variable(
-            v.name, v.valueReference, _fmi3_type(v, fmu_path, chk, key) if fmi == "3.0" else v.type,
-            v.causality, v.variability, _unit(v), v.start, _items(v)
+            v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start, _items(v)
         )
         for v in md.modelVariables
     }
     return md, variables
 
 
-def _fmi3_type(v, fmu_path, chk, key):
-    """The master's type name of an FMI 3.0 variable (:func:`cosim.fmi3.variable_type`); a
-    one-line error for an array, or a type the master does not exchange, that is not local."""
-    from .fmi3 import TYPES
+def _fmi3_variables(md, fmu_path, chk, key):
+    """The variables of an FMI 3.0 FMU under the master's type names, an array of fixed shape
+    as its elements (:func:`cosim.fmi3.elements`); a one-line error for a variable that is
+    not local and of a type (or an array of a type) the master does not exchange."""
+    from .fmi3 import ARRAY_TYPES, TYPES, elements
 
-    kind = TYPES.get(v.type)
-    if (kind is None or getattr(v, "dimensions", None)) and v.causality not in ("local", "independent"):
-        what = f"an array ({v.type})" if kind else f"of type {v.type}"
-        chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar "
-                      f"{', '.join(TYPES)} (FMI 3.0)")
-    return kind or v.type
+    out = {}
+    for v in md.modelVariables:
+        kind = TYPES.get(v.type)
+        if v.causality not in ("local", "independent"):
+            what = f"of type {v.type}" if kind is None else None
+            if kind is not None and getattr(v, "dimensions", None):
+                what = f"a {v.type} array" if kind not in ARRAY_TYPES else \
+                    f"a {v.type} array of variable size" if elements(v) is None else None
+            if what:
+                chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar "
+                              f"{', '.join(TYPES)} or a {', '.join(ARRAY_TYPES)} array of fixed size (FMI 3.0)")
+        for name, start, element in elements(v) or ():
+            out[name] = Variable(name, v.valueReference, kind or v.type, v.causality, v.variability, _unit(v),
+                                 start, _items(v), element)
+    return out
 
 
 def _edition(craw, chk, key):

@@ -127,7 +127,7 @@ def test_truncated_fmu_is_rebuilt_then_validates(fmu_dir, tmp_path, capsys):
 
     code, out, err = cli(capsys, "validate", "--fmu-dir", d)
     assert code == 0 and err == ""
-    assert out.count(": OK") == len(EXPECTED)
+    assert out.count(": OK") == 2 * len(EXPECTED)  # the FMI 2.0 and the FMI 3.0 editions
 
 
 def test_same_size_corruption_is_rebuilt(fmu_dir, tmp_path):
@@ -303,7 +303,7 @@ def test_validate_reports_foreign_unreadable_fmus_as_problems(fmu_dir, tmp_path,
     assert f"{d / 'NoModel.fmu'}: 1 problem(s)" in lines
     assert "  - not a readable FMU: no modelDescription.xml in the archive" in lines
     assert f"{d / 'AuvPlant.fmu'}: OK" in lines
-    assert out.count(": OK") == len(EXPECTED)
+    assert out.count(": OK") == 2 * len(EXPECTED)  # the FMI 2.0 and the FMI 3.0 editions
     assert (d / "Broken.fmu").stat().st_size == 100000  # a foreign file is reported, not touched
 
 

@@ -10,7 +10,9 @@ declaration, validated, and run by the master in place of the FMI 2.0 edition.
   per scenario is printed (``-s``) and must be at most 1e-12 (relative to the signal's
   scale);
 * a pythonfmu3 FMU with Int32, Boolean and String inputs and outputs, chained twice,
-  exchanges each type through the master;
+  exchanges each type through the master, and one with Float64 arrays exchanges them
+  element by element (a parameter element, an event on an input element, one element
+  of an output array connected to one of an input array);
 * a bad ``fmi`` value, or an FMI 2.0 file named with ``fmi = "3.0"``, is a one-line
   scenario error.
 """
@@ -213,6 +215,89 @@ def test_int32_boolean_and_string_travel_between_fmi3_components(tmp_path):
     assert (last["first.k_out"], last["first.b_out"], last["first.s_out"]) == (6, False, "hello#5")
     assert (last["second.k_out"], last["second.b_out"], last["second.s_out"], last["second.y"]) == \
         (7, True, "hello#5#5", 6.0)
+
+
+_ARRAY_SLAVE = '''
+import numpy as np
+from pythonfmu3 import Dimension, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64
+
+
+class Gain3(Fmi3Slave):
+    """Float64 arrays through: y = g * u (elementwise, 3 elements), total = sum(y)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.time = 0.0
+        self.g = np.array([1.0, 2.0, 3.0])
+        self.u = np.array([10.0, 20.0, 30.0])
+        self.y = self.g * self.u
+        self.total = float(np.sum(self.y))
+        self.register_variable(Float64("time", causality=Fmi3Causality.independent,
+                                       variability=Fmi3Variability.continuous))
+        self.register_variable(self._array("g", causality=Fmi3Causality.parameter,
+                                           variability=Fmi3Variability.tunable, start=self.g))
+        self.register_variable(self._array("u", causality=Fmi3Causality.input, start=self.u))
+        self.register_variable(self._array("y", causality=Fmi3Causality.output))
+        self.register_variable(Float64("total", causality=Fmi3Causality.output))
+
+    def _array(self, name, **kw):
+        # pythonfmu3 0.3.4's default array setter calls np.reshape(newshape=...), gone in numpy 2
+        return Float64(name, dimensions=[Dimension(start="3")], getter=lambda: getattr(self, name).tolist(),
+                       setter=lambda v: setattr(self, name, np.asarray(v, dtype=float)), **kw)
+
+    def do_step(self, current_time, step_size):
+        self.time = current_time + step_size
+        self.y = self.g * self.u
+        self.total = float(np.sum(self.y))
+        return True
+'''
+
+_ARRAY_SCENARIO = '''
+[experiment]
+name = "gain3"
+stop = 0.05
+base_step = 0.01
+
+[components.first]
+fmu = "{fmu}"
+fmi = "3.0"
+parameters = {{ "g[2]" = 5.0 }}
+
+[components.second]
+fmu = "{fmu}"
+fmi = "3.0"
+
+[[connections]]
+from = "first.y[3]"
+to = "second.u[2]"
+
+[[events]]
+at = 0.02
+set = {{ "first.u[1]" = 4.0 }}
+
+[recording]
+signals = ["first.y[1]", "first.y[2]", "first.y[3]", "first.total", "second.y[1]", "second.y[2]", "second.y[3]"]
+'''
+
+
+def test_float64_arrays_travel_element_by_element(tmp_path):
+    from pythonfmu3.builder import FmuBuilder
+
+    script = tmp_path / "gain3.py"
+    script.write_text(_ARRAY_SLAVE)
+    fmu = FmuBuilder.build_FMU(script, dest=tmp_path)
+    path = tmp_path / "gain3.toml"
+    path.write_text(_ARRAY_SCENARIO.format(fmu=fmu))
+    scenario = load_scenario(path, fmu_dir=tmp_path)
+    assert scenario.component("first").variable("u[2]").element == (1, 3)
+    result = run(scenario)
+    first, last = result.signals[1], result.signals[-1]
+    assert result.completed
+    # g = [1, 5, 3] (one element set), u = [10, 20, 30] until t = 0.02, then u[1] = 4
+    assert [first[f"first.y[{i}]"] for i in (1, 2, 3)] == [10.0, 100.0, 90.0]
+    assert [last[f"first.y[{i}]"] for i in (1, 2, 3)] == [4.0, 100.0, 90.0] and last["first.total"] == 194.0
+    # second: g = [1, 2, 3]; only u[2] is connected (first.y[3] = 90), u[1] and u[3] keep 10 and 30
+    assert [last[f"second.y[{i}]"] for i in (1, 2, 3)] == [10.0, 180.0, 90.0]
 
 
 @pytest.mark.parametrize("value, expected", [
