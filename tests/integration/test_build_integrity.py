@@ -500,7 +500,7 @@ def test_lost_manifest_with_our_fmus_rebuilds(fmu_dir, tmp_path, capsys):
     (d / "manifest.json").unlink()
     code, out, err = cli(capsys, "build", "--fmu-dir", d)
     assert code == 0, err
-    assert out.count("built: ") == len(EXPECTED)
+    assert out.count("built: ") == 2 * len(EXPECTED)  # both editions (the FMI 3.0 ones are new in this folder)
     assert assert_consistent(d) == EXPECTED
 
 
