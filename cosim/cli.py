@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import CosimError
+from .errors import CosimError, OptionError
 
 
 
@@ -62,6 +62,12 @@ def _parser():
     r.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     r.add_argument("--no-size-check", action="store_true",
                    help="run even if the recording looks larger than the free disk or memory")
+    r.add_argument("--real-time", action="store_true",
+                   help="pace each base step to the wall clock (hardware in the loop); run.json records "
+                        "the jitter, the overruns and the worst lateness")
+    r.add_argument("--speed", type=float, default=None,
+                   help="with --real-time: simulated seconds per wall second (default 1)")
+    r.add_argument("--strict", action="store_true", help="with --real-time: stop at the first overrun")
     fmu_dir(r)
 
     e = sub.add_parser("export-ssp", help="export a scenario as an SSP 1.0 archive",
@@ -139,6 +145,30 @@ def _names_project_fmus(scenario_path):
         return True
 
 
+def _real_time(args):
+    """The run's :class:`~cosim.realtime.RealTimeSettings`, or None (no --real-time)."""
+    if not args.real_time:
+        if args.speed is not None or args.strict:
+            raise OptionError("--speed and --strict need --real-time")
+        return None
+    from .realtime import RealTimeSettings
+
+    return RealTimeSettings(speed=1.0 if args.speed is None else args.speed, strict=args.strict)
+
+
+def _real_time_line(out):
+    """One line on how well a real-time run kept up, from its run.json."""
+    import json
+
+    rt = json.loads((Path(out) / "run.json").read_text())["real_time"]
+    jitter = f"jitter p50 {rt['jitter_p50_s'] * 1e3:.3f} ms, p99 {rt['jitter_p99_s'] * 1e3:.3f} ms, " \
+             f"max {rt['jitter_max_s'] * 1e3:.3f} ms"
+    if rt["kept_up"]:
+        return f"real time (speed {rt['speed']:g}): kept up at every step; {jitter}"
+    return (f"real time (speed {rt['speed']:g}): FELL BEHIND at {rt['overruns']} of {rt['steps']} steps "
+            f"(worst lateness {rt['worst_lateness_s'] * 1e3:.3f} ms); {jitter}")
+
+
 def _main(args):
     if args.verb == "build":
         from .build import BuildInterrupted, build_all
@@ -176,13 +206,16 @@ def _main(args):
 
         from .locations import default_results_dir
 
+        real_time = _real_time(args)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
         out = args.out or default_results_dir() / scenario.name
-        result = run(scenario, out_dir=out, coupling=args.coupling, progress=True,
+        result = run(scenario, out_dir=out, coupling=args.coupling, progress=not real_time,
                      figures=not args.no_figures, keep_signals=False,
-                     size_check=not args.no_size_check)
+                     size_check=not args.no_size_check, real_time=real_time)
         ended = f" ({result.ended_by})" if result.ended_by else ""
         print(f"{scenario.name}: {result.steps_done} steps in {result.wall_time:.2f} s{ended} -> {out}")
+        if real_time:
+            print(_real_time_line(out))
         for k, v in result.metrics.items():
             print(f"  {k} = {v}")
         return 0

@@ -83,6 +83,7 @@ from . import metrics as _metrics
 from . import native as _native
 from .errors import CosimError, RunFault, ScenarioError
 from .outdir import OutputError, OutputFolder, describe_os_error
+from .realtime import RealTimeOverrun, WallClockPacer
 from .results import RESULT_FILES, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from .scenario import COUPLINGS, load_scenario
 
@@ -600,7 +601,7 @@ class _StopOnSignal:
 
 
 def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, fmu_dir=None,
-        keep_signals=True, size_check=True):
+        keep_signals=True, size_check=True, real_time=None):
     """Run a scenario.
 
     Parameters
@@ -626,6 +627,11 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     size_check : bool
         Refuse a run whose recording would not fit in the free memory or, with
         ``out_dir``, on the free disk (:func:`check_size`).
+    real_time : cosim.realtime.RealTimeSettings, optional
+        Pace each base step to the wall clock (hardware in the loop,
+        :class:`~cosim.realtime.WallClockPacer`); ``run.json`` then records the jitter, the
+        overruns and the worst lateness under ``real_time``. With ``strict`` the first
+        overrun stops the run as a fault.
 
     Returns
     -------
@@ -653,12 +659,13 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         if out_dir is None:
             if size_check:
                 check_size(scenario, None, kept_names)
-            return _run(scenario, coupling, unzipped, init_order, None, progress, figures, kept_names)
+            return _run(scenario, coupling, unzipped, init_order, None, progress, figures, kept_names, real_time)
         return _run_into(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names,
-                         size_check)
+                         size_check, real_time)
 
 
-def _run_into(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names, size_check):
+def _run_into(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names, size_check,
+              real_time):
     """:func:`_run` through an :class:`~cosim.outdir.OutputFolder` at ``out_dir``."""
     expected = list(RESULT_FILES) + ([f"{f['name']}.png" for f in scenario.figures] if figures else [])
     with OutputFolder(out_dir, expected=expected, kind="run") as folder:
@@ -666,7 +673,8 @@ def _run_into(scenario, coupling, unzipped, init_order, out_dir, progress, figur
             check_size(scenario, folder.path, kept_names)
         result = None
         try:
-            result = _run(scenario, coupling, unzipped, init_order, folder.staging, progress, figures, kept_names)
+            result = _run(scenario, coupling, unzipped, init_order, folder.staging, progress, figures, kept_names,
+                          real_time)
         except RunFault as exc:
             result = exc.result
             raise
@@ -798,7 +806,7 @@ def _run_info(scenario, coupling, types):
     }
 
 
-def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names):
+def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, kept_names, real_time=None):
     """Run ``scenario`` (its FMUs extracted in ``unzipped``) writing into ``out_dir`` (a
     staging folder, or ``None``): open the outputs, instantiate and wire, initialise,
     step (:func:`_step_loop`), then close and finish, whatever stopped the run."""
@@ -814,7 +822,7 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
     recorder = _Recorder(scenario.n_steps // scenario.decimation + 2, names, kept_names, writer)
     clock = _Clock(scenario)
     instances = []
-    fault = None
+    fault = pacer = None
     try:
         for comp in scenario.components:
             instances.append(_acquire(comp, unzipped[comp.name]))
@@ -822,7 +830,9 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         _initialise(instances, scenario, init_order, logger)
         run_info["native_step"] = isinstance(stepper, _NativeStepper)
         events = _EventQueue(scenario.events, instances, logger)
-        _step_loop(clock, events, multirate, recorder, stepper, _Progress(scenario.n_steps, progress))
+        pacer = None if real_time is None else WallClockPacer(real_time, scenario.start)
+        _step_loop(clock, events, multirate, recorder, stepper if pacer is None else _Paced(stepper, pacer),
+                   _Progress(scenario.n_steps, progress))
     except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j
         run_info["ended_by"] = str(end)
         run_info["end_time"] = clock.time(clock.j)
@@ -834,6 +844,8 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         _STOP.clear()  # consumed: the interruption propagates from here
         fault = KeyboardInterrupt()
     finally:
+        if pacer is not None:
+            run_info["real_time"] = pacer.summary()
         for inst in instances:
             _release(inst, unzipped[inst.name], healthy=fault is None)
         fault = recorder.close(fault)
@@ -871,6 +883,21 @@ def _prepare(instances, scenario, coupling, strings, recorder, clock, logger):
     else:
         stepper = (_Jacobi if jacobi else _GaussSeidel)(instances, buf, clock.t_arg, logger)
     return stepper, (publishers, holders)
+
+
+class _Paced:
+    """A stepper whose every step is released at its wall-clock deadline (real-time runs);
+    the other runs never see it. A strict pacer's overrun stops the run as a fault."""
+
+    def __init__(self, stepper, pacer):
+        self._step, self._release = stepper.step, pacer.release
+
+    def step(self, j, t):
+        try:
+            self._release(t)
+        except RealTimeOverrun as exc:
+            raise RunFault("real time", None, t, j, str(exc)) from None
+        self._step(j, t)
 
 
 class _Clock:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import CosimError
+from .errors import CosimError, OptionError
 
 #: the last part of a wait that is spun, not slept (s): longer than the scheduler's usual
 #: sleep overshoot on Linux (~0.1 ms), short enough not to burn a core
@@ -53,7 +53,7 @@ class RealTimeSettings:
     def __post_init__(self):
         if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0 \
                 or self.speed == float("inf"):
-            raise CosimError(f"--speed: expected a positive finite number, got {self.speed!r}")
+            raise OptionError(f"--speed: expected a positive finite number, got {self.speed!r}")
 
 
 class WallClockPacer:
