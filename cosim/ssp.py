@@ -42,7 +42,7 @@ for _p, _u in NS.items():
 
 SCHEDULE_NAME = "schedule"
 SCHEDULE_CLASS = "Schedule"
-_N_REAL, _N_BOOL, _N_EVENTS = 4, 4, 16
+_N_REAL, _N_BOOL, _N_INT, _N_EVENTS = 4, 4, 4, 16
 
 
 def _q(prefix, tag):
@@ -69,8 +69,8 @@ def schedule_plan(scenario):
     Raises
     ------
     ScenarioError
-        The events do not fit the Schedule FMU (at most 16 event values on at most 4 Real
-        and 4 Boolean inputs) or set a parameter or a non-Real, non-Boolean input: bad input
+        The events do not fit the Schedule FMU (at most 16 event values on at most 4 Real,
+        4 Boolean and 4 Integer/Enumeration inputs) or set a parameter or a String input: bad input
         for the export (exit code 2), naming the scenario file and ``events``.
     """
     def refuse(expected):
@@ -82,7 +82,7 @@ def schedule_plan(scenario):
                  for ev in scenario.events}
     channels = {}  # (comp, var) -> output name
     params = {}
-    n_real = n_bool = 0
+    n_real = n_bool = n_int = 0
     for ev in scenario.events:
         key = (ev.component, ev.variable)
         var = scenario.component(ev.component).variables[ev.variable]
@@ -107,9 +107,17 @@ def schedule_plan(scenario):
                        f"Schedule component's limit), got {list(scheduled.values()).count('Real')}")
             channels[key] = (f"r[{n_real}]", n_real)
             params[f"r0[{n_real}]"] = float(start)
+        elif var.type in ("Integer", "Enumeration"):
+            n_int += 1
+            if n_int > _N_INT:
+                refuse(f"expected events on at most {_N_INT} Integer or Enumeration inputs for export-ssp "
+                       f"(the Schedule component's limit), got "
+                       f"{sum(t in ('Integer', 'Enumeration') for t in scheduled.values())}")
+            channels[key] = (f"i[{n_int}]", 8 + n_int)
+            params[f"i0[{n_int}]"] = int(start)
         else:
-            refuse(f"expected events on Real or Boolean inputs for export-ssp (the Schedule "
-                   f"component's outputs), '{ev.component}.{ev.variable}' is {var.type}")
+            refuse(f"expected events on Real, Boolean, Integer or Enumeration inputs for export-ssp (the "
+                   f"Schedule component's outputs), '{ev.component}.{ev.variable}' is {var.type}")
     if len(scenario.events) > _N_EVENTS:
         refuse(f"expected at most {_N_EVENTS} event values for export-ssp (the Schedule "
                f"component's limit; each variable an event sets counts once), got "

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -764,3 +765,22 @@ def test_mean_and_rms_of_small_integers_and_booleans(c_fmus, tmp_path):
     assert _metric(tmp_path, c_fmus, 5, "mean", [0.0, 1.0]) == 10.0
     assert math.isclose(_metric(tmp_path, c_fmus, 5, "rms", [0.0, 1.0]),
                         math.sqrt(sum(n * n for n in range(5, 16)) / 11), rel_tol=1e-12)
+
+
+def test_integer_events_export_through_the_schedule_and_agree_with_libcosim(c_fmus, tmp_path, fmu_dir):
+    """An event on an Integer input becomes a Schedule Integer channel in the SSP; libcosim then
+    runs the same rows as cosim (Jacobi)."""
+    from cosim.ssp import export_ssp
+
+    path = scenario(tmp_path, {"a": (c_fmus["Types"], 0.125, {"inputs": {"k": 2}})}, (),
+                    ["a.k_out", "a.y"], base=0.125, coupling="jacobi", events=[(0.5, {"a.k": 7}), (0.75, {"a.k": -3})])
+    scn = cosim.load_scenario(path)
+    got = cosim.run(scn).signals
+    ssp = export_ssp(scn, tmp_path / "x.ssp", fmu_dir=fmu_dir)
+    with zipfile.ZipFile(ssp) as z:
+        ssd = z.read("SystemStructure.ssd").decode()
+    assert 'startConnector="i[1]"' in ssd
+    lc = libcosim_typed(ssp, scn.n_steps, ["a.k_out", "a.y"])
+    for k, row in enumerate(lc):
+        assert row == list(got[k + 1].tolist()[1:]), k
+    assert sorted({row[0] for row in lc}) == [-2, 3, 8]  # k_out = k + 1: all three values arrived

@@ -5,7 +5,12 @@ from the 12 FMUs built from the slaves before the rewrite (commit eb65495): ever
 modelDescription variable (name, value reference, type, causality, variability, initial,
 start, unit, description), the default experiment, the FMU-state capabilities and a
 50-step fmpy run of every output. The FMUs built now must give the same, the numbers to
-1e-12 (on the machine that recorded them they are bit-identical).
+1e-12 (on the machine that recorded them they are bit-identical). Schedule's record was
+rewritten when it gained its Integer channels (i0[1..4], i[1..4], appended after its
+earlier variables, whose records are unchanged), and AgvPlant's outputs when its load drag
+was made passive (issue 14: ``max(0, 1 + a sigma)``; its variables are unchanged, V moves by
+up to 1.3e-4 m/s over the 50 steps). The run drives the FMU directly and ends at the first
+failed step, as the stock layer's runs ended.
 """
 from __future__ import annotations
 
@@ -20,17 +25,17 @@ SNAPSHOT = Path(__file__).parents[1] / "slaves" / "data" / "fmu_snapshot.json"
 RECORDER = Path(__file__).parents[1] / "slaves" / "fmu_snapshot.py"
 
 
+RECORDED = json.loads(SNAPSHOT.read_text())
+
+
 @pytest.fixture(scope="module")
 def now(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("snapshot") / "now.json"
-    fmus = sorted(fmu_dir.glob("*.fmu"))
+    fmus = [p for p in sorted(fmu_dir.glob("*.fmu")) if p.stem in RECORDED]  # FMUs added later have no record
     proc = subprocess.run([sys.executable, str(RECORDER), str(out), *map(str, fmus)], capture_output=True,
                           text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return json.loads(out.read_text())
-
-
-RECORDED = json.loads(SNAPSHOT.read_text())
 
 
 @pytest.mark.parametrize("name", sorted(RECORDED))

@@ -29,16 +29,44 @@ def _variables(md):
 
 
 def _short_run(fmu, md):
-    from fmpy import simulate_fmu
+    """The outputs at the start and after each of N_STEPS steps, up to the first step that
+    fails (a plant driven by constant inputs may leave its domain: the AUV reaches its
+    attitude singularity at 0.446 s; pythonfmu's stock layer reported such a step as the
+    simulation's end, so the recorded run ends there too)."""
+    from fmpy import extract
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Slave
 
     de = md.defaultExperiment
     step, start = float(de.stepSize), float(de.startTime or 0.0)
-    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
     inputs = [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
-    start_values = {v.name: 0.05 * (k + 1) for k, v in enumerate(inputs)}
-    res = simulate_fmu(str(fmu), start_time=start, stop_time=start + N_STEPS * step,
-                       output_interval=step, output=outputs, start_values=start_values)
-    return {name: [float(x) for x in res[name]] for name in outputs}
+    getters = {"Real": "getReal", "Integer": "getInteger", "Enumeration": "getInteger", "Boolean": "getBoolean"}
+    unzipped = extract(str(fmu))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="snapshot")
+    slave.instantiate()
+    slave.setupExperiment(startTime=start)
+    slave.enterInitializationMode()
+    if inputs:
+        slave.setReal([v.valueReference for v in inputs], [0.05 * (k + 1) for k in range(len(inputs))])
+    slave.exitInitializationMode()
+    rows = {v.name: [] for v in outputs}
+
+    def sample():
+        for v in outputs:
+            rows[v.name].append(float(getattr(slave, getters[v.type])([v.valueReference])[0]))
+
+    sample()
+    for k in range(N_STEPS):
+        try:
+            slave.doStep(currentCommunicationPoint=start + k * step, communicationStepSize=step)
+        except FMICallException:  # the failed step's outputs are recorded, as fmpy did when the stock
+            sample()              # layer ended the simulation there
+            break
+        sample()
+    slave.freeInstance()
+    return rows
 
 
 def snapshot_one(fmu):
