@@ -239,9 +239,12 @@ def _connections_element(system, scenario, sched_conns):
     """The ``ssd:Connections`` of the system: the scenario's and the schedule's."""
     conns = ET.SubElement(system, _q("ssd", "Connections"))
     for con in scenario.connections:
-        ET.SubElement(conns, _q("ssd", "Connection"), {
+        element = ET.SubElement(conns, _q("ssd", "Connection"), {
             "startElement": con.src, "startConnector": con.src_var,
             "endElement": con.dst, "endConnector": con.dst_var})
+        if (con.scale, con.offset) != (1.0, 0.0):  # the scenario's unit conversion, as SSP 1.0 writes it
+            ET.SubElement(element, _q("ssc", "LinearTransformation"),
+                          {"factor": _fmt(con.scale), "offset": _fmt(con.offset)})
     for out, comp, var in sched_conns:
         ET.SubElement(conns, _q("ssd", "Connection"), {
             "startElement": SCHEDULE_NAME, "startConnector": out, "endElement": comp, "endConnector": var})

@@ -11,11 +11,12 @@ from .declarations import (
     PARAMETER,
     Variable,
     choose,
+    in_plant_units,
     parameter_rows,
     scalar,
     vector,
 )
 from .model_slave import ModelSlave
 
-__all__ = ["INPUT", "OUTPUT", "PARAMETER", "ModelSlave", "Variable", "choose", "parameter_rows",
+__all__ = ["INPUT", "OUTPUT", "PARAMETER", "ModelSlave", "Variable", "choose", "in_plant_units", "parameter_rows",
            "scalar", "vector"]

@@ -17,7 +17,7 @@ Storage:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import Any, Callable, Mapping, Optional
 
@@ -164,3 +164,17 @@ def register(slave, var):
     if var.index is not None and var.getter is None:
         fmi_var.cosim_item = (values, i)  # the build's fast exchange reads/writes values[i] directly
     slave.register_variable(fmi_var)
+
+
+def in_plant_units(variables, names):
+    """``variables`` with the Reals ``names`` marked as being in the plant's units.
+
+    A general block (LinearADRC) serves any plant, so its signals have no unit of their
+    own: they are declared without one (they then connect to any plant's variables) and
+    their descriptions end in ``(in the plant's units)``.
+    """
+    unknown = set(names) - {v.name for v in variables}
+    if unknown:
+        raise ValueError(f"in_plant_units: no variables {sorted(unknown)}")
+    return tuple(replace(v, description=f"{v.description} (in the plant's units)") if v.name in names else v
+                 for v in variables)

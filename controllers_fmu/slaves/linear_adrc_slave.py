@@ -31,7 +31,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from controllers_fmu.adrc.linear_adrc import ERROR_SOURCES, LinearADRC as Block, LinearADRCDesign
 from controllers_fmu.adrc.sampling import run_samples
-from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, choose, scalar
+from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, in_plant_units, choose, scalar
 
 METHODS = ("zoh_current", "forward_euler", "backward_euler")
 
@@ -60,7 +60,7 @@ class LinearADRC(ModelSlave):
                              "r_dddot", "u_track", "u", "e", "u_unsat", "f_hat", "x_hat[1]", "x_hat[2]",
                              "x_hat[3]", "x_hat[4]"})
 
-    VARIABLES = (
+    VARIABLES = in_plant_units((
         scalar("order", 2, "plant order n: 1, 2 or 3", PARAMETER),
         scalar("b0", 1.0, "input gain estimate b0 of y^(n) = f + b0 u (unit: plant output per s^n per control unit)", PARAMETER),
         scalar("omega_c", 10.0, "controller bandwidth omega_c: closed loop (s + omega_c)^n [rad/s]", PARAMETER),
@@ -94,7 +94,7 @@ class LinearADRC(ModelSlave):
                getter=lambda s: s.model.disturbance if s.model else 0.0),
         *(scalar(f"x_hat[{i + 1}]", 0.0, f"observer state: {d}", OUTPUT, getter=lambda s, i=i: _x_hat(s, i))
           for i, d in enumerate(_X_HAT)),
-    )
+    ), PLANT_UNITS)
 
     def make_model(self):
         design = LinearADRCDesign(

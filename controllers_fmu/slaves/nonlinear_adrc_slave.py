@@ -18,7 +18,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from controllers_fmu.adrc.nonlinear_adrc import NonlinearADRC as Han, NonlinearADRCDesign
 from controllers_fmu.adrc.sampling import run_samples
-from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, scalar
+from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, in_plant_units, scalar
 
 #: build options: the whole internal state is saved (FMI get/set/serialize FMU state)
 FMU_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
@@ -40,7 +40,7 @@ class NonlinearADRC(ModelSlave):
     PLANT_UNITS = frozenset({"b0", "beta1", "beta2", "beta3", "k1", "k2", "delta", "r0", "u_min", "u_max", "r", "y",
                              "u", "f_hat", "z[1]", "z[2]", "z[3]"})
 
-    VARIABLES = (
+    VARIABLES = in_plant_units((
         scalar("order", 2, "plant order n: 1 or 2", PARAMETER),
         scalar("b0", 1.0, "input gain estimate b0 (unit: plant output per s^n per control unit)", PARAMETER),
         scalar("Ts", 0.001, "sample period h [s]", PARAMETER),
@@ -61,7 +61,7 @@ class NonlinearADRC(ModelSlave):
                getter=lambda s: s.model.disturbance if s.model else 0.0),
         *(scalar(f"z[{i + 1}]", 0.0, f"observer state z{i + 1} (z3 is 0 for order 1)", OUTPUT,
                  getter=lambda s, i=i: _z(s, i)) for i in range(3)),
-    )
+    ), PLANT_UNITS)
 
     def make_model(self):
         n = self.order

@@ -87,8 +87,18 @@ def test_ecos_agrees(exported):
     _compare(run_ecos(ssp, scn, signals), ref, signals, 1e-9)
 
 
+def _converts_units(scn):
+    return any((c.scale, c.offset) != (1.0, 0.0) for c in scn.connections)
+
+
 def test_fmpy_ssp_agrees(exported):
     scn, ssp, ref, signals = exported
+    if _converts_units(scn):
+        # fmpy 0.3's simulate_ssp never applies a connection's ssc:LinearTransformation (its
+        # ssd.py looks for it in the ssd namespace and simulation.py does not use it): such
+        # a system is compared with libcosim and ecos only, which apply it
+        assert b"LinearTransformation" in zipfile.ZipFile(ssp).read("SystemStructure.ssd")
+        return
     got = run_fmpy_ssp(ssp, scn, signals)
     _compare(got, ref, signals, lambda s: 1e-3 if ".xi" in s else 1e-2)
     _compare(got, ref, signals, 1e-8, since=scn.start + 0.5 * (scn.stop - scn.start))

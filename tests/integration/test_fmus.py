@@ -44,8 +44,9 @@ def test_every_variable_documented_with_unit(fmu_dir):
         for sv in md.iter("ScalarVariable"):
             assert sv.get("description"), (p.name, sv.get("name"))
             typ = next(iter(sv))
-            if typ.tag == "Real":
-                assert typ.get("unit") in units, (p.name, sv.get("name"))
+            if typ.tag == "Real":  # a general block's signals are in its plant's units, and say so
+                assert typ.get("unit") in units or (typ.get("unit") is None and sv.get("description").endswith(
+                    "(in the plant's units)")), (p.name, sv.get("name"))
 
 
 def test_rebuild_only_when_sources_change(fmu_dir):

@@ -412,7 +412,8 @@ CARELESS = {
     "unknown metric": (
         lambda sc, tmp: SWEEP.format(scenario=sc, axis="values = [1.0]").replace("error_leso_on", "speed"),
         "sweep.metrics: metric 'speed' is not computed by hover_short.toml (it has: applied_nm, "
-        "error_leso_off, error_leso_on, estimate_nm, estimate_s)"),
+        "error_leso_off, error_leso_on, estimate_nm, estimate_s, torque_rate_rms_leso_off, "
+        "torque_rate_rms_leso_on)"),
     "zero linspace points": (
         lambda sc, tmp: SWEEP.format(scenario=sc, axis="linspace = [1.0, 2.0, 0]"),
         "parameters[0].linspace: expected an integer >= 1, got 0"),

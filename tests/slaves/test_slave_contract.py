@@ -39,7 +39,7 @@ BAD_PARAMETER = {
     "ManipulatorTrajectory": ("Rx", -1.0),
     "MassSpringDamper": ("m", -1.0),
     "NonlinearADRC": ("order", 3),
-    "Schedule": ("ev_channel[1]", 9),
+    "Schedule": ("ev_channel[1]", 13),
 }
 
 
@@ -97,7 +97,8 @@ def test_every_variable_is_described_and_every_real_has_a_unit(cls):
             assert _unit_of(var.description), (cls.__name__, var.name, var.description)
     # a general block's signals are in its plant's units: declared without one, and listed
     plant_units = getattr(cls, "PLANT_UNITS", frozenset())
-    assert plant_units <= {v.name for v in variables if isinstance(v, Real) and not _unit_of(v.description)}
+    assert plant_units <= {v.name for v in variables if isinstance(v, Real) and not _unit_of(v.description)
+                           and v.description.endswith("(in the plant's units)")}
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
