@@ -85,6 +85,9 @@ from .private_names import PREFIX, is_private, package_mapping, private_name, re
 #: bump when the post-processing of the archive changes
 BUILD_FORMAT = 7
 
+#: bump when the FMI 3.0 edition's build (staging, options, post-processing) changes
+FMI3_BUILD_FORMAT = 2
+
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
 
@@ -266,7 +269,7 @@ class SlaveSource:
             h.update(f"format={BUILD_FORMAT};pythonfmu={pythonfmu_version}".encode())
             h.update(GUARD_SOURCE.encode())
         else:
-            h.update(f"format={BUILD_FORMAT};fmi={edition};pythonfmu3={pythonfmu_version}".encode())
+            h.update(f"format={BUILD_FORMAT}.{FMI3_BUILD_FORMAT};fmi={edition};pythonfmu3={pythonfmu_version}".encode())
         for name, f in [(f"{self.package_dir.name}/slaves/{self.script.name}", self.script)] \
                 + self.bundled_files(edition):
             h.update(name.encode())
@@ -839,8 +842,9 @@ def _build_to(slave, dest, edition="2.0"):
         tmp = Path(tmp)
         script, folders = _stage(slave, tmp / "stage", private, edition)
         options = _build_options(slave.script)
-        if edition != "2.0":
-            options = {FMI3_OPTIONS.get(k, k): v for k, v in options.items()}
+        if edition != "2.0":  # pythonfmu3 writes canHandleVariable... false unless told (pythonfmu: true)
+            options = {"canHandleVariableCommunicationStepSize": True,
+                       **{FMI3_OPTIONS.get(k, k): v for k, v in options.items()}}
         path_before = list(sys.path)
         # an FMU of this very build may be loaded in this process: its modules have the
         # private names too; put aside while pythonfmu imports the staged copies

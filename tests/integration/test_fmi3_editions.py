@@ -80,6 +80,54 @@ def test_fmi3_edition_declares_the_fmi2_variables(fmi3_dir, slave):
     assert md3.defaultExperiment.stepSize == md2.defaultExperiment.stepSize
 
 
+def _co_simulation(path):
+    with zipfile.ZipFile(path) as z:
+        md = z.read("modelDescription.xml").decode()
+    return dict(re.findall(r'(\w+)="([^"]*)"', re.search(r"<CoSimulation([^>]*)>", md).group(1)))
+
+
+@pytest.mark.parametrize("slave", ["LinearADRC", "AuvPlant", "Schedule"])
+def test_fmi3_edition_declares_the_fmi2_capabilities(fmi3_dir, slave):
+    cs2, cs3 = _co_simulation(fmi3_dir / f"{slave}.fmu"), _co_simulation(fmi3_dir / FMI3_FOLDER / f"{slave}.fmu")
+    for flag in ("canHandleVariableCommunicationStepSize", "canGetAndSetFMUstate", "canSerializeFMUstate"):
+        assert cs3[flag.replace("FMUstate", "FMUState")] == cs2[flag], flag
+
+
+@pytest.mark.parametrize("slave, inputs", [("AuvPlant", {"tau[1]": 0.3, "tau[2]": -0.2}),
+                                            ("LinearADRC", {"r": 1.0, "y": 0.2})])
+def test_fmi3_edition_restores_its_state_exactly(fmi3_dir, slave, inputs):
+    from fmpy import extract
+    from fmpy.fmi3 import FMU3Slave
+
+    path = fmi3_dir / FMI3_FOLDER / f"{slave}.fmu"
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Float64"]
+    h = float(md.defaultExperiment.stepSize)
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=slave, instanceName="s")
+    fmu.instantiate()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.setFloat64([vr[n] for n in inputs], list(inputs.values()))
+
+    def steps(k0, n):
+        out = []
+        for k in range(k0, k0 + n):
+            fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            out.append(fmu.getFloat64(outputs))
+        return out
+
+    steps(0, 5)
+    state = fmu.getFMUState()
+    first = steps(5, 5)
+    fmu.setFMUState(state)
+    again = steps(5, 5)
+    fmu.freeFMUState(state)
+    fmu.terminate()
+    fmu.freeInstance()
+    assert again == first and first[0] != first[-1]
+
+
 @pytest.mark.parametrize("slave", ["LinearADRC", "AuvPlant"])
 def test_fmi3_edition_bundles_only_private_names(fmi3_dir, slave):
     with zipfile.ZipFile(fmi3_dir / FMI3_FOLDER / f"{slave}.fmu") as z:
