@@ -595,8 +595,9 @@ def _fmi3_variables(md, fmu_path, chk, key):
                 what = f"a {v.type} array" if kind not in ARRAY_TYPES else \
                     f"a {v.type} array of variable size" if elements(v) is None else None
             if what:
+                arrays = " or ".join(t for t, kind in TYPES.items() if kind in ARRAY_TYPES)
                 chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar "
-                              f"{', '.join(TYPES)} or a {', '.join(ARRAY_TYPES)} array of fixed size (FMI 3.0)")
+                              f"{', '.join(TYPES)}, or a {arrays} array of fixed size (FMI 3.0)")
         for name, start, element in elements(v) or ():
             out[name] = Variable(name, v.valueReference, kind or v.type, v.causality, v.variability, _unit(v),
                                  start, _items(v), element)

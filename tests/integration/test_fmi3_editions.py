@@ -249,15 +249,20 @@ signals = ["first.k_out", "first.b_out", "first.s_out", "second.k_out", "second.
 '''
 
 
-def test_int32_boolean_and_string_travel_between_fmi3_components(tmp_path):
+def _own_fmi3_scenario(tmp_path, name, slave, scenario):
+    """The scenario ``scenario`` on the FMU built with pythonfmu3 from the script ``slave``."""
     from pythonfmu3.builder import FmuBuilder
 
-    script = tmp_path / "typed3.py"
-    script.write_text(_TYPED_SLAVE)
+    script = tmp_path / f"{name}.py"
+    script.write_text(slave)
     fmu = FmuBuilder.build_FMU(script, dest=tmp_path)
-    path = tmp_path / "typed3.toml"
-    path.write_text(_TYPED_SCENARIO.format(fmu=fmu))
-    result = run(load_scenario(path, fmu_dir=tmp_path))
+    path = tmp_path / f"{name}.toml"
+    path.write_text(scenario.format(fmu=fmu))
+    return load_scenario(path, fmu_dir=tmp_path)
+
+
+def test_int32_boolean_and_string_travel_between_fmi3_components(tmp_path):
+    result = run(_own_fmi3_scenario(tmp_path, "typed3", _TYPED_SLAVE, _TYPED_SCENARIO))
     last = result.signals[-1]
     assert result.completed and len(result.signals) == 6
     assert (last["first.k_out"], last["first.b_out"], last["first.s_out"]) == (6, False, "hello#5")
@@ -329,14 +334,7 @@ signals = ["first.y[1]", "first.y[2]", "first.y[3]", "first.total", "second.y[1]
 
 
 def test_float64_arrays_travel_element_by_element(tmp_path):
-    from pythonfmu3.builder import FmuBuilder
-
-    script = tmp_path / "gain3.py"
-    script.write_text(_ARRAY_SLAVE)
-    fmu = FmuBuilder.build_FMU(script, dest=tmp_path)
-    path = tmp_path / "gain3.toml"
-    path.write_text(_ARRAY_SCENARIO.format(fmu=fmu))
-    scenario = load_scenario(path, fmu_dir=tmp_path)
+    scenario = _own_fmi3_scenario(tmp_path, "gain3", _ARRAY_SLAVE, _ARRAY_SCENARIO)
     assert scenario.component("first").variable("u[2]").element == (1, 3)
     result = run(scenario)
     first, last = result.signals[1], result.signals[-1]
@@ -346,6 +344,39 @@ def test_float64_arrays_travel_element_by_element(tmp_path):
     assert [last[f"first.y[{i}]"] for i in (1, 2, 3)] == [4.0, 100.0, 90.0] and last["first.total"] == 194.0
     # second: g = [1, 2, 3]; only u[2] is connected (first.y[3] = 90), u[1] and u[3] keep 10 and 30
     assert [last[f"second.y[{i}]"] for i in (1, 2, 3)] == [10.0, 180.0, 90.0]
+
+
+_UNSUPPORTED_SLAVE = '''
+import numpy as np
+from pythonfmu3 import Dimension, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, {kind}
+
+
+class Odd3(Fmi3Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.time, self.n = 0.0, {value}
+        self.register_variable(Float64("time", causality=Fmi3Causality.independent,
+                                       variability=Fmi3Variability.continuous))
+        self.register_variable({kind}("n", causality=Fmi3Causality.input, variability=Fmi3Variability.discrete,
+                                      start={value}{dims}))
+
+    def do_step(self, current_time, step_size):
+        return True
+'''
+
+
+@pytest.mark.parametrize("kind, value, dims, what", [
+    ("Int64", "3", "", "of type Int64"),
+    ("Int32", "np.array([1, 2])", ', dimensions=[Dimension(start="2")], getter=lambda: [1, 2]', "a Int32 array"),
+])
+def test_fmi3_variable_the_master_cannot_exchange_is_a_one_line_error(tmp_path, kind, value, dims, what):
+    slave = _UNSUPPORTED_SLAVE.format(kind=kind, value=value, dims=dims)
+    scenario = '[experiment]\nstop = 0.1\nbase_step = 0.01\n\n[components.odd]\nfmu = "{fmu}"\nfmi = "3.0"\n'
+    with pytest.raises(ScenarioError) as info:
+        _own_fmi3_scenario(tmp_path, "odd3", slave, scenario)
+    assert str(info.value) == (f"{tmp_path / 'odd3.toml'}: components.odd.fmu: variable 'n' of "
+                               f"{tmp_path / 'Odd3.fmu'} is {what}: expected a scalar Float64, Int32, "
+                               "Enumeration, Boolean, String, or a Float64 array of fixed size (FMI 3.0)")
 
 
 @pytest.mark.parametrize("value, expected", [
