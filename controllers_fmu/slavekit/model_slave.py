@@ -36,5 +36,5 @@ class ModelSlave(ModelLifecycle, Fmi2Slave):
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._t0 = start_time
 
-    def do_step(self, current_time, step_size):
-        return self._try_step(current_time, step_size)
+    #: pythonfmu's do_step result is the bool of ``_try_step`` itself (no call in between)
+    do_step = ModelLifecycle._try_step
