@@ -81,8 +81,9 @@ def test_run_into_a_reproduction_is_refused(one, fmu_dir, tmp_path, capsys):
 
 def test_reproduce_twice_the_same_paper_counts_it_once(fmu_dir, tmp_path, capsys):
     """B23: --only auv --only auv reported every claim twice."""
-    code, out, _ = cli(capsys, "reproduce", "--only", "auv", "--only", "auv", "--out", tmp_path / "r",
-                       "--fmu-dir", fmu_dir)
+    code, out, err = cli(capsys, "reproduce", "--only", "auv", "--only", "auv", "--out", tmp_path / "r",
+                         "--fmu-dir", fmu_dir)
+    assert code == 0, err
     rows = json.loads((tmp_path / "r" / "reproduction.json").read_text())
     assert code == 0 and len(rows) == len({r["id"] for r in rows}) and f"of {len(rows)} claims" in out
 
