@@ -379,6 +379,18 @@ def test_fmi3_variable_the_master_cannot_exchange_is_a_one_line_error(tmp_path, 
                                "Enumeration, Boolean, String, or a Float64 array of fixed size (FMI 3.0)")
 
 
+def test_bad_parameter_of_an_fmi3_edition_stops_the_run_with_its_message(fmi3_dir, write_scenario):
+    from cosim.errors import RunFault
+
+    path = write_scenario('[experiment]\nstop = 0.01\nbase_step = 0.001\n\n[components.block]\n'
+                          'fmu = "LinearADRC"\nfmi = "3.0"\nparameters = { order = 5 }\n'
+                          'inputs = { r = 1.0, y = 0.0 }\n')
+    with pytest.raises(RunFault) as info:
+        run(load_scenario(path, fmu_dir=fmi3_dir))
+    text = str(info.value)
+    assert "block" in text and "returned Discard" in text and "bad parameter" in text and "\n" not in text
+
+
 @pytest.mark.parametrize("value, expected", [
     ('"4.0"', "components.plant.fmi: expected \"2.0\" or \"3.0\" (a string), got '4.0'"),
     ("3.0", "components.plant.fmi: expected \"2.0\" or \"3.0\" (a string), got 3.0"),
