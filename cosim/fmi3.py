@@ -176,6 +176,7 @@ class Fmi3Instance(_Instance):
     """An FMI 3.0 co-simulation component with the interface of the master's FMI 2.0 instance."""
 
     native_step = False
+    call_names = {"fmi2DoStep": "fmi3DoStep", "fmi2GetReal": "fmi3GetFloat64", "fmi2SetReal": "fmi3SetFloat64"}
 
     def __init__(self, comp, unzip_dir):
         from fmpy.fmi3 import FMU3Slave

@@ -361,6 +361,8 @@ class _Instance:
 
     #: the compiled step helper may step it (FMI 2.0 only; an FMI 3.0 one is Python-stepped)
     native_step = True
+    #: the FMI function a fault names, by the FMI 2.0 name the master uses
+    call_names = {}
 
     def __init__(self, comp, unzip_dir):
         from fmpy.fmi2 import FMU2Slave
@@ -1329,6 +1331,7 @@ def initialisation_order(scenario):
 
 
 def _fault_detail(inst, call, status, logger):
+    call = getattr(inst, "call_names", {}).get(call, call)  # an FMI 3.0 instance names its own calls
     msg = logger.last_error(inst.name)
     detail = f"{call} returned {_STATUS.get(status, status)}"
     return f"{detail}: {msg}" if msg else detail

@@ -388,7 +388,7 @@ def test_bad_parameter_of_an_fmi3_edition_stops_the_run_with_its_message(fmi3_di
     with pytest.raises(RunFault) as info:
         run(load_scenario(path, fmu_dir=fmi3_dir))
     text = str(info.value)
-    assert "block" in text and "returned Discard" in text and "bad parameter" in text and "\n" not in text
+    assert "block" in text and "fmi3DoStep returned Discard" in text and "bad parameter" in text and "\n" not in text
 
 
 @pytest.mark.parametrize("value, expected", [
