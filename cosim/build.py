@@ -25,6 +25,18 @@ After pythonfmu has written the archive, two things are added to it:
   The manifest records it per FMU (``export_layer``, ``export_layer_key``); a change of the
   layer's sources or of the compiler's availability rebuilds the FMUs.
 
+**FMI 3.0 editions** (``build_all(..., editions=("2.0", "3.0"))``, as ``cosim build`` does):
+the same slave declarations built with pythonfmu3 into ``<folder>/fmi3/<ClassName>.fmu``.
+The bundled kit's ``from .model_slave import ModelSlave`` becomes ``from
+.fmi3.model_slave import ModelSlave`` (the kit's FMI 3.0 base on ``Fmi3Slave``), the kit's
+stand-in ``slavekit/fmi3/fmi2_names`` is bundled as the private ``pythonfmu`` (the names a
+slave script imports from it, as pythonfmu3's), pythonfmu3's own package gets its private
+name like pythonfmu's, and the script gets the line ``class <Name>(<Name>,
+pythonfmu3.Fmi3Slave)`` by which pythonfmu3 finds the class. Their binary is pythonfmu3's
+stock one (the export layer is FMI 2.0 only; the build output and the FMU's marker, hence
+run.json, say so); no guard is appended. Units as in FMI 2.0. ``fmi3/manifest.json``
+records them the same way.
+
 ``manifest.json`` in the FMU folder records, per FMU, a hash over the slave, the bundled
 package, the pythonfmu version and this module's format number (``digest``), and the
 ``sha256`` and ``size`` of the ``.fmu`` file written. An FMU is rebuilt when its file is
@@ -73,6 +85,9 @@ from .private_names import PREFIX, is_private, package_mapping, private_name, re
 #: bump when the post-processing of the archive changes
 BUILD_FORMAT = 7
 
+#: bump when the FMI 3.0 edition's build (staging, options, post-processing) changes
+FMI3_BUILD_FORMAT = 2
+
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
 
@@ -93,6 +108,24 @@ SLAVE_BASES = ("Fmi2Slave", "ModelSlave")
 
 #: pythonfmu's own package, which its builder copies into every FMU
 PYTHONFMU = "pythonfmu"
+
+#: pythonfmu3's own package, which its builder copies into every FMI 3.0 FMU
+PYTHONFMU3 = "pythonfmu3"
+
+#: the folder of the FMI 3.0 editions inside the FMU folder (its own manifest, same format)
+FMI3_FOLDER = "fmi3"
+
+#: the slave kit's FMI 3.0 base (``slavekit/fmi3/``), left out of the FMI 2.0 edition
+KIT_FMI3 = "fmi3"
+
+#: inside :data:`KIT_FMI3`: the stand-in bundled as the FMI 3.0 edition's ``pythonfmu``
+KIT_FMI2_NAMES = "fmi2_names"
+
+#: the bundled kit's base import, and what the FMI 3.0 edition makes of it
+KIT_BASE_IMPORT = ("from .model_slave import ModelSlave", "from .fmi3.model_slave import ModelSlave")
+
+#: FMU_OPTIONS of the slaves (pythonfmu's FMI 2.0 spelling) -> pythonfmu3's option names
+FMI3_OPTIONS = {"canGetAndSetFMUstate": "canGetAndSetFMUState", "canSerializeFMUstate": "canSerializeFMUState"}
 
 #: base-unit exponents of the units used by the slaves (FMI 2.0 ``BaseUnit``)
 _BASE_UNITS = {
@@ -165,13 +198,31 @@ class BuildInterrupted(KeyboardInterrupt):
                          "the rest will be built next time")
 
 
-def _package_files(package_dir):
-    """(path relative to the package, file) of its ``.py`` files outside ``slaves/``, sorted."""
+def _package_files(package_dir, skip=()):
+    """(path relative to the package, file) of its ``.py`` files outside ``slaves/``, sorted.
+
+    ``skip``: more folders (tuples of path parts relative to the package) to leave out."""
     out = []
     for f in sorted(package_dir.rglob("*.py")):
         rel = f.relative_to(package_dir)
-        if rel.parts[0] != "slaves" and "__pycache__" not in rel.parts:
+        if rel.parts[0] != "slaves" and "__pycache__" not in rel.parts \
+                and not any(rel.parts[:len(s)] == s for s in skip):
             out.append((rel, f))
+    return out
+
+
+def _kit_files(edition):
+    """(name under the shared names, file) of the slave kit in ``edition`` ("2.0" or "3.0").
+
+    The FMI 2.0 edition leaves out the kit's FMI 3.0 base; the FMI 3.0 edition has it instead
+    of the FMI 2.0 base (``model_slave.py``), with its stand-in for pythonfmu's names as the
+    package ``pythonfmu``."""
+    kit = _package_dir(KIT_PACKAGE) / KIT_FOLDER
+    names = kit / KIT_FMI3 / KIT_FMI2_NAMES
+    skip = ((KIT_FMI3,),) if edition == "2.0" else ((KIT_FMI3, KIT_FMI2_NAMES), ("model_slave.py",))
+    out = [(f"{KIT_PACKAGE}/{KIT_FOLDER}/{rel.as_posix()}", f) for rel, f in _package_files(kit, skip)]
+    if edition == "3.0":
+        out += [(f"{PYTHONFMU}/{rel.as_posix()}", f) for rel, f in _package_files(names)]
     return out
 
 
@@ -183,43 +234,51 @@ class SlaveSource:
     script: Path
     package_dir: Path
 
-    def bundled_files(self):
+    def bundled_files(self, edition="2.0"):
         """(``package/relative/path.py`` under the shared name, file) of every bundled file.
 
-        The slave's package without ``slaves/``; a slave of another package also gets
-        the slave kit, as ``controllers_fmu/__init__.py`` and ``controllers_fmu/slavekit/``.
+        The slave's package without ``slaves/`` (and without the kit's FMI 3.0 base in the
+        FMI 2.0 edition); a slave of another package also gets the slave kit, as
+        ``controllers_fmu/__init__.py`` and ``controllers_fmu/slavekit/``. The FMI 3.0
+        edition (``edition="3.0"``) also gets the kit's stand-in for pythonfmu's names as
+        ``pythonfmu/`` (:func:`_kit_files`).
         """
         pkg = self.package_dir.name
-        out = [(f"{pkg}/{rel.as_posix()}", f) for rel, f in _package_files(self.package_dir)]
+        kit_prefix = f"{KIT_PACKAGE}/{KIT_FOLDER}/"
+        out = [(f"{pkg}/{rel.as_posix()}", f) for rel, f in _package_files(self.package_dir)
+               if not f"{pkg}/{rel.as_posix()}".startswith(kit_prefix)]
         if pkg != KIT_PACKAGE:
-            kit = _package_dir(KIT_PACKAGE)
-            out.append((f"{KIT_PACKAGE}/__init__.py", kit / "__init__.py"))
-            out += [(f"{KIT_PACKAGE}/{KIT_FOLDER}/{rel.as_posix()}", f)
-                    for rel, f in _package_files(kit / KIT_FOLDER)]
-        return out
+            out.append((f"{KIT_PACKAGE}/__init__.py", _package_dir(KIT_PACKAGE) / "__init__.py"))
+        return out + _kit_files(edition)
 
-    def packages(self):
+    def packages(self, edition="2.0"):
         """The top-level names of the bundled packages, sorted."""
-        return sorted({name.partition("/")[0] for name, _ in self.bundled_files()})
+        return sorted({name.partition("/")[0] for name, _ in self.bundled_files(edition)})
 
-    def source_files(self):
+    def source_files(self, edition="2.0"):
         """Every file whose content goes into the FMU, in a fixed order."""
-        return [self.script] + [f for _, f in self.bundled_files()]
+        return [self.script] + [f for _, f in self.bundled_files(edition)]
 
-    def digest(self, pythonfmu_version):
+    def digest(self, pythonfmu_version, edition="2.0"):
+        """sha256 over the build format, the builder's version, the guard (FMI 2.0) and every
+        bundled file; ``pythonfmu_version`` is pythonfmu3's for ``edition="3.0"``."""
         h = hashlib.sha256()
         from .fmu_guard import GUARD_SOURCE
 
-        h.update(f"format={BUILD_FORMAT};pythonfmu={pythonfmu_version}".encode())
-        h.update(GUARD_SOURCE.encode())
-        for name, f in [(f"{self.package_dir.name}/slaves/{self.script.name}", self.script)] + self.bundled_files():
+        if edition == "2.0":
+            h.update(f"format={BUILD_FORMAT};pythonfmu={pythonfmu_version}".encode())
+            h.update(GUARD_SOURCE.encode())
+        else:
+            h.update(f"format={BUILD_FORMAT}.{FMI3_BUILD_FORMAT};fmi={edition};pythonfmu3={pythonfmu_version}".encode())
+        for name, f in [(f"{self.package_dir.name}/slaves/{self.script.name}", self.script)] \
+                + self.bundled_files(edition):
             h.update(name.encode())
             h.update(f.read_bytes())
         return h.hexdigest()
 
-    def private_name(self, pythonfmu_version):
+    def private_name(self, pythonfmu_version, edition="2.0"):
         """The FMU's private module name (:func:`cosim.private_names.private_name`)."""
-        return private_name(self.class_name, self.digest(pythonfmu_version))
+        return private_name(self.class_name, self.digest(pythonfmu_version, edition))
 
 
 def _package_dir(name):
@@ -271,6 +330,15 @@ def default_fmu_dir():
 
 def _pythonfmu_version():
     from pythonfmu import __version__
+
+    return __version__
+
+
+def _builder_version(edition):
+    """The version of the builder of ``edition``: pythonfmu's (2.0) or pythonfmu3's (3.0)."""
+    if edition == "2.0":
+        return _pythonfmu_version()
+    from pythonfmu3 import __version__
 
     return __version__
 
@@ -459,7 +527,7 @@ def _one_line(exc):
     return " ".join(text.split()) or type(exc).__name__
 
 
-def _stale_reason(slave, digest, record, target):
+def _stale_reason(slave, digest, record, target, edition="2.0"):
     """Why ``target`` must be (re)built, or ``None`` when it is up to date."""
     if not target.is_file():
         return "missing" if not os.path.lexists(target) else "not a regular file"
@@ -467,7 +535,7 @@ def _stale_reason(slave, digest, record, target):
         return "no record of the built file in the manifest"
     if record.get("digest") != digest:
         return "sources changed"
-    if record.get("export_layer_key") != _export_layer_key():
+    if edition == "2.0" and record.get("export_layer_key") != _export_layer_key():
         return "the export layer changed"
     try:
         size = os.stat(target).st_size
@@ -588,8 +656,14 @@ def stale_slaves(fmu_dir=None):
     ]
 
 
-def build_all(fmu_dir=None, *, force=False, log=None):
+def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
     """Build every slave whose FMU is missing, stale or damaged.
+
+    The FMI 2.0 editions go to the folder itself; with ``"3.0"`` in ``editions`` the FMI 3.0
+    editions (pythonfmu3, the same slave declarations) go to its subfolder
+    :data:`FMI3_FOLDER`, ``<folder>/fmi3/<Class>.fmu``, recorded in that folder's own
+    ``manifest.json`` the same way (``digest``, ``sha256``, ``size``, and ``export_layer``:
+    :func:`fmi3_binary`).
 
     Parameters
     ----------
@@ -604,6 +678,7 @@ def build_all(fmu_dir=None, *, force=False, log=None):
     Returns
     -------
     list of (class_name, path, rebuilt)
+        Every edition's FMUs, FMI 2.0 first.
 
     Raises
     ------
@@ -616,50 +691,58 @@ def build_all(fmu_dir=None, *, force=False, log=None):
         Ctrl-C; the FMUs finished so far are kept and recorded.
     """
     log = log or (lambda message: None)
-    folder = fmu_folder(fmu_dir, create=True)
-    built = []
-    try:
-        with _build_lock(folder, log):
-            return _build_locked(folder, force, log, built)
-    except KeyboardInterrupt:
-        raise BuildInterrupted(folder, built) from None
+    out, built = [], []
+    for edition in editions:
+        folder = fmu_folder(fmu_dir, create=True)
+        folder = folder if edition == "2.0" else fmu_folder(folder / FMI3_FOLDER, create=True)
+        try:
+            with _build_lock(folder, log):
+                out += _build_locked(folder, force, log, built, edition)
+        except KeyboardInterrupt:
+            raise BuildInterrupted(folder, built) from None
+    return out
 
 
-def _build_locked(folder, force, log, built):
+def _build_locked(folder, force, log, built, edition="2.0"):
     """:func:`build_all` once the folder is locked; appends each class built to ``built``."""
     entries, note = _read_manifest(folder, force=force)  # refused before anything is written
     slaves = discover_slaves()
     _remove_leftover_temps(folder, slaves)
     if note:
         log(f"{folder / MANIFEST_NAME} is {note}: its FMUs are rebuilt")
-    version = _pythonfmu_version()
+    version = _builder_version(edition)
     plan = []
     for slave in slaves:
         target = folder / f"{slave.class_name}.fmu"
-        digest = slave.digest(version)
-        reason = "forced" if force else _stale_reason(slave, digest, entries.get(slave.class_name), target)
+        digest = slave.digest(version, edition)
+        reason = "forced" if force else _stale_reason(slave, digest, entries.get(slave.class_name), target, edition)
         plan.append((slave, target, digest, reason))
     for slave, target, _, reason in plan:
         if reason:
             _check_overwrite(slave, target, entries, force)
     out = []
     if any(reason for *_, reason in plan):
-        _log_export_layer(log)
+        if edition == "2.0":
+            _log_export_layer(log)
+        else:
+            log(f"building the FMI 3.0 editions with the {fmi3_binary()} binary: adrc-cosim's export "
+                "layer is FMI 2.0 only")
     for slave, target, digest, reason in plan:
         if reason:
             log(f"building {target} ({reason})")
-            _build_and_record(slave, target, digest, entries, folder)
+            _build_and_record(slave, target, digest, entries, folder, edition)
             built.append(slave.class_name)
         out.append((slave.class_name, target, bool(reason)))
     return out
 
 
-def _build_and_record(slave, target, digest, entries, folder):
+def _build_and_record(slave, target, digest, entries, folder, edition="2.0"):
     """Build ``slave`` into ``<target>.tmp``, record it in the manifest, then install it."""
     tmp = _temp_path(target)
     try:
-        _build_to(slave, tmp)
-        entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **_export_layer_record(tmp)}
+        (_build_to if edition == "2.0" else _build_fmi3_to)(slave, tmp)
+        layer = _export_layer_record(tmp) if edition == "2.0" else {"export_layer": fmi3_binary()}
+        entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **layer}
         _write_manifest(folder, entries)
         os.replace(tmp, target)
     except BaseException as exc:
@@ -669,8 +752,8 @@ def _build_and_record(slave, target, digest, entries, folder):
         raise
 
 
-def build_one(slave, target):
-    """Build one slave into ``target`` (written atomically; no manifest entry).
+def build_one(slave, target, edition="2.0"):
+    """Build one slave into ``target`` (written atomically; no manifest entry), in ``edition``.
 
     Raises
     ------
@@ -680,7 +763,7 @@ def build_one(slave, target):
     target = Path(target)
     tmp = _temp_path(target)
     try:
-        _build_to(slave, tmp)
+        (_build_to if edition == "2.0" else _build_fmi3_to)(slave, tmp)
         os.replace(tmp, target)
     except BaseException as exc:
         _remove_quietly(tmp)
@@ -690,13 +773,15 @@ def build_one(slave, target):
     return target
 
 
-def _stage(slave, stage, private):
+def _stage(slave, stage, private, edition="2.0"):
     """Copy the slave and its bundle into ``stage`` under the private names, imports renamed.
 
     The script becomes ``<private>.py`` (pythonfmu names the module in
     ``slavemodule.txt`` after the file), each bundled package ``<private>_<name>/``. The
     shared ``pythonfmu`` stays: pythonfmu's builder instantiates the class and checks it
-    against its own ``Fmi2Slave``; :func:`_private_entries` renames it in the archive.
+    against its own ``Fmi2Slave``; :func:`_private_entries` renames it in the archive. The
+    FMI 3.0 edition (``edition="3.0"``) keeps ``pythonfmu3`` shared the same way, bundles the
+    kit's stand-in as the private ``pythonfmu`` and is staged by :func:`_fmi3_staged`.
 
     Returns
     -------
@@ -704,10 +789,11 @@ def _stage(slave, stage, private):
     folders : list of Path
         The bundled packages' folders (pythonfmu's ``project_files``).
     """
-    mapping = package_mapping(private, slave.packages())
-    final = package_mapping(private, slave.packages() + [PYTHONFMU])
+    packages = slave.packages(edition)
+    mapping = package_mapping(private, packages)
+    final = package_mapping(private, packages + [PYTHONFMU if edition == "2.0" else PYTHONFMU3])
     files = [(slave.script, stage / f"{private}.py")]
-    for name, f in slave.bundled_files():
+    for name, f in slave.bundled_files(edition):
         top, _, rest = name.partition("/")
         files.append((f, stage / mapping[top] / rest))
     for src, dst in files:
@@ -716,20 +802,49 @@ def _stage(slave, stage, private):
         except UnicodeDecodeError as exc:
             raise BuildError(f"{src}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
         rewrite_imports(text, final, str(src))  # refused here, naming the source, not in the archive
+        if edition != "2.0":
+            text = _fmi3_staged(text, src, slave)
         dst.parent.mkdir(parents=True, exist_ok=True)
         dst.write_text(rewrite_imports(text, mapping, str(src)), encoding="utf-8")
-    return files[0][1], [stage / mapping[top] for top in slave.packages()]
+    return files[0][1], [stage / mapping[top] for top in packages]
 
 
-def _build_to(slave, dest):
-    """Build ``slave`` with pythonfmu and write the post-processed FMU to ``dest``."""
-    from pythonfmu.builder import FmuBuilder
+def _fmi3_staged(text, src, slave):
+    """A source of the FMI 3.0 edition: the kit's ``__init__`` with its base import rewritten
+    (:data:`KIT_BASE_IMPORT`), the slave script with the line by which pythonfmu3 (its
+    builder and its binary) finds the class, ``class <Name>(<Name>, pythonfmu3.Fmi3Slave)``
+    (the class itself, unchanged: its kit base already is an ``Fmi3Slave``)."""
+    kit_init = _package_dir(KIT_PACKAGE) / KIT_FOLDER / "__init__.py"
+    if src == kit_init:
+        old, new = KIT_BASE_IMPORT
+        if text.count(old) != 1:
+            raise BuildError(f"{src}: expected the line '{old}' once, for the FMI 3.0 edition's base")
+        return text.replace(old, new)
+    if src == slave.script:
+        name = slave.class_name
+        return text + (f"\n\n# --- appended by adrc-cosim's build: the FMI 3.0 edition of {name} "
+                       "(pythonfmu3 finds the class by this line)\n"
+                       f"import {PYTHONFMU3}\n\n\nclass {name}({name}, {PYTHONFMU3}.Fmi3Slave):\n"
+                       f"    __doc__ = {name}.__doc__\n")
+    return text
 
-    private = slave.private_name(_pythonfmu_version())
+
+def _build_to(slave, dest, edition="2.0"):
+    """Build ``slave`` with pythonfmu (pythonfmu3 for ``edition="3.0"``) and write the
+    post-processed FMU to ``dest``."""
+    if edition == "2.0":
+        from pythonfmu.builder import FmuBuilder
+    else:
+        from pythonfmu3.builder import FmuBuilder
+
+    private = slave.private_name(_builder_version(edition), edition)
     with tempfile.TemporaryDirectory(prefix="cosim_build_") as tmp:
         tmp = Path(tmp)
-        script, folders = _stage(slave, tmp / "stage", private)
+        script, folders = _stage(slave, tmp / "stage", private, edition)
         options = _build_options(slave.script)
+        if edition != "2.0":  # pythonfmu3 writes canHandleVariable... false unless told (pythonfmu: true)
+            options = {"canHandleVariableCommunicationStepSize": True,
+                       **{FMI3_OPTIONS.get(k, k): v for k, v in options.items()}}
         path_before = list(sys.path)
         # an FMU of this very build may be loaded in this process: its modules have the
         # private names too; put aside while pythonfmu imports the staged copies
@@ -749,10 +864,16 @@ def _build_to(slave, dest):
                 del sys.modules[name]
             sys.modules.update(loaded)
             sys.path[:] = path_before
-        _postprocess(Path(built), dest, _module_docstring(slave.script), slave)
+        post = _postprocess if edition == "2.0" else _postprocess_fmi3
+        post(Path(built), dest, _module_docstring(slave.script), slave)
     problem = fmu_problem(dest, deep=True)
     if problem:
         raise BuildError(f"{slave.script}: the FMU built is not readable: {problem}")
+
+
+def _build_fmi3_to(slave, dest):
+    """:func:`_build_to` of the FMI 3.0 edition."""
+    _build_to(slave, dest, "3.0")
 
 
 def _build_options(script):
@@ -816,15 +937,9 @@ def _postprocess(src, dest, doc, slave):
             )
         )
     if units:
-        ud = ET.Element("UnitDefinitions")
-        for unit in units:
-            u = ET.SubElement(ud, "Unit", name=unit)
-            base = _BASE_UNITS.get(unit)
-            if base:
-                ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
         children = list(md)
         pos = next(i for i, c in enumerate(children) if c.tag == "CoSimulation") + 1
-        md.insert(pos, ud)
+        md.insert(pos, _unit_definitions(units))
     ET.indent(md, space="  ")
     xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
     entries = _private_entries(entries, slave)
@@ -836,14 +951,71 @@ def _postprocess(src, dest, doc, slave):
         zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
 
 
-def _private_entries(entries, slave):
+def _postprocess_fmi3(src, dest, doc, slave):
+    """The FMI 3.0 edition's archive: no feedthrough, units, private names, documentation.
+
+    pythonfmu3 writes each Float64's ``unit`` (the kit's registration takes it from the
+    description); the units are declared in ``<UnitDefinitions>`` with the base units of
+    :data:`_BASE_UNITS`, as in the FMI 2.0 edition. Every output gets ``dependencies=""``
+    (see :func:`_declare_no_feedthrough`). The binary stays pythonfmu3's stock one (the
+    export layer is FMI 2.0 only); ``resources/cosim_export_layer.txt`` says so
+    (:func:`fmi3_binary`, run.json's ``export_layer`` of the component).
+    """
+    with zipfile.ZipFile(src) as zin:
+        md = ET.fromstring(zin.read("modelDescription.xml"))
+        entries = [(i, zin.read(i.filename)) for i in zin.infolist() if i.filename != "modelDescription.xml"]
+    for structure in md.iter("ModelStructure"):
+        for output in structure.iter("Output"):
+            output.set("dependencies", "")
+    units, rows = [], []
+    for var in md.find("ModelVariables"):
+        unit = var.get("unit")
+        if unit and unit not in units:
+            units.append(unit)
+        rows.append((var.get("name"), var.get("causality", "local"), var.tag, unit or "",
+                     var.get("start", ""), var.get("description", "")))
+    for old in md.findall("UnitDefinitions"):
+        md.remove(old)
+    if units:
+        md.insert(list(md).index(md.find("CoSimulation")) + 1, _unit_definitions(units))
+    ET.indent(md, space="  ")
+    xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
+    entries = _private_entries(entries, slave, "3.0")
+    from .export_layer import MARKER
+
+    with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        zout.writestr("modelDescription.xml", xml)
+        for info, data in entries:
+            zout.writestr(info, data)
+        zout.writestr(MARKER, fmi3_binary() + "\n")
+        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+
+
+def fmi3_binary():
+    """What an FMI 3.0 edition's binary is: ``pythonfmu3 <version> stock (FMI 3.0)``."""
+    return f"{PYTHONFMU3} {_builder_version('3.0')} stock (FMI 3.0)"
+
+
+def _unit_definitions(units):
+    """``<UnitDefinitions>`` of ``units``, each with its ``BaseUnit`` from :data:`_BASE_UNITS`."""
+    ud = ET.Element("UnitDefinitions")
+    for unit in units:
+        u = ET.SubElement(ud, "Unit", name=unit)
+        base = _BASE_UNITS.get(unit)
+        if base:
+            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
+    return ud
+
+
+def _private_entries(entries, slave, edition="2.0"):
     """The archive's members with everything in ``resources/`` under the FMU's private names.
 
     pythonfmu's bundled ``resources/pythonfmu/`` becomes ``resources/<private>_pythonfmu/``,
     the guard of :mod:`cosim.fmu_guard` is appended to the script ``resources/<private>.py``,
     and the imports of every bundled ``.py`` (the script with its guard included) are
     renamed (:func:`cosim.private_names.rewrite_imports`). Raises :class:`BuildError` if
-    anything in ``resources/`` is left under another top-level name.
+    anything in ``resources/`` is left under another top-level name. The FMI 3.0 edition
+    (``edition="3.0"``): pythonfmu3's ``resources/pythonfmu3/`` the same way, no guard.
     """
     from .fmu_guard import guard_source
 
@@ -852,17 +1024,18 @@ def _private_entries(entries, slave):
     script = f"resources/{private}.py"
     if not private.startswith(PREFIX) or script not in data_of:
         raise BuildError(f"{slave.script}: pythonfmu did not put the script at {script}")
-    mapping = package_mapping(private, slave.packages() + [PYTHONFMU])
+    builder = PYTHONFMU if edition == "2.0" else PYTHONFMU3
+    mapping = package_mapping(private, slave.packages(edition) + [builder])
     own = {f"{private}.py", "slavemodule.txt", *mapping.values()}
     out = []
-    shared_pythonfmu = f"resources/{PYTHONFMU}/"
+    shared_builder = f"resources/{builder}/"
     for info, data in entries:
         name = info.filename
-        if name.startswith(shared_pythonfmu):
-            name = f"resources/{mapping[PYTHONFMU]}/" + name[len(shared_pythonfmu):]
+        if name.startswith(shared_builder):
+            name = f"resources/{mapping[builder]}/" + name[len(shared_builder):]
         if name.startswith("resources/") and name.split("/")[1] not in own:
             raise BuildError(f"{slave.script}: the FMU would bundle {name} under a shared name")
-        if name == script:
+        if name == script and edition == "2.0":
             data = data + guard_source(slave.class_name).encode()
         if name.startswith("resources/") and name.endswith(".py"):
             data = rewrite_imports(data.decode("utf-8"), mapping, f"{slave.class_name}.fmu:{name}").encode("utf-8")
@@ -929,7 +1102,8 @@ def _doc_html(name, doc, rows):
 
 
 def validate_all(fmu_dir=None):
-    """Check every ``*.fmu`` in the folder: readable, then ``fmpy.validation.validate_fmu``.
+    """Check every ``*.fmu`` in the folder and in its FMI 3.0 subfolder (:data:`FMI3_FOLDER`):
+    readable, then ``fmpy.validation.validate_fmu`` (which handles FMI 2.0 and 3.0).
 
     A file that is not a readable FMU archive (damaged, foreign, not a zip) gives the one
     problem ``not a readable FMU: <reason>``; nothing raises for a bad file.
@@ -947,7 +1121,8 @@ def validate_all(fmu_dir=None):
     folder = fmu_folder(fmu_dir)
     if not folder.is_dir():
         raise BuildError(f"FMU folder {folder}: no such folder (build it with: cosim build)")
-    return {str(p): validate_one(p) for p in sorted(folder.glob("*.fmu"))}
+    paths = sorted(folder.glob("*.fmu")) + sorted((folder / FMI3_FOLDER).glob("*.fmu"))
+    return {str(p): validate_one(p) for p in paths}
 
 
 def validate_one(path):

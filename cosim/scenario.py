@@ -21,6 +21,8 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     [components.plant]
     fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
                                   # co-simulation .fmu file (relative to this file)
+    fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/),
+                                  # or an FMI 3.0 co-simulation file (cosim/fmi3.py)
     step = 0.01                   # communication step, integer multiple of base_step
                                   # that divides the run length (stop - start)
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
@@ -99,7 +101,11 @@ FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 _TOP_KEYS = {"experiment", "components", "connections", "events", "recording", "metrics", "figures",
              "checks"}
 _EXPERIMENT_KEYS = {"name", "description", "start", "stop", "base_step", "coupling", "order"}
-_COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs"}
+_COMPONENT_KEYS = {"fmu", "step", "parameters", "inputs", "fmi"}
+
+#: the FMU editions a component picks with ``fmi`` (default FMI 2.0); a class name of
+#: FMI 3.0 is looked up in the FMU folder's ``fmi3/`` (cosim/build.py, FMI3_FOLDER)
+_EDITIONS = ("2.0", "3.0")
 _CONNECTION_KEYS = {"from", "to", "scale", "offset"}
 _EVENT_KEYS = {"at", "set"}
 _RECORDING_KEYS = {"signals", "decimation"}
@@ -131,6 +137,7 @@ class Variable:
     unit: str | None
     start: object
     items: tuple = ()  # an Enumeration's ``(value, name)`` items, from its declared type
+    element: tuple = ()  # an FMI 3.0 array's element ``name[i]``: (0-based index, array size)
 
 
 @dataclass(frozen=True)
@@ -146,6 +153,7 @@ class Component:
     parameters: dict
     inputs: dict
     variables: dict = field(repr=False)
+    fmi: str = "2.0"  # the FMI version of its FMU: "2.0" or "3.0" (cosim/fmi3.py)
 
     def variable(self, name):
         return self.variables[name]
@@ -375,6 +383,7 @@ class _Loaded(NamedTuple):
     fmu_path: Path
     step: float
     ratio: int
+    fmi: str = "2.0"
 
 
 @dataclass(frozen=True)
@@ -511,24 +520,26 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
     return fmu_path
 
 
-def _check_fmi2_cs(md, fmu_path, chk, key):
-    """The modelDescription is FMI 2.0 with a CoSimulation element."""
-    if str(md.fmiVersion) != "2.0":
-        chk.fail(key, f"expected an FMI 2.0 co-simulation FMU, {fmu_path} is an FMI "
-                      f"{md.fmiVersion} FMU")
+def _check_fmi2_cs(md, fmu_path, chk, key, fmi="2.0"):
+    """The modelDescription is FMI ``fmi`` (2.0 or 3.0) with a CoSimulation element."""
+    if str(md.fmiVersion) != fmi:
+        hint = f" (set fmi = \"{md.fmiVersion}\" to run it)" if str(md.fmiVersion) in _EDITIONS else ""
+        chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is an FMI "
+                      f"{md.fmiVersion} FMU{hint}")
     if md.coSimulation is None:
         what = ("a model-exchange-only FMU" if md.modelExchange is not None
                 else "an FMU without a CoSimulation element")
-        chk.fail(key, f"expected an FMI 2.0 co-simulation FMU, {fmu_path} is {what}")
+        chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is {what}")
 
 
 def _check_binary(md, fmu_path, chk, key):
     """The FMU holds the shared library of its model for this platform."""
     import zipfile
 
-    from fmpy import platform, sharedLibraryExtension
+    from fmpy import platform, platform_tuple, sharedLibraryExtension
 
-    want = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+    folder = platform_tuple if str(md.fmiVersion) == "3.0" else platform  # x86_64-linux / linux64
+    want = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
     try:
         with zipfile.ZipFile(fmu_path) as z:
             names = z.namelist()
@@ -549,15 +560,17 @@ def _unit(v):
     return unit or None
 
 
-def _read_variables(fmu_path, chk, key):
+def _read_variables(fmu_path, chk, key, fmi="2.0"):
     from fmpy import read_model_description
 
     try:
         md = read_model_description(str(fmu_path), validate=False)
     except Exception as exc:  # fmpy raises various errors for bad archives
-        chk.fail(key, f"expected a readable FMI 2.0 FMU at {fmu_path}: {exc}".splitlines()[0])
-    _check_fmi2_cs(md, fmu_path, chk, key)
+        chk.fail(key, f"expected a readable FMI {fmi} FMU at {fmu_path}: {exc}".splitlines()[0])
+    _check_fmi2_cs(md, fmu_path, chk, key, fmi)
     _check_binary(md, fmu_path, chk, key)
+    if fmi == "3.0":
+        return md, _fmi3_variables(md, fmu_path, chk, key)
     variables = {
         v.name: Variable(
             v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start, _items(v)
@@ -565,6 +578,38 @@ def _read_variables(fmu_path, chk, key):
         for v in md.modelVariables
     }
     return md, variables
+
+
+def _fmi3_variables(md, fmu_path, chk, key):
+    """The variables of an FMI 3.0 FMU under the master's type names, an array of fixed shape
+    as its elements (:func:`cosim.fmi3.elements`); a one-line error for a variable that is
+    not local and of a type (or an array of a type) the master does not exchange."""
+    from .fmi3 import ARRAY_TYPES, TYPES, elements
+
+    out = {}
+    for v in md.modelVariables:
+        kind = TYPES.get(v.type)
+        if v.causality not in ("local", "independent"):
+            what = f"of type {v.type}" if kind is None else None
+            if kind is not None and getattr(v, "dimensions", None):
+                what = f"a {v.type} array" if kind not in ARRAY_TYPES else \
+                    f"a {v.type} array of variable size" if elements(v) is None else None
+            if what:
+                arrays = " or ".join(t for t, kind in TYPES.items() if kind in ARRAY_TYPES)
+                chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar "
+                              f"{', '.join(TYPES)}, or a {arrays} array of fixed size (FMI 3.0)")
+        for name, start, element in elements(v) or ():
+            out[name] = Variable(name, v.valueReference, kind or v.type, v.causality, v.variability, _unit(v),
+                                 start, _items(v), element)
+    return out
+
+
+def _edition(craw, chk, key):
+    """The component's ``fmi`` value: "2.0" (default) or "3.0"."""
+    fmi = craw.get("fmi", "2.0")
+    if fmi not in _EDITIONS:
+        chk.fail(f"{key}.fmi", f"expected \"2.0\" or \"3.0\" (a string), got {fmi!r}")
+    return fmi
 
 
 def _items(v):
@@ -666,8 +711,10 @@ def _read_components(doc, exp, path, fmu_dir, chk):
             chk.fail(key, f"expected a component name of letters, digits and '_', got {cname!r}")
         chk.table(craw, key)
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
-        fmu_path = _locate_fmu(craw["fmu"], path, fmu_dir, chk, f"{key}.fmu")
-        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu")
+        fmi = _edition(craw, chk, key)
+        fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if fmi == "3.0" else fmu_dir,
+                               chk, f"{key}.fmu")
+        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu", fmi)
         step = chk.number(craw.get("step", exp.base), f"{key}.step", positive=True)
         ratio = _ratio(step, exp.base, chk, f"{key}.step")
         if ratio > exp.n_steps:
@@ -676,7 +723,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         if exp.n_steps % ratio:  # else the last step would end after stop
             chk.fail(f"{key}.step", f"expected a step that divides the run length "
                                     f"{exp.stop - exp.start:g} s (stop - start), got {step:g} s")
-        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio)
+        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio, fmi)
     return comps
 
 
@@ -691,7 +738,7 @@ def _make_components(comps, exp, chk):
         inputs = _assign(chk.table(lc.raw.get("inputs", {}), f"{key}.inputs"), cname,
                          lc.variables, chk, f"{key}.inputs", ("input",))
         components.append(Component(cname, lc.fmu_path, lc.md.guid, lc.md.coSimulation.modelIdentifier,
-                                    lc.step, lc.ratio, params, inputs, lc.variables))
+                                    lc.step, lc.ratio, params, inputs, lc.variables, lc.fmi))
     if exp.order is None:
         return components
     names = [c.name for c in components]

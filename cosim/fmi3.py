@@ -1,0 +1,273 @@
+"""FMI 3.0 co-simulation FMUs in the master: the scenario's view of their variables and an
+instance that offers the master the calls it makes on an FMI 2.0 instance.
+
+A scenario picks the edition per component (``fmi = "3.0"`` in ``[components.X]``, see
+:mod:`cosim.scenario`). Everything FMI 3.0 is decided once per component, here:
+
+* :data:`TYPES` maps an FMI 3.0 variable type onto the type names the master
+  uses (``Float64`` -> ``Real``, ``Int32`` -> ``Integer``, ``Boolean``, ``String``,
+  ``Enumeration``); any other type is refused by the scenario with one line;
+* :func:`elements` turns a Float64 array of fixed shape into its elements ``a[1]``,
+  ``a[2]``, ... (row-major ``m[1,1]``, ``m[1,2]``, ...), each a scenario variable of its own
+  (``element = (index, size)``): parameters, inputs, events, connections and recording
+  name elements as they name scalars. The instance gets and sets whole arrays (one call
+  per direction for all of them, ``nValues`` the sum of their sizes) and moves each
+  element to or from its place (an input array whose elements are not all connected is
+  read first, so the others keep their values). Arrays of other types are refused;
+* :class:`Fmi3Instance` is the master's ``_Instance`` on fmpy's ``FMU3Slave``: its
+  ``do_step``, ``get_real`` and ``set_real`` take the FMI 2.0 call's arguments
+  ``(c, t, h, flag)`` and ``(c, vrs, n, values)`` and call ``fmi3DoStep``,
+  ``fmi3GetFloat64`` and ``fmi3SetFloat64`` (which take the value count and the step's
+  out-flags too); its ``fmu`` answers the FMI 2.0 lifecycle calls the master makes
+  (``setupExperiment``, ``enterInitializationMode``, ``fmi2FreeInstance``...). The
+  Integer/Enumeration/Boolean/String exchange is :class:`Fmi3TypedExchange`.
+
+So an FMI 2.0 run's per-step loop is the same code as before (no edition test in it),
+and an FMI 3.0 component steps in the Python loop (the compiled step helper of
+:mod:`cosim.native` calls FMI 2.0 functions; ``native_step = False``).
+
+``fmi3DoStep`` with ``terminateSimulation`` true (and a status of at most Warning) is the
+FMI 3.0 form of FMI 2.0's Discard with ``fmi2Terminated``: ``do_step`` then returns
+Discard and :attr:`Fmi3Instance.terminated` is set, which the master reads as the FMU
+ending the run.
+"""
+from __future__ import annotations
+
+import ctypes
+
+from .master import _Instance, _logger, _TypedExchange
+
+#: FMI 3.0 variable types the master exchanges, as the master's type names
+TYPES = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Enumeration", "Boolean": "Boolean",
+         "String": "String"}
+
+#: the master types whose FMI 3.0 arrays are exchanged (as their elements)
+ARRAY_TYPES = ("Real",)
+
+#: per master type: FMI 3.0 get and set functions, C value type, how a value enters the buffer
+_CALLS = {"Integer": ("fmi3GetInt32", "fmi3SetInt32", ctypes.c_int32, "integer"),
+          "Enumeration": ("fmi3GetInt64", "fmi3SetInt64", ctypes.c_int64, "integer"),
+          "Boolean": ("fmi3GetBoolean", "fmi3SetBoolean", ctypes.c_bool, "boolean"),
+          "String": ("fmi3GetString", "fmi3SetString", ctypes.c_char_p, "string")}
+
+#: fmpy's FMU3Slave getter and setter per master type
+_SCALAR_CALLS = {"Real": ("getFloat64", "setFloat64", float), "Integer": ("getInt32", "setInt32", int),
+                 "Enumeration": ("getInt64", "setInt64", int), "Boolean": ("getBoolean", "setBoolean", bool),
+                 "String": ("getString", "setString", str)}
+
+
+def elements(v):
+    """``[(name, start, element)]`` of an fmpy FMI 3.0 model variable: a scalar as itself
+    (``element = ()``), an array of fixed shape as its elements ``name[i]`` / ``name[i,j]``
+    (row-major, 1-based) with ``element = (0-based index, size)`` and the start values its
+    ``start`` lists; None for an array whose size is a structural parameter."""
+    dims = getattr(v, "dimensions", None) or []
+    if not dims:
+        return [(v.name, v.start, ())]
+    if any(d.start is None for d in dims):
+        return None
+    shape = [int(d.start) for d in dims]
+    size = 1
+    for n in shape:
+        size *= n
+    starts = str(v.start).split() if v.start is not None else []
+    starts = starts if len(starts) == size else [None] * size
+    out = []
+    for k in range(size):
+        idx, rest = [], k
+        for n in reversed(shape):
+            idx.append(rest % n + 1)
+            rest //= n
+        out.append((f"{v.name}[{','.join(map(str, reversed(idx)))}]", starts[k], (k, size)))
+    return out
+
+
+def element_dependencies(md, deps):
+    """``deps`` (output -> inputs it depends on directly, by variable name) with every array
+    named by its elements, as the scenario names them (:func:`elements`)."""
+    names = {v.name: [n for n, _, _ in (elements(v) or [(v.name, None, ())])] for v in md.modelVariables}
+    return {e: tuple(x for u in ins for x in names.get(u, [u])) for out, ins in deps.items()
+            for e in names.get(out, [out])}
+
+
+def _array_plan(variables, names):
+    """For ``names`` (Real variables) with array elements among them: the value references
+    of the arrays and scalars once each, the values array of them all, and ``(position in
+    that array, position in names)`` per name; None without array elements."""
+    if not any(variables[n].element for n in names):
+        return None
+    offsets, vrs, total = {}, [], 0
+    for n in names:
+        v = variables[n]
+        if v.value_reference not in offsets:
+            offsets[v.value_reference] = total
+            vrs.append(v.value_reference)
+            total += v.element[1] if v.element else 1
+    pairs = tuple((offsets[variables[n].value_reference] + (variables[n].element or (0,))[0], k)
+                  for k, n in enumerate(names))
+    return ((ctypes.c_uint * len(vrs))(*vrs), ctypes.c_size_t(len(vrs)), (ctypes.c_double * total)(),
+            ctypes.c_size_t(total), pairs, len({s for s, _ in pairs}) == total)
+
+
+def _with_count(fn):
+    """An FMI 3.0 get/set function called with FMI 2.0's arguments (the value count added)."""
+    return lambda c, vrs, n, values: fn(c, vrs, n, values, n)
+
+
+class _Fmi2Lifecycle:
+    """The FMI 2.0 lifecycle calls the master makes, on fmpy's ``FMU3Slave``."""
+
+    def __init__(self, fmu3):
+        self.fmu3 = fmu3
+        self.dll = fmu3.dll
+        self.component = fmu3.component
+        self.times = (0.0, None)
+
+    def setupExperiment(self, startTime=0.0, stopTime=None, **_):
+        self.times = (startTime, stopTime)
+
+    def enterInitializationMode(self):
+        start, stop = self.times
+        self.fmu3.enterInitializationMode(startTime=start, stopTime=stop)
+
+    def exitInitializationMode(self):
+        self.fmu3.exitInitializationMode()
+
+    def terminate(self):
+        return self.fmu3.fmi3Terminate(self.fmu3.component)
+
+    def reset(self):
+        return self.fmu3.fmi3Reset(self.fmu3.component)
+
+    def fmi2FreeInstance(self, component):
+        self.fmu3.fmi3FreeInstance(component)
+
+    def __getattr__(self, name):  # getFloat64, setInt32, ... (get_value, set_value)
+        return getattr(self.fmu3, name)
+
+
+class Fmi3TypedExchange(_TypedExchange):
+    """:class:`cosim.master._TypedExchange` with FMI 3.0's Int32, Int64 (Enumeration),
+    Boolean (a C ``bool``) and String functions."""
+
+    def _group(self, pairs):
+        by_call = {}
+        for var, pos in pairs:
+            by_call.setdefault(_CALLS[var.type], []).append((var.value_reference, pos))
+        return by_call
+
+    def _bound(self, name, items, ctype):
+        fn, vrs, n, values = super()._bound(name, items, ctype)
+        return _with_count(fn), vrs, n, values
+
+    def outputs(self, pairs, view):
+        self.out_view = view
+        for (get, _, ctype, kind), items in self._group(pairs).items():
+            self.reads.append((*self._bound(get, items, ctype), [p for _, p in items], get, kind))
+
+    def inputs(self, pairs, buf_view):
+        self.buf_view = buf_view
+        for (_, set_, ctype, kind), items in self._group(pairs).items():
+            self.writes.append((*self._bound(set_, items, ctype), [s for _, s in items], set_,
+                                kind == "string"))
+
+
+class Fmi3Instance(_Instance):
+    """An FMI 3.0 co-simulation component with the interface of the master's FMI 2.0 instance."""
+
+    native_step = False
+    call_names = {"fmi2DoStep": "fmi3DoStep", "fmi2GetReal": "fmi3GetFloat64", "fmi2SetReal": "fmi3SetFloat64"}
+
+    def __init__(self, comp, unzip_dir):
+        from fmpy.fmi3 import FMU3Slave
+
+        fmu3 = FMU3Slave(guid=comp.guid, unzipDirectory=unzip_dir, modelIdentifier=comp.model_identifier,
+                         instanceName=comp.name)
+        name = comp.name.encode("utf-8")
+        log = _logger()._log
+        fmu3.instantiate(loggingOn=True,
+                         logMessage=lambda env, status, category, message: log(env, name, status, category, message))
+        self.fmu = _Fmi2Lifecycle(fmu3)
+        self.terminated = False
+        self.bind(comp)
+
+    def bind(self, comp):
+        self._step_flags = [ctypes.c_bool(False) for _ in range(3)] + [ctypes.c_double(0.0)]
+        super().bind(comp)
+        self.terminated = False
+
+    def _exchange(self):
+        """``do_step``, ``get_real``, ``set_real`` with the FMI 2.0 calls' arguments."""
+        lib = ctypes.PyDLL(getattr(self.fmu.dll, "_name", "fmu"), handle=self.fmu.dll._handle)
+        step, get, set_ = lib.fmi3DoStep, lib.fmi3GetFloat64, lib.fmi3SetFloat64
+        for fn in (step, get, set_):
+            fn.restype = ctypes.c_int
+        terminate = self._step_flags[1]
+        refs = [ctypes.byref(x) for x in self._step_flags]
+        keep = ctypes.c_bool(True)
+
+        def do_step(c, t_arg, h_arg, _flag):
+            st = step(c, t_arg, h_arg, keep, *refs)
+            if terminate.value and st < 2:
+                self.terminated = True
+                return 2
+            return st
+
+        self._get_f64, self._set_f64 = get, set_
+        return do_step, _with_count(get), _with_count(set_)
+
+    def set_outputs(self, names, buf, offset, *, pending=False):
+        super().set_outputs(names, buf, offset, pending=pending)
+        plan = _array_plan(self.comp.variables, self.out_names[:self.n_out])
+        if plan is not None:  # whole arrays read, each element copied to its place
+            vrs, nvr, values, nvalues, pairs, _ = plan
+            get, view = self._get_f64, self.out_view
+
+            def get_real(c, _vrs, _n, _vals):
+                st = get(c, vrs, nvr, values, nvalues)
+                for s, k in pairs:
+                    view[k] = values[s]
+                return st
+
+            self.get_real = get_real
+
+    def set_inputs(self, names, slots, buf, conversions=None):
+        super().set_inputs(names, slots, buf, conversions)
+        plan = _array_plan(self.comp.variables, self.in_names)
+        if plan is not None:  # whole arrays set; those not wholly connected read first
+            vrs, nvr, values, nvalues, pairs, complete = plan
+            get, set_, view = self._get_f64, self._set_f64, self.in_view
+
+            def set_real(c, _vrs, _n, _vals):
+                if not complete:
+                    st = get(c, vrs, nvr, values, nvalues)
+                    if st > 1:
+                        return st
+                for s, k in pairs:
+                    values[s] = view[k]
+                return set_(c, vrs, nvr, values, nvalues)
+
+            self.set_real = set_real
+
+    def _typed(self):
+        if self.typed is None:
+            self.typed = Fmi3TypedExchange(self, self.strings)
+        return self.typed
+
+    def get_value(self, var):
+        """Read one variable of any type, or one array element (initialisation)."""
+        get = getattr(self.fmu.fmu3, _SCALAR_CALLS[var.type][0])
+        index, size = var.element or (0, 1)
+        return get([var.value_reference], size)[index]
+
+    def set_value(self, var, value):
+        """Set a parameter or input of any type, or one array element (the others kept:
+        the array is read, changed and set; initialisation and events)."""
+        get, set_, convert = _SCALAR_CALLS[var.type]
+        if not var.element:
+            getattr(self.fmu.fmu3, set_)([var.value_reference], [convert(value)])
+            return
+        index, size = var.element
+        values = list(getattr(self.fmu.fmu3, get)([var.value_reference], size))
+        values[index] = convert(value)
+        getattr(self.fmu.fmu3, set_)([var.value_reference], values)
