@@ -123,44 +123,35 @@ def _build(fmu_dir, editions=("2.0",)):
 
 def _fmu_dir_built(args):
     """Build what is missing or stale into ``--fmu-dir`` (or the default); return it. A
-    scenario whose components all name ``.fmu`` files builds nothing."""
+    scenario whose components all name ``.fmu`` files builds nothing; the FMI 3.0 editions
+    are built when a component asks for one (``fmi = "3.0"``)."""
     from .build import default_fmu_dir
 
     fmu_dir = args.fmu_dir or default_fmu_dir()
-    if _names_project_fmus(getattr(args, "scenario", None)):
-        _build(fmu_dir, EDITIONS if _asks_fmi3(getattr(args, "scenario", None)) else ("2.0",))
+    scenario_path = getattr(args, "scenario", None)
+    comps = _scenario_components(scenario_path)
+    if comps is None or not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith(".fmu") for c in comps):
+        asks_fmi3 = any(isinstance(c, dict) and c.get("fmi") == "3.0" for c in comps or ())
+        _build(fmu_dir, EDITIONS if asks_fmi3 else ("2.0",))
     return fmu_dir
 
 
-def _asks_fmi3(scenario_path):
-    """Whether the scenario file has a component with ``fmi = "3.0"`` (so that edition is built)."""
+def _scenario_components(scenario_path):
+    """The component tables of the scenario file, read as the scenario loader reads it (a
+    regular file of bounded size: never ``/dev/zero`` into memory); None when there is no
+    scenario argument or the file does not read (the build then runs, and loading the file
+    says what is wrong)."""
     if scenario_path is None:
-        return False
-    try:
-        import tomllib
-
-        with open(scenario_path, "rb") as f:
-            comps = tomllib.load(f).get("components", {})
-        return any(isinstance(c, dict) and c.get("fmi") == "3.0" for c in comps.values())
-    except (OSError, ValueError, AttributeError):
-        return False
-
-
-def _names_project_fmus(scenario_path):
-    """False only when the scenario file reads and every component's ``fmu`` is a path to
-    a ``.fmu`` file (an unreadable file builds: loading it then says what is wrong)."""
-    if scenario_path is None:
-        return True
+        return None
     from .errors import ScenarioError
     from .scenario import _Checker, parse_toml, read_input_file
 
     try:
         chk = _Checker(scenario_path)
-        doc = parse_toml(read_input_file(scenario_path, chk), chk)
-        comps = doc["components"].values()
-        return not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith(".fmu") for c in comps)
+        comps = parse_toml(read_input_file(scenario_path, chk), chk)["components"]
+        return list(comps.values())
     except (ScenarioError, KeyError, AttributeError, TypeError):
-        return True
+        return None
 
 
 def _real_time(args):
