@@ -514,7 +514,10 @@ def _extract(fmu_path):
         if _EXTRACT_ROOT is None:
             _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix="cosim_fmus_"))
             atexit.register(remove_extracted)
-        target = _EXTRACT_ROOT / f"{len(_EXTRACTED)}_{Path(fmu_path).stem}"
+        # the process id in the name: a forked worker (cosim reproduce's) inherits this root
+        # and this table, and two siblings extracting the same FMU must not replace each
+        # other's folder (safe_extract replaces an existing target) while one uses it
+        target = _EXTRACT_ROOT / f"{os.getpid()}_{len(_EXTRACTED)}_{Path(fmu_path).stem}"
         _EXTRACTED[key] = str(safe_extract(fmu_path, target))
     return _EXTRACTED[key]
 
