@@ -86,6 +86,28 @@ def _check_poles(name, poles, N, *, discrete):
     return p
 
 
+def _characteristic_matrix(A, poles):
+    """:math:`\\varphi(A) = \\prod_i (A - p_i I)` as a product of factors, a conjugate pair as
+    :math:`(A - \\Re p\\, I)^2 + (\\Im p)^2 I`.
+
+    Not by Horner's rule on the expanded coefficients: for poles clustered near the eigenvalues
+    of :math:`A` (a ZOH model at a short sample period, all poles at :math:`e^{-\\omega_o T_s}`
+    near 1) that sum of O(1) terms cancels to O((1 - p)^N) and loses up to N·log10(1/(1 - p))
+    digits (relative error 1e-6 of the ESO gain at order 3, :math:`\\omega_o T_s = 0.004`); the
+    product keeps the error near :math:`\\epsilon/(1 - p)`.
+    """
+    N = A.shape[0]
+    I = np.eye(N)
+    phi = I.copy()
+    for p in poles:
+        if p.imag == 0.0:
+            phi = phi @ (A - p.real * I)
+        elif p.imag > 0.0:  # its conjugate (checked by the caller) is in this factor too
+            M = A - p.real * I
+            phi = phi @ (M @ M + p.imag ** 2 * I)
+    return phi
+
+
 def observer_gain(A, C, poles):
     """Observer gain for a single-output system by Ackermann's formula.
 
@@ -135,11 +157,7 @@ def observer_gain(A, C, poles):
     coeffs = np.poly(p)
     if np.max(np.abs(coeffs.imag)) > 1e-10 * max(1.0, np.max(np.abs(coeffs.real))):
         raise ADRCParameterError("poles must be real or come in complex-conjugate pairs")
-    coeffs = coeffs.real
-    I = np.eye(N)
-    phi = np.zeros((N, N))
-    for c in coeffs:                      # Horner: phi = A^N + a1 A^(N-1) + ... + aN I
-        phi = phi @ A + c * I
+    phi = _characteristic_matrix(A, p)
     rows = [C[0]]
     for _ in range(N - 1):
         rows.append(rows[-1] @ A)
