@@ -54,15 +54,17 @@ def fmi2_headers():
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def build_c_fmus(dest_dir, names=NAMES, cc=None):
+def build_c_fmus(dest_dir, names=NAMES, cc=None, *, sources=SOURCES, platform=PLATFORM):
     """Compile and zip the C test FMUs into ``dest_dir``: ``{name: Path of <name>.fmu}``.
 
     Only the ``.fmu`` files are written into ``dest_dir`` (compiled in a temporary
     folder; each archive is written under a temporary name and then renamed into place).
-    Raises :class:`BuildError` with the compiler's messages when a build fails.
+    ``sources`` and ``platform``: the FMI 3.0 FMUs' folder and binaries folder
+    (``tests/c_fmus3.py``). Raises :class:`BuildError` with the compiler's messages when a
+    build fails.
     """
     if not sys.platform.startswith("linux"):
-        raise BuildError(f"the C test FMUs are built for {PLATFORM} only, not {sys.platform}")
+        raise BuildError(f"the C test FMUs are built for {platform} only, not {sys.platform}")
     cc = cc or compiler()
     if cc is None:
         raise BuildError("no C compiler (cc or gcc) on PATH")
@@ -72,7 +74,7 @@ def build_c_fmus(dest_dir, names=NAMES, cc=None):
     out = {}
     with tempfile.TemporaryDirectory(prefix="c_fmus_build_") as tmp:
         for name in names:
-            src = SOURCES / name
+            src = sources / name
             so = Path(tmp) / f"{name}.so"
             cmd = [cc, *CFLAGS, f"-I{inc}", "-o", str(so), str(src / f"{name}.c"), "-lm"]
             try:
@@ -81,14 +83,14 @@ def build_c_fmus(dest_dir, names=NAMES, cc=None):
                 raise BuildError(f"{name}: {' '.join(cmd)}: {exc}") from None
             if proc.returncode != 0:
                 raise BuildError(f"{name}: {' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr}")
-            out[name] = _zip_fmu(dest / f"{name}.fmu", src / "modelDescription.xml", so, name)
+            out[name] = _zip_fmu(dest / f"{name}.fmu", src / "modelDescription.xml", so, name, platform)
     return out
 
 
-def _zip_fmu(target, model_description, so, name):
+def _zip_fmu(target, model_description, so, name, platform=PLATFORM):
     part = target.with_name(target.name + ".part")
     entries = (("modelDescription.xml", model_description, 0o644),
-               (f"binaries/{PLATFORM}/{name}.so", so, 0o755))
+               (f"binaries/{platform}/{name}.so", so, 0o755))
     with zipfile.ZipFile(part, "w") as zf:
         for arcname, path, mode in entries:
             info = zipfile.ZipInfo(arcname, date_time=_ZIP_DATE)
