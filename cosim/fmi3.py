@@ -34,15 +34,14 @@ ending the run.
 from __future__ import annotations
 
 import ctypes
+from typing import NamedTuple
 
 from .master import _Instance, _logger, _TypedExchange
 
-#: FMI 3.0 variable types the master exchanges, as the master's type names
+#: FMI 3.0 variable types the master exchanges (scalars and arrays of fixed size), as the
+#: master's type names
 TYPES = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Enumeration", "Boolean": "Boolean",
          "String": "String"}
-
-#: the master types whose FMI 3.0 arrays are exchanged (as their elements)
-ARRAY_TYPES = ("Real",)
 
 #: per master type: FMI 3.0 get and set functions, C value type, how a value enters the buffer
 _CALLS = {"Integer": ("fmi3GetInt32", "fmi3SetInt32", ctypes.c_int32, "integer"),
@@ -56,11 +55,12 @@ _SCALAR_CALLS = {"Real": ("getFloat64", "setFloat64", float), "Integer": ("getIn
                  "String": ("getString", "setString", str)}
 
 
-def elements(v):
+def elements(v, starts=None):
     """``[(name, start, element)]`` of an fmpy FMI 3.0 model variable: a scalar as itself
     (``element = ()``), an array of fixed shape as its elements ``name[i]`` / ``name[i,j]``
     (row-major, 1-based) with ``element = (0-based index, size)`` and the start values its
-    ``start`` lists; None for an array whose size is a structural parameter."""
+    ``start`` lists (or ``starts``: a String array's, :func:`string_array_starts`); None for
+    an array whose size is a structural parameter."""
     dims = getattr(v, "dimensions", None) or []
     if not dims:
         return [(v.name, v.start, ())]
@@ -70,7 +70,8 @@ def elements(v):
     size = 1
     for n in shape:
         size *= n
-    starts = str(v.start).split() if v.start is not None else []
+    if starts is None:
+        starts = str(v.start).split() if v.start is not None else []
     starts = starts if len(starts) == size else [None] * size
     out = []
     for k in range(size):
@@ -82,6 +83,19 @@ def elements(v):
     return out
 
 
+def string_array_starts(fmu_path):
+    """``{name: [start of each element]}`` of the String arrays of an FMI 3.0 FMU, from the
+    ``<Start value=...>`` elements of its modelDescription.xml (fmpy keeps the first only;
+    a String may hold spaces, so the values are not one list in an attribute)."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    with zipfile.ZipFile(fmu_path) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    return {v.get("name"): [s.get("value") for s in v.findall("Start")]
+            for v in root.iter("String") if v.find("Dimension") is not None}
+
+
 def element_dependencies(md, deps):
     """``deps`` (output -> inputs it depends on directly, by variable name) with every array
     named by its elements, as the scenario names them (:func:`elements`)."""
@@ -90,23 +104,72 @@ def element_dependencies(md, deps):
             for e in names.get(out, [out])}
 
 
-def _array_plan(variables, names):
-    """For ``names`` (Real variables) with array elements among them: the value references
-    of the arrays and scalars once each, the values array of them all, and ``(position in
-    that array, position in names)`` per name; None without array elements."""
-    if not any(variables[n].element for n in names):
+class _WholeArrays(NamedTuple):
+    """One FMI 3.0 get or set of whole arrays (and scalars) that stands for a call on some of
+    their elements: the value references once each, the values of them all, and per element
+    ``(position in values, position in the call's own values)``."""
+
+    vrs: object  # c_uint array
+    nvr: object  # c_size_t
+    values: object  # ctype array of every value of the arrays
+    nvalues: object  # c_size_t
+    pairs: tuple  # (position in values, position in the element call)
+    complete: bool  # every value has an element in the call (a set needs no read first)
+
+
+def _whole_arrays(variables, ctype):
+    """The :class:`_WholeArrays` of ``variables`` (one type, scalars and array elements in
+    the order of the call), or None when none of them is an array element."""
+    if not any(v.element for v in variables):
         return None
     offsets, vrs, total = {}, [], 0
-    for n in names:
-        v = variables[n]
+    for v in variables:
         if v.value_reference not in offsets:
             offsets[v.value_reference] = total
             vrs.append(v.value_reference)
             total += v.element[1] if v.element else 1
-    pairs = tuple((offsets[variables[n].value_reference] + (variables[n].element or (0,))[0], k)
-                  for k, n in enumerate(names))
-    return ((ctypes.c_uint * len(vrs))(*vrs), ctypes.c_size_t(len(vrs)), (ctypes.c_double * total)(),
-            ctypes.c_size_t(total), pairs, len({s for s, _ in pairs}) == total)
+    pairs = tuple((offsets[v.value_reference] + (v.element or (0,))[0], k) for k, v in enumerate(variables))
+    return _WholeArrays((ctypes.c_uint * len(vrs))(*vrs), ctypes.c_size_t(len(vrs)), (ctype * total)(),
+                        ctypes.c_size_t(total), pairs, len({s for s, _ in pairs}) == total)
+
+
+def _reader(get, plan, dest=None):
+    """An FMI 2.0-style get ``(c, vrs, n, vals)`` of array elements: one ``get`` of the whole
+    arrays, each element copied into ``vals[k]`` (or ``dest[k]``)."""
+    vrs, nvr, values, nvalues, pairs, _ = plan
+
+    def read(c, _vrs, _n, vals):
+        st = get(c, vrs, nvr, values, nvalues)
+        out = vals if dest is None else dest
+        for s, k in pairs:
+            out[k] = values[s]
+        return st
+
+    return read
+
+
+def _writer(get, set_, plan, source=None, string=False):
+    """An FMI 2.0-style set ``(c, vrs, n, vals)`` of array elements: one ``set_`` of the whole
+    arrays with each element from ``vals[k]`` (or ``source[k]``). Arrays not wholly in the
+    call are read first with ``get``, so their other elements keep their values (Strings
+    copied at once: the FMU's own memory is not handed back to it)."""
+    vrs, nvr, values, nvalues, pairs, complete = plan
+    everything = range(len(values))
+
+    def write(c, _vrs, _n, vals):
+        if not complete:
+            st = get(c, vrs, nvr, values, nvalues)
+            if st > 1:
+                return st
+            if string:
+                for i in everything:
+                    values[i] = values[i]  # bytes of our own, kept by the array
+        src = vals if source is None else source
+        for s, k in pairs:
+            values[s] = src[k]
+        return set_(c, vrs, nvr, values, nvalues)
+
+    return write
 
 
 def _with_count(fn):
@@ -148,28 +211,43 @@ class _Fmi2Lifecycle:
 
 class Fmi3TypedExchange(_TypedExchange):
     """:class:`cosim.master._TypedExchange` with FMI 3.0's Int32, Int64 (Enumeration),
-    Boolean (a C ``bool``) and String functions."""
+    Boolean (a C ``bool``) and String functions, scalars and array elements: one get and one
+    set per type for all of them (whole arrays, :func:`_reader`, :func:`_writer`)."""
 
     def _group(self, pairs):
         by_call = {}
         for var, pos in pairs:
-            by_call.setdefault(_CALLS[var.type], []).append((var.value_reference, pos))
+            by_call.setdefault(_CALLS[var.type], []).append((var, pos))
         return by_call
 
-    def _bound(self, name, items, ctype):
-        fn, vrs, n, values = super()._bound(name, items, ctype)
-        return _with_count(fn), vrs, n, values
+    def _function(self, name):
+        fn = getattr(self.lib, name)
+        fn.restype = ctypes.c_int
+        return fn
+
+    def _call(self, calls, items, setting):
+        """``(fn, vrs, n, vals)`` of one typed get (or set) of ``items`` with FMI 2.0's
+        arguments, as :meth:`read` and :meth:`write` call it."""
+        get, set_, ctype, kind = calls
+        fn, vrs, n, vals = super()._bound(set_ if setting else get, [(v.value_reference, p) for v, p in items],
+                                          ctype)
+        plan = _whole_arrays([v for v, _ in items], ctype)
+        if plan is None:
+            return _with_count(fn), vrs, n, vals
+        if setting:
+            return _writer(self._function(get), fn, plan, string=kind == "string"), vrs, n, vals
+        return _reader(fn, plan), vrs, n, vals
 
     def outputs(self, pairs, view):
         self.out_view = view
-        for (get, _, ctype, kind), items in self._group(pairs).items():
-            self.reads.append((*self._bound(get, items, ctype), [p for _, p in items], get, kind))
+        for calls, items in self._group(pairs).items():
+            self.reads.append((*self._call(calls, items, False), [p for _, p in items], calls[0], calls[3]))
 
     def inputs(self, pairs, buf_view):
         self.buf_view = buf_view
-        for (_, set_, ctype, kind), items in self._group(pairs).items():
-            self.writes.append((*self._bound(set_, items, ctype), [s for _, s in items], set_,
-                                kind == "string"))
+        for calls, items in self._group(pairs).items():
+            self.writes.append((*self._call(calls, items, True), [s for _, s in items], calls[1],
+                                calls[3] == "string"))
 
 
 class Fmi3Instance(_Instance):
@@ -218,36 +296,16 @@ class Fmi3Instance(_Instance):
 
     def set_outputs(self, names, buf, offset, *, pending=False):
         super().set_outputs(names, buf, offset, pending=pending)
-        plan = _array_plan(self.comp.variables, self.out_names[:self.n_out])
+        variables = self.comp.variables
+        plan = _whole_arrays([variables[n] for n in self.out_names[:self.n_out]], ctypes.c_double)
         if plan is not None:  # whole arrays read, each element copied to its place
-            vrs, nvr, values, nvalues, pairs, _ = plan
-            get, view = self._get_f64, self.out_view
-
-            def get_real(c, _vrs, _n, _vals):
-                st = get(c, vrs, nvr, values, nvalues)
-                for s, k in pairs:
-                    view[k] = values[s]
-                return st
-
-            self.get_real = get_real
+            self.get_real = _reader(self._get_f64, plan, self.out_view)
 
     def set_inputs(self, names, slots, buf, conversions=None):
         super().set_inputs(names, slots, buf, conversions)
-        plan = _array_plan(self.comp.variables, self.in_names)
+        plan = _whole_arrays([self.comp.variables[n] for n in self.in_names], ctypes.c_double)
         if plan is not None:  # whole arrays set; those not wholly connected read first
-            vrs, nvr, values, nvalues, pairs, complete = plan
-            get, set_, view = self._get_f64, self._set_f64, self.in_view
-
-            def set_real(c, _vrs, _n, _vals):
-                if not complete:
-                    st = get(c, vrs, nvr, values, nvalues)
-                    if st > 1:
-                        return st
-                for s, k in pairs:
-                    values[s] = view[k]
-                return set_(c, vrs, nvr, values, nvalues)
-
-            self.set_real = set_real
+            self.set_real = _writer(self._get_f64, self._set_f64, plan, self.in_view)
 
     def _typed(self):
         if self.typed is None:

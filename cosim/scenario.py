@@ -583,24 +583,24 @@ def _read_variables(fmu_path, chk, key, fmi="2.0"):
 def _fmi3_variables(md, fmu_path, chk, key):
     """The variables of an FMI 3.0 FMU under the master's type names, an array of fixed shape
     as its elements (:func:`cosim.fmi3.elements`); a one-line error for a variable that is
-    not local and of a type (or an array of a type) the master does not exchange."""
-    from .fmi3 import ARRAY_TYPES, TYPES, elements
+    not local and neither a scalar nor an array of fixed size of a type the master
+    exchanges (arrays checked first: an array sized by a structural parameter is named
+    before that parameter)."""
+    from .fmi3 import TYPES, elements, string_array_starts
 
+    exchanged = [v for v in md.modelVariables if v.causality not in ("local", "independent")]
+    for v in sorted(exchanged, key=lambda v: not getattr(v, "dimensions", None)):
+        what = f"of type {v.type}" if v.type not in TYPES else \
+            f"a {v.type} array of variable size" if elements(v) is None else None
+        if what:
+            chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar or an array "
+                          f"of fixed size of type {', '.join(TYPES)} (FMI 3.0)")
+    texts = string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions for v in exchanged) else {}
     out = {}
     for v in md.modelVariables:
-        kind = TYPES.get(v.type)
-        if v.causality not in ("local", "independent"):
-            what = f"of type {v.type}" if kind is None else None
-            if kind is not None and getattr(v, "dimensions", None):
-                what = f"a {v.type} array" if kind not in ARRAY_TYPES else \
-                    f"a {v.type} array of variable size" if elements(v) is None else None
-            if what:
-                arrays = " or ".join(t for t, kind in TYPES.items() if kind in ARRAY_TYPES)
-                chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar "
-                              f"{', '.join(TYPES)}, or a {arrays} array of fixed size (FMI 3.0)")
-        for name, start, element in elements(v) or ():
-            out[name] = Variable(name, v.valueReference, kind or v.type, v.causality, v.variability, _unit(v),
-                                 start, _items(v), element)
+        for name, start, element in elements(v, texts.get(v.name)) or ():
+            out[name] = Variable(name, v.valueReference, TYPES.get(v.type, v.type), v.causality, v.variability,
+                                 _unit(v), start, _items(v), element)
     return out
 
 
@@ -622,7 +622,8 @@ def _items(v):
 
 
 def _expand(name, variables):
-    """``xi`` -> ``[xi[1], xi[2], ...]`` when ``xi`` is a vector; ``xi[2]`` -> itself."""
+    """``xi`` -> ``[xi[1], xi[2], ...]`` when ``xi`` is a vector, an FMI 3.0 array ``m`` ->
+    its elements ``m[1,1], m[1,2], ...`` (row-major); ``xi[2]`` -> itself."""
     if name in variables:
         return [name]
     elems = []
@@ -630,7 +631,21 @@ def _expand(name, variables):
     while f"{name}[{i}]" in variables:
         elems.append(f"{name}[{i}]")
         i += 1
-    return elems
+    return elems or _array_elements(name, variables)
+
+
+def _array_elements(name, variables):
+    """The elements of the FMI 3.0 array ``name``, in their order (``[]`` if none)."""
+    return [n for n, v in variables.items() if v.element and n.startswith(f"{name}[")]
+
+
+def _unknown(name, comp, variables):
+    """The error for a name that is no variable; an element out of an FMI 3.0 array's range
+    says which elements the array has."""
+    array = name.split("[", 1)[0]
+    elems = _array_elements(array, variables) if "[" in name else []
+    where = f" (array '{array}' has elements {elems[0]} to {elems[-1]})" if elems else ""
+    return f"unknown variable '{name}' of component '{comp}'{where}"
 
 
 def _typed(value, var, chk, key):
@@ -660,7 +675,7 @@ def _assign(values, comp_name, variables, chk, key, causalities):
         k = f"{key}.{name}"
         elems = _expand(name, variables)
         if not elems:
-            chk.fail(k, f"unknown variable '{name}' of component '{comp_name}'")
+            chk.fail(k, _unknown(name, comp_name, variables))
         vals = value if isinstance(value, list) else [value]
         if len(elems) > 1 or isinstance(value, list):
             if len(vals) != len(elems):
@@ -687,7 +702,7 @@ def _split_ref(ref, comps, chk, key):
         chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
     elems = _expand(var, comps[comp][1])
     if not elems:
-        chk.fail(key, f"unknown variable '{var}' of component '{comp}'")
+        chk.fail(key, _unknown(var, comp, comps[comp][1]))
     return comp, elems
 
 
