@@ -1,4 +1,4 @@
-"""FMI 3.0 co-simulation FMUs in the master: the scenario's view of their variables and an
+r"""FMI 3.0 co-simulation FMUs in the master: the scenario's view of their variables and an
 instance that offers the master the calls it makes on an FMI 2.0 instance.
 
 A scenario picks the edition per component (``fmi = "3.0"`` in ``[components.X]``, see
@@ -7,13 +7,24 @@ A scenario picks the edition per component (``fmi = "3.0"`` in ``[components.X]`
 * :data:`TYPES` maps an FMI 3.0 variable type onto the type names the master
   uses (``Float64`` -> ``Real``, ``Int32`` -> ``Integer``, ``Boolean``, ``String``,
   ``Enumeration``); any other type is refused by the scenario with one line;
-* :func:`elements` turns a Float64 array of fixed shape into its elements ``a[1]``,
-  ``a[2]``, ... (row-major ``m[1,1]``, ``m[1,2]``, ...), each a scenario variable of its own
-  (``element = (index, size)``): parameters, inputs, events, connections and recording
-  name elements as they name scalars. The instance gets and sets whole arrays (one call
-  per direction for all of them, ``nValues`` the sum of their sizes) and moves each
-  element to or from its place (an input array whose elements are not all connected is
-  read first, so the others keep their values). Arrays of other types are refused;
+* :func:`elements` turns an array of fixed shape of any of these types into its elements
+  ``a[1]``, ``a[2]``, ... (row-major ``m[1,1]``, ``m[1,2]``, ...), each a scenario variable
+  of its own (``element = (index, size)``; a String array's starts are its ``<Start>``
+  elements, :func:`string_array_starts`): parameters, inputs, events, connections and
+  recording name elements as they name scalars (a whole array by its name, its elements
+  in row-major order). Per type and direction the instance makes one call for all the
+  arrays and scalars it exchanges, whole arrays (:class:`_WholeArrays`, ``nValues`` the
+  sum of their sizes), and moves each element to or from its place: for the values
+  :math:`v` of the call and the elements :math:`x_k` the master exchanges,
+
+  .. math:: x_k = v_{o(a_k) + i_k} \ \text{(get)}, \qquad v_{o(a_k) + i_k} = x_k \ \text{(set)},
+
+  with :math:`a_k` the array of element :math:`k`, :math:`i_k` its 0-based row-major index
+  and :math:`o(a)` the position of array :math:`a` in the call (:func:`_reader`,
+  :func:`_writer`). A set whose arrays are not all wholly exchanged reads them first, so
+  the other elements keep their values (Strings copied at once: the FMU's memory is not
+  handed back to it). An array whose size is a structural parameter is refused by the
+  scenario with one line naming it;
 * :class:`Fmi3Instance` is the master's ``_Instance`` on fmpy's ``FMU3Slave``: its
   ``do_step``, ``get_real`` and ``set_real`` take the FMI 2.0 call's arguments
   ``(c, t, h, flag)`` and ``(c, vrs, n, values)`` and call ``fmi3DoStep``,

@@ -117,8 +117,9 @@ class SignalWriter:
     def __init__(self, path, names, units, types=None, strings=None):
         self.path = Path(path)
         self._f = open(self.path, "w", encoding="utf-8", newline="\n")
-        header = ",".join(f"{n} [{units.get(n) or '1'}]" for n in names)
-        self._f.write(header + "\n")
+        header = io.StringIO()  # quoted where a name holds a comma (an FMI 3.0 element m[1,2])
+        csv.writer(header, lineterminator="\n").writerow(f"{n} [{units.get(n) or '1'}]" for n in names)
+        self._f.write(header.getvalue())
         self._f.flush()
         types = types or {}
         self._formats = None

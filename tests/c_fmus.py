@@ -101,22 +101,26 @@ def _zip_fmu(target, model_description, so, name, platform=PLATFORM):
     return target
 
 
-_BUILT = {}  # session base temp folder -> {name: Path}
+_BUILT = {}  # (session base temp folder, folder name) -> {name: Path}
 
 
-@pytest.fixture(scope="session")
-def c_fmus(tmp_path_factory):
-    """``{name: Path of <name>.fmu}`` for every C test FMU, built once per test session.
-
-    Skips (a failure under ``COSIM_NO_SKIP=1``) without a C compiler or off Linux.
-    """
+def built_once(tmp_path_factory, folder, build):
+    """``build(dest_dir)`` into the session's temporary ``folder``, once per test session;
+    skips (a failure under ``COSIM_NO_SKIP=1``) without a C compiler or off Linux."""
     if not sys.platform.startswith("linux"):
-        pytest.skip(f"the C test FMUs are built for {PLATFORM} only")
+        pytest.skip("the C test FMUs are built for Linux only")
     if compiler() is None:
         pytest.skip("needs a C compiler (cc or gcc): apt-get install -y gcc")
     # Imported into several test modules, pytest may make one fixture per module: build
     # once per session all the same.
-    key = str(tmp_path_factory.getbasetemp())
+    key = (str(tmp_path_factory.getbasetemp()), folder)
     if key not in _BUILT:
-        _BUILT[key] = build_c_fmus(tmp_path_factory.mktemp("c_fmus"))
+        _BUILT[key] = build(tmp_path_factory.mktemp(folder))
     return dict(_BUILT[key])
+
+
+@pytest.fixture(scope="session")
+def c_fmus(tmp_path_factory):
+    """``{name: Path of <name>.fmu}`` for every C test FMU, built once per test session
+    (:func:`built_once`)."""
+    return built_once(tmp_path_factory, "c_fmus", build_c_fmus)

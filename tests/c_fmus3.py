@@ -18,12 +18,11 @@ In a test module::
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
-from c_fmus import build_c_fmus, compiler
+from c_fmus import build_c_fmus, built_once
 
 #: where the C sources and model descriptions are
 SOURCES = Path(__file__).resolve().parent / "integration" / "c_fmus3"
@@ -39,20 +38,8 @@ def build_c_fmus3(dest_dir, names=NAMES, cc=None):
     return build_c_fmus(dest_dir, names, cc, sources=SOURCES, platform=PLATFORM)
 
 
-_BUILT = {}  # session base temp folder -> {name: Path}
-
-
 @pytest.fixture(scope="session")
 def c_fmus3(tmp_path_factory):
-    """``{name: Path of <name>.fmu}`` for every FMI 3.0 C test FMU, built once per session.
-
-    Skips (a failure under ``COSIM_NO_SKIP=1``) without a C compiler or off Linux.
-    """
-    if not sys.platform.startswith("linux"):
-        pytest.skip(f"the C test FMUs are built for {PLATFORM} only")
-    if compiler() is None:
-        pytest.skip("needs a C compiler (cc or gcc): apt-get install -y gcc")
-    key = str(tmp_path_factory.getbasetemp())
-    if key not in _BUILT:
-        _BUILT[key] = build_c_fmus3(tmp_path_factory.mktemp("c_fmus3"))
-    return dict(_BUILT[key])
+    """``{name: Path of <name>.fmu}`` for every FMI 3.0 C test FMU, built once per test
+    session (:func:`c_fmus.built_once`: skips without a C compiler or off Linux)."""
+    return built_once(tmp_path_factory, "c_fmus3", build_c_fmus3)

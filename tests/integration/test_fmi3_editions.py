@@ -367,7 +367,7 @@ class Odd3(Fmi3Slave):
 
 @pytest.mark.parametrize("kind, value, dims, what", [
     ("Int64", "3", "", "of type Int64"),
-    ("Int32", "np.array([1, 2])", ', dimensions=[Dimension(start="2")], getter=lambda: [1, 2]', "a Int32 array"),
+    ("Int64", "np.array([1, 2])", ', dimensions=[Dimension(start="2")], getter=lambda: [1, 2]', "of type Int64"),
 ])
 def test_fmi3_variable_the_master_cannot_exchange_is_a_one_line_error(tmp_path, kind, value, dims, what):
     slave = _UNSUPPORTED_SLAVE.format(kind=kind, value=value, dims=dims)
@@ -375,8 +375,8 @@ def test_fmi3_variable_the_master_cannot_exchange_is_a_one_line_error(tmp_path, 
     with pytest.raises(ScenarioError) as info:
         _own_fmi3_scenario(tmp_path, "odd3", slave, scenario)
     assert str(info.value) == (f"{tmp_path / 'odd3.toml'}: components.odd.fmu: variable 'n' of "
-                               f"{tmp_path / 'Odd3.fmu'} is {what}: expected a scalar Float64, Int32, "
-                               "Enumeration, Boolean, String, or a Float64 array of fixed size (FMI 3.0)")
+                               f"{tmp_path / 'Odd3.fmu'} is {what}: expected a scalar or an array of fixed "
+                               "size of type Float64, Int32, Enumeration, Boolean, String (FMI 3.0)")
 
 
 def test_bad_parameter_of_an_fmi3_edition_stops_the_run_with_its_message(fmi3_dir, write_scenario):
