@@ -240,8 +240,8 @@ class Fmi3TypedExchange(_TypedExchange):
         """``(fn, vrs, n, vals)`` of one typed get (or set) of ``items`` with FMI 2.0's
         arguments, as :meth:`read` and :meth:`write` call it."""
         get, set_, ctype, kind = calls
-        fn, vrs, n, vals = super()._bound(set_ if setting else get, [(v.value_reference, p) for v, p in items],
-                                          ctype)
+        refs = [(v.value_reference, p) for v, p in items]
+        fn, vrs, n, vals = super()._bound(set_ if setting else get, refs, ctype)
         plan = _whole_arrays([v for v, _ in items], ctype)
         if plan is None:
             return _with_count(fn), vrs, n, vals

@@ -13,7 +13,8 @@ The references are independent of the master:
   (the initial outputs at ``t_0``), so it sees the events of the base steps before ``j``;
   under Gauss-Seidel the second component gets the first one's outputs of the same row,
   under Jacobi those of the row before (at ``t_0``: the same row, set in Initialization
-  Mode).
+  Mode); a second component at twice the base step shows its outputs of its last
+  communication point (:func:`reference_chain`).
 """
 from __future__ import annotations
 
@@ -65,20 +66,24 @@ def _values_at(j, given, events):
     return x
 
 
-def reference_chain(first, second, wiring, coupling):
+def reference_chain(first, second, wiring, coupling, ratio=1):
     """The rows ``[(t_j, {"a.<output>": value, "b.<output>": value})]`` of the chain a -> b
     by :func:`arrays3`. ``first``/``second``: ``(given, events)`` of each; ``wiring``:
-    ``{b input element: a output element}``."""
-    rows, a_rows = [], []
+    ``{b input element: a output element}``; b steps every ``ratio`` base steps, and its
+    row ``j`` holds its outputs at its last communication point ``c <= j``: after its step
+    from base step ``c - ratio``, which saw b's events up to that step and a's outputs of
+    the row after it (Gauss-Seidel: a has stepped first) or of that row (Jacobi)."""
+    a_rows = [arrays3(_values_at(j, *first), j * STEP, j) for j in range(N_ROWS)]
+    rows = []
     for j in range(N_ROWS):
-        t = j * STEP
-        a = arrays3(_values_at(j, *first), t, j)
-        a_rows.append(a)
-        source = a_rows[j if coupling == "gauss-seidel" else max(j - 1, 0)]
-        x = _values_at(j, *second)
+        c = j - j % ratio
+        began = c - ratio
+        source = a_rows[0] if c == 0 else a_rows[began + 1 if coupling == "gauss-seidel" else began]
+        x = _values_at(0 if c == 0 else began + 1, *second)
         x.update({dst: source[src] for dst, src in wiring.items()})
-        b = arrays3(x, t, j)
-        rows.append((t, {**{f"a.{k}": v for k, v in a.items()}, **{f"b.{k}": v for k, v in b.items()}}))
+        b = arrays3(x, c * STEP, c // ratio)
+        rows.append((j * STEP, {**{f"a.{k}": v for k, v in a_rows[j].items()},
+                                **{f"b.{k}": v for k, v in b.items()}}))
     return rows
 
 
@@ -129,26 +134,37 @@ def test_c_fmu3_validates_with_no_problem(c_fmus3, name):
 
 # ---- one Arrays3 against fmpy -----------------------------------------------------------
 
-SINGLE_CASES = {  # start values of whole arrays, as fmpy's start_values and the scenario's
-    "starts": {},
-    "set": {"k": [2.0, -1.0, 0.25], "shift": -3, "u": [1.0, 2.0, 4.0], "v": 0.5,
-            "n": [5, 6, 7, 8], "e": [2, 1], "b": [True, False, False]},
+SINGLE_CASES = {  # start values of whole arrays (fmpy's start_values and the scenario's) and
+    # a step of the input v: (time, value) as fmpy's input signal and the scenario's event
+    "starts": ({}, None),
+    "set": ({"k": [2.0, -1.0, 0.25], "shift": -3, "u": [1.0, 2.0, 4.0], "v": 0.5,
+             "n": [5, 6, 7, 8], "e": [2, 1], "b": [True, False, False]}, None),
+    "v steps": ({"k": [1.0, 4.0, -2.0], "n": [-1, 0, 1, 2]}, (0.02, 1.5)),
 }
+
+
+def _fmpy_input(v_step):
+    """fmpy's input signal for v: 0, then the step's value from its time on."""
+    if v_step is None:
+        return None
+    at, value = v_step
+    return np.array([(0.0, 0.0), (at, 0.0), (at, value), (STOP, value)], dtype=[("time", float), ("v", float)])
 
 
 @pytest.mark.parametrize("case", sorted(SINGLE_CASES))
 def test_one_arrays3_equals_fmpy_row_by_row(c_fmus3, tmp_path, case):
     from fmpy import simulate_fmu
 
-    values = SINGLE_CASES[case]
+    values, v_step = SINGLE_CASES[case]
     params = {k: v for k, v in values.items() if k in ("k", "shift")}
     inputs = {k: v for k, v in values.items() if k not in params}
     table = {"fmu": c_fmus3["Arrays3"], "parameters": params, "inputs": inputs}
+    events = [(v_step[0], {"a.v": v_step[1]})] if v_step else []
     names = [n for n in ARRAYS3_OUTPUTS if not n.startswith("r[")]  # fmpy records no String
-    path = write_scenario(tmp_path, scenario_text({"a": table}, signals=[f"a.{n}" for n in names]))
+    path = write_scenario(tmp_path, scenario_text({"a": table}, events=events, signals=[f"a.{n}" for n in names]))
     got = cosim.run(cosim.load_scenario(path)).signals
     ref = simulate_fmu(str(c_fmus3["Arrays3"]), stop_time=STOP, step_size=STEP, output_interval=STEP,
-                       start_values=values, timeout=30)
+                       start_values=values, input=_fmpy_input(v_step), timeout=30)
     assert len(got) == len(ref) == N_ROWS
     np.testing.assert_array_equal(got["time"], ref["time"])
     for name in names:
@@ -157,6 +173,8 @@ def test_one_arrays3_equals_fmpy_row_by_row(c_fmus3, tmp_path, case):
         k = 0 if not index else np.ravel_multi_index([int(i) - 1 for i in index[:-1].split(",")],
                                                      ref[array].shape[1:])
         np.testing.assert_allclose(got[f"a.{name}"], column[:, k], rtol=1e-15, atol=1e-15, err_msg=name)
+    if v_step:  # the step reached the rows after its time, in fmpy and in the master alike
+        assert got["a.total"][3] != got["a.total"][2] == got["a.total"][0]
 
 
 # ---- Arrays3 -> Arrays3: every type's elements connected, parameters and events ---------
@@ -180,14 +198,14 @@ B_EVENTS = [(0.03, {"k[1]": -2.0, "suffix": ""})]
 B_UNCONNECTED_EVENTS = [(0.01, {"u[2]": 8.0, "n[2,2]": -1, "e[1]": 2, "b[1]": True, "s[2]": "q"})]
 
 
-def _chain(c_fmus3, tmp_path, wiring, coupling):
+def _chain(c_fmus3, tmp_path, wiring, coupling, ratio=1):
     b_events = B_EVENTS + (B_UNCONNECTED_EVENTS if wiring is CROSSED else [])
     b_inputs = {} if wiring is WHOLE else {"u[3]": -1.5, "s[2]": "start"}
     fmu = c_fmus3["Arrays3"]
     a_params = {k: v for k, v in A_GIVEN.items() if k in ("k[3]", "shift", "suffix")}
     a_inputs = {k: v for k, v in A_GIVEN.items() if k not in a_params}
     components = {"a": {"fmu": fmu, "parameters": a_params, "inputs": a_inputs},
-                  "b": {"fmu": fmu, "parameters": B_GIVEN, "inputs": b_inputs}}
+                  "b": {"fmu": fmu, "step": ratio * STEP, "parameters": B_GIVEN, "inputs": b_inputs}}
     if not b_inputs:
         del components["b"]["inputs"]
     events = [(at, {f"a.{k}": v for k, v in values.items()}) for at, values in A_EVENTS]
@@ -197,14 +215,15 @@ def _chain(c_fmus3, tmp_path, wiring, coupling):
     path = write_scenario(tmp_path, text)
     steps = lambda evs: [(round(at / STEP), values) for at, values in evs]  # noqa: E731
     ref = reference_chain((A_GIVEN, steps(A_EVENTS)), ({**B_GIVEN, **b_inputs}, steps(b_events)), wiring,
-                          coupling)
+                          coupling, ratio)
     return path, signals, ref
 
 
+@pytest.mark.parametrize("ratio", [1, 2], ids=["single-rate", "b-at-twice-the-step"])
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("wiring", [WHOLE, CROSSED], ids=["whole-arrays", "crossed-elements"])
-def test_chained_arrays3_equal_the_documented_functions_row_by_row(c_fmus3, tmp_path, wiring, coupling):
-    path, signals, ref = _chain(c_fmus3, tmp_path, wiring, coupling)
+def test_chained_arrays3_equal_the_documented_functions_row_by_row(c_fmus3, tmp_path, wiring, coupling, ratio):
+    path, signals, ref = _chain(c_fmus3, tmp_path, wiring, coupling, ratio)
     result = cosim.run(cosim.load_scenario(path), coupling=coupling)
     assert result.completed and len(result.signals) == N_ROWS == len(ref)
     for row, (t, want) in zip(result.signals, ref):
