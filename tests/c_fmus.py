@@ -54,15 +54,17 @@ def fmi2_headers():
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def build_c_fmus(dest_dir, names=NAMES, cc=None):
+def build_c_fmus(dest_dir, names=NAMES, cc=None, *, sources=SOURCES, platform=PLATFORM):
     """Compile and zip the C test FMUs into ``dest_dir``: ``{name: Path of <name>.fmu}``.
 
     Only the ``.fmu`` files are written into ``dest_dir`` (compiled in a temporary
     folder; each archive is written under a temporary name and then renamed into place).
-    Raises :class:`BuildError` with the compiler's messages when a build fails.
+    ``sources`` and ``platform``: the FMI 3.0 FMUs' folder and binaries folder
+    (``tests/c_fmus3.py``). Raises :class:`BuildError` with the compiler's messages when a
+    build fails.
     """
     if not sys.platform.startswith("linux"):
-        raise BuildError(f"the C test FMUs are built for {PLATFORM} only, not {sys.platform}")
+        raise BuildError(f"the C test FMUs are built for {platform} only, not {sys.platform}")
     cc = cc or compiler()
     if cc is None:
         raise BuildError("no C compiler (cc or gcc) on PATH")
@@ -72,7 +74,7 @@ def build_c_fmus(dest_dir, names=NAMES, cc=None):
     out = {}
     with tempfile.TemporaryDirectory(prefix="c_fmus_build_") as tmp:
         for name in names:
-            src = SOURCES / name
+            src = sources / name
             so = Path(tmp) / f"{name}.so"
             cmd = [cc, *CFLAGS, f"-I{inc}", "-o", str(so), str(src / f"{name}.c"), "-lm"]
             try:
@@ -81,14 +83,14 @@ def build_c_fmus(dest_dir, names=NAMES, cc=None):
                 raise BuildError(f"{name}: {' '.join(cmd)}: {exc}") from None
             if proc.returncode != 0:
                 raise BuildError(f"{name}: {' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr}")
-            out[name] = _zip_fmu(dest / f"{name}.fmu", src / "modelDescription.xml", so, name)
+            out[name] = _zip_fmu(dest / f"{name}.fmu", src / "modelDescription.xml", so, name, platform)
     return out
 
 
-def _zip_fmu(target, model_description, so, name):
+def _zip_fmu(target, model_description, so, name, platform=PLATFORM):
     part = target.with_name(target.name + ".part")
     entries = (("modelDescription.xml", model_description, 0o644),
-               (f"binaries/{PLATFORM}/{name}.so", so, 0o755))
+               (f"binaries/{platform}/{name}.so", so, 0o755))
     with zipfile.ZipFile(part, "w") as zf:
         for arcname, path, mode in entries:
             info = zipfile.ZipInfo(arcname, date_time=_ZIP_DATE)
@@ -99,22 +101,26 @@ def _zip_fmu(target, model_description, so, name):
     return target
 
 
-_BUILT = {}  # session base temp folder -> {name: Path}
+_BUILT = {}  # (session base temp folder, folder name) -> {name: Path}
 
 
-@pytest.fixture(scope="session")
-def c_fmus(tmp_path_factory):
-    """``{name: Path of <name>.fmu}`` for every C test FMU, built once per test session.
-
-    Skips (a failure under ``COSIM_NO_SKIP=1``) without a C compiler or off Linux.
-    """
+def built_once(tmp_path_factory, folder, build):
+    """``build(dest_dir)`` into the session's temporary ``folder``, once per test session;
+    skips (a failure under ``COSIM_NO_SKIP=1``) without a C compiler or off Linux."""
     if not sys.platform.startswith("linux"):
-        pytest.skip(f"the C test FMUs are built for {PLATFORM} only")
+        pytest.skip("the C test FMUs are built for Linux only")
     if compiler() is None:
         pytest.skip("needs a C compiler (cc or gcc): apt-get install -y gcc")
     # Imported into several test modules, pytest may make one fixture per module: build
     # once per session all the same.
-    key = str(tmp_path_factory.getbasetemp())
+    key = (str(tmp_path_factory.getbasetemp()), folder)
     if key not in _BUILT:
-        _BUILT[key] = build_c_fmus(tmp_path_factory.mktemp("c_fmus"))
+        _BUILT[key] = build(tmp_path_factory.mktemp(folder))
     return dict(_BUILT[key])
+
+
+@pytest.fixture(scope="session")
+def c_fmus(tmp_path_factory):
+    """``{name: Path of <name>.fmu}`` for every C test FMU, built once per test session
+    (:func:`built_once`)."""
+    return built_once(tmp_path_factory, "c_fmus", build_c_fmus)
