@@ -10,7 +10,7 @@ after, which the jitter depends on.
 ``--phases`` times, in this script only (the run's own per-step path is not changed), what
 happened between two releases ``j-1`` and ``j``: ``stepper.step`` (per component with
 ``--python-stepper``), ``events.apply``, ``recorder.sample`` and, apart, the recorder's
-flush to ``signals.csv``, the pacer's sleep (asked and got), the thread's voluntary and
+flush, the rows written to ``signals.csv`` in the slack before the release, the pacer's sleep (asked and got), the thread's voluntary and
 involuntary context switches and minor/major page faults (``getrusage(RUSAGE_THREAD)``), and
 prints each overrun with its phases: the interval before release ``j`` is
 ``e_{j-1} + work_j`` (the previous release's lateness plus the work since), and an overrun
@@ -41,7 +41,7 @@ from cosim.realtime import RealTimeSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 _NS = time.perf_counter_ns
-_PHASES = ("step", "events", "sample", "flush", "sleep_asked", "sleep_got")
+_PHASES = ("step", "events", "sample", "flush", "slack_write", "sleep_asked", "sleep_got")
 
 
 class _Probe:
@@ -88,7 +88,8 @@ def _instrument(probe):
     returns a function that undoes the patches."""
     saved = {(master, "_Paced"): master._Paced, (master, "WallClockPacer"): master.WallClockPacer,
              (master._Recorder, "sample"): master._Recorder.sample, (master._Recorder, "flush"): master._Recorder.flush,
-             (master._EventQueue, "apply"): master._EventQueue.apply, (master, "_python_plan"): master._python_plan}
+             (master._EventQueue, "apply"): master._EventQueue.apply, (master, "_python_plan"): master._python_plan,
+             (realtime.SlackWriter, "write_some"): realtime.SlackWriter.write_some}
     sample, flush, apply_ = master._Recorder.sample, master._Recorder.flush, master._EventQueue.apply
 
     def timed_sample(self, j, t):  # the flush inside is counted as flush, not sample
@@ -97,14 +98,14 @@ def _instrument(probe):
         probe.add("sample", _NS() - t0 - (probe.pending["flush"] - f0))
 
     class TimedPaced(saved[(master, "_Paced")]):
-        def __init__(self, stepper, pacer):
-            super().__init__(stepper, pacer)
+        def __init__(self, stepper, pacer, recorder):
+            super().__init__(stepper, pacer, recorder)
             release, self._step = self._release, _timed(probe, "step", self._step)
 
-            def timed_release(t):
+            def timed_release(t, idle=None):
                 t_in, usage, n = _NS(), resource.getrusage(resource.RUSAGE_THREAD), pacer._overruns
                 try:
-                    release(t)
+                    release(t, idle)
                 finally:
                     probe.released(t_in, _NS(), usage, pacer._errors[-1], pacer._overruns > n)
             self._release = timed_release
@@ -127,6 +128,7 @@ def _instrument(probe):
     master.WallClockPacer = lambda settings, t0: realtime.WallClockPacer(settings, t0, sleep=timed_sleep)
     master._Recorder.sample, master._Recorder.flush = timed_sample, _timed(probe, "flush", flush)
     master._EventQueue.apply = _timed(probe, "events", apply_)
+    realtime.SlackWriter.write_some = _timed(probe, "slack_write", saved[(realtime.SlackWriter, "write_some")])
     master._python_plan = timed_plan
 
     def undo():
@@ -151,7 +153,8 @@ def _report_phases(probe):
                   f"{'; ' + comps if comps else ''}")
     overshoot = np.array([r["sleep_got"] - r["sleep_asked"] for r in rows if r["sleep_asked"]]) / 1e3
     for name, values in [("work", [r["work"] for r in rows]), ("step", [r["step"] for r in rows]),
-                         ("sample", [r["sample"] for r in rows]), ("flush (when any)", [r["flush"] for r in rows if r["flush"]])]:
+                         ("sample", [r["sample"] for r in rows]), ("flush (when any)", [r["flush"] for r in rows if r["flush"]]),
+                         ("slack write (when any)", [r["slack_write"] for r in rows if r["slack_write"]])]:
         v = np.array(values or [0]) / 1e3
         print(f"  {name}: p50 {np.percentile(v, 50):.0f}, p99 {np.percentile(v, 99):.0f}, max {v.max():.0f} us (n {len(values)})")
     if len(overshoot):

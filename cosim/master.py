@@ -83,7 +83,7 @@ from . import metrics as _metrics
 from . import native as _native
 from .errors import CosimError, RunFault, ScenarioError
 from .outdir import OutputError, OutputFolder, describe_os_error
-from .realtime import RealTimeOverrun, WallClockPacer
+from .realtime import RealTimeOverrun, SlackWriter, WallClockPacer
 from .results import RESULT_FILES, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from .scenario import COUPLINGS, load_scenario
 
@@ -847,7 +847,7 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         run_info["native_step"] = isinstance(stepper, _NativeStepper)
         events = _EventQueue(scenario.events, instances, logger)
         pacer = None if real_time is None else WallClockPacer(real_time, scenario.start)
-        _step_loop(clock, events, multirate, recorder, stepper if pacer is None else _Paced(stepper, pacer),
+        _step_loop(clock, events, multirate, recorder, stepper if pacer is None else _Paced(stepper, pacer, recorder),
                    _Progress(scenario.n_steps, progress))
     except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j
         run_info["ended_by"] = str(end)
@@ -904,14 +904,20 @@ def _prepare(instances, scenario, coupling, strings, recorder, clock, logger):
 
 class _Paced:
     """A stepper whose every step is released at its wall-clock deadline (real-time runs);
-    the other runs never see it. A strict pacer's overrun stops the run as a fault."""
+    the other runs never see it. The recorder's blocks are written to ``signals.csv`` in the
+    slack before a deadline (:class:`~cosim.realtime.SlackWriter`), not in one go between two
+    steps. A strict pacer's overrun stops the run as a fault."""
 
-    def __init__(self, stepper, pacer):
+    def __init__(self, stepper, pacer, recorder):
         self._step, self._release = stepper.step, pacer.release
+        self._idle = None
+        if recorder.writer is not None:  # flush hands it a copy of its rows (fancy indexing)
+            recorder.writer = SlackWriter(recorder.writer)
+            self._idle = recorder.writer.write_some
 
     def step(self, j, t):
         try:
-            self._release(t)
+            self._release(t, self._idle)
         except RealTimeOverrun as exc:
             raise RunFault("real time", None, t, j, str(exc)) from None
         self._step(j, t)

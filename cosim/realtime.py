@@ -13,12 +13,24 @@ because of the scheduler's sleep granularity. What it records, per step:
 * the release error :math:`e_j = w_j - d_j` (:math:`w_j`: when the step was released), whose
   absolute value is the jitter (p50, p99, max);
 * an overrun when step :math:`j-1` finished after :math:`d_j` (the computation fell behind:
-  :math:`e_j > 0` with no wait); the worst lateness is the largest such :math:`e_j`.
+  :math:`e_j > 0` with no wait); the worst lateness is the largest such :math:`e_j`;
+* a late wake-up when the sleep ended after :math:`d_j` (the scheduler woke the process
+  more than :data:`SPIN_S` late), and a late idle when the idle work (below) did;
+* the process's involuntary context switches (the scheduler gave its core to another
+  process), over the run and in the intervals that ended in an overrun: where the OS, not
+  the run, took the time.
 
 With ``strict`` an overrun stops the run at once (:class:`RealTimeOverrun`).
+
+Work that is not the step's, such as writing recorded rows to ``signals.csv``
+(:class:`SlackWriter`), is done in the slack before a deadline: ``release(t, idle)`` calls
+``idle()`` (one short piece of work; True while more is left) as long as more than
+:data:`IDLE_S` remain, then waits as above. Writing a block of 2048 rows at once took
+20-29 ms on the AUV hover (base step 10 ms): two or three overruns per block.
 """
 from __future__ import annotations
 
+import collections
 import time
 from dataclasses import dataclass
 
@@ -26,9 +38,27 @@ import numpy as np
 
 from .errors import CosimError, OptionError
 
+try:
+    import resource
+
+    _WHO = getattr(resource, "RUSAGE_THREAD", resource.RUSAGE_SELF)
+
+    def _involuntary_switches():
+        return resource.getrusage(_WHO).ru_nivcsw
+except ImportError:  # Windows: not counted
+    def _involuntary_switches():
+        return 0
+
 #: the last part of a wait that is spun, not slept (s): longer than the scheduler's usual
 #: sleep overshoot on Linux (~0.1 ms), short enough not to burn a core
 SPIN_S = 0.0005
+
+#: idle work starts only while more than this remains before the deadline (s): several times
+#: one piece of it (:data:`SLACK_ROWS` rows of ``signals.csv``, ~0.3 ms) plus :data:`SPIN_S`
+IDLE_S = 0.002
+
+#: rows of ``signals.csv`` one piece of idle work writes (:class:`SlackWriter`)
+SLACK_ROWS = 32
 
 
 class RealTimeOverrun(CosimError):
@@ -64,22 +94,24 @@ class WallClockPacer:
     settings : RealTimeSettings
     t0 : float
         Simulated start time (s).
-    clock, sleep : callable, optional
-        The wall clock (``time.perf_counter``) and the sleep (``time.sleep``), replaceable
-        for tests.
+    clock, sleep, switches : callable, optional
+        The wall clock (``time.perf_counter``), the sleep (``time.sleep``) and the count of
+        involuntary context switches (``getrusage``), replaceable for tests.
     """
 
-    def __init__(self, settings, t0, *, clock=time.perf_counter, sleep=time.sleep):
+    def __init__(self, settings, t0, *, clock=time.perf_counter, sleep=time.sleep, switches=_involuntary_switches):
         self.settings = settings
         self._t0 = float(t0)
-        self._clock, self._sleep = clock, sleep
+        self._clock, self._sleep, self._switches = clock, sleep, switches
         self._w0 = None
         self._errors = []
-        self._overruns = 0
+        self._overruns = self._late_wakeups = self._late_idle = 0
         self._worst = 0.0
+        self._n0 = self._n = self._n_late = 0
 
-    def release(self, t):
-        """Wait until the deadline of the step that starts at simulated time ``t``.
+    def release(self, t, idle=None):
+        """Wait until the deadline of the step that starts at simulated time ``t``, calling
+        ``idle()`` first while it returns True and more than :data:`IDLE_S` remain.
 
         Raises
         ------
@@ -87,30 +119,83 @@ class WallClockPacer:
             With ``strict``, when the deadline had already passed.
         """
         now = self._clock()
+        n, self._n = self._n, self._switches()
         if self._w0 is None:
-            self._w0 = now
+            self._w0, self._n0 = now, self._n
             self._errors.append(0.0)
             return
         deadline = self._w0 + (t - self._t0) / self.settings.speed
         if now > deadline:
             late = now - deadline
             self._overruns += 1
+            self._n_late += self._n - n
             self._worst = max(self._worst, late)
             self._errors.append(late)
             if self.settings.strict:
                 raise RealTimeOverrun(f"real time lost at t = {t:.6g} s: {late * 1e3:.3f} ms behind "
                                       f"the wall clock (--strict)")
             return
+        if idle is not None:
+            while deadline - now > IDLE_S and idle():
+                now = self._clock()
+            now = self._clock()
+            self._late_idle += now > deadline
         if deadline - now > SPIN_S:
             self._sleep(deadline - now - SPIN_S)
-        while (now := self._clock()) < deadline:
-            pass
+            now = self._clock()
+            self._late_wakeups += now > deadline
+        while now < deadline:
+            now = self._clock()
         self._errors.append(now - deadline)
 
     def summary(self):
-        """``run.json``'s ``real_time`` record: speed, jitter p50/p99/max (s), overruns, worst lateness (s)."""
+        """``run.json``'s ``real_time`` record: speed, jitter p50/p99/max (s), overruns, worst
+        lateness (s), late wake-ups and idles, involuntary context switches (all; in overrun intervals)."""
         jitter = np.abs(np.array(self._errors)) if self._errors else np.zeros(1)
         return {"speed": self.settings.speed, "strict": self.settings.strict, "steps": len(self._errors),
                 "jitter_p50_s": float(np.percentile(jitter, 50)), "jitter_p99_s": float(np.percentile(jitter, 99)),
                 "jitter_max_s": float(jitter.max()), "overruns": self._overruns, "worst_lateness_s": self._worst,
-                "kept_up": self._overruns == 0}
+                "kept_up": self._overruns == 0, "late_wakeups": self._late_wakeups,
+                "late_idle": self._late_idle,
+                "involuntary_switches": self._n - self._n0, "involuntary_switches_late": self._n_late}
+
+
+class SlackWriter:
+    """A ``signals.csv`` writer for a paced run: the blocks given to :meth:`write` are
+    queued and written :data:`SLACK_ROWS` rows at a time by :meth:`write_some`, the pacer's
+    idle work; :meth:`close` writes what is left, then closes ``writer``.
+
+    Parameters
+    ----------
+    writer : SignalWriter
+        What writes the rows (``write(rows)``, ``close()``).
+    """
+
+    def __init__(self, writer):
+        self._writer = writer
+        self._queue = collections.deque()  # row blocks (2-D arrays) not yet written
+
+    def write(self, rows):
+        """Queue ``rows`` (an array the caller does not reuse)."""
+        if len(rows):
+            self._queue.append(rows)
+
+    def write_some(self):
+        """Write the next :data:`SLACK_ROWS` queued rows; True while rows are left."""
+        if not self._queue:
+            return False
+        rows = self._queue[0]
+        self._writer.write(rows[:SLACK_ROWS])
+        if len(rows) > SLACK_ROWS:
+            self._queue[0] = rows[SLACK_ROWS:]
+        else:
+            self._queue.popleft()
+        return bool(self._queue)
+
+    def close(self):
+        """Write every queued row, then close the writer (also when a write failed)."""
+        try:
+            while self.write_some():
+                pass
+        finally:
+            self._writer.close()
