@@ -1,6 +1,8 @@
-"""Real-time runs: paced to the wall clock without changing a single value; strict stops at once."""
+"""Real-time runs: paced to the wall clock without changing a single value; strict stops at once;
+signals.csv is written in the slack before a deadline, never as a block between two steps."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -11,8 +13,10 @@ import numpy as np
 import pytest
 
 import cosim
+import cosim.master
 from cosim.errors import RunFault
-from cosim.realtime import RealTimeSettings
+from cosim.realtime import IDLE_S, SLACK_ROWS, RealTimeSettings, WallClockPacer
+from cosim.results import SignalWriter
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "blocks" / "dc_motor_speed.toml"
 
@@ -41,7 +45,9 @@ def test_strict_stops_at_the_first_overrun_and_keeps_what_was_computed(fmu_dir, 
     assert not result.completed and 0 < result.steps_done < scn.n_steps
     run = json.loads((tmp_path / "rt" / "run.json").read_text())
     assert run["completed"] is False and "--strict" in run["error"] and run["real_time"]["overruns"] == 1
-    assert (tmp_path / "rt" / "signals.csv").is_file()
+    # every row computed before the stop is on disk (the rows queued for the slack too)
+    csv_rows = (tmp_path / "rt" / "signals.csv").read_text().splitlines()[1:]
+    assert len(csv_rows) == len(result.signals) == result.steps_done + 1
 
 
 def test_a_run_that_falls_behind_says_so_at_the_end(fmu_dir, tmp_path):
@@ -62,3 +68,105 @@ def test_bad_real_time_options_are_one_line_with_exit_2(fmu_dir, tmp_path, args,
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def _short(scn, steps):
+    return dataclasses.replace(scn, stop=scn.start + steps * scn.base_step, n_steps=steps)
+
+
+def test_signals_csv_is_written_in_the_slack_a_few_rows_at_a_time_and_equals_the_unpaced_file(fmu_dir, tmp_path,
+                                                                                             monkeypatch):
+    """200 steps of 1 ms at speed 0.25 (4 ms each, 2 more than IDLE_S); blocks of 50 rows.
+    Before the fix each block of 50 rows was written between two steps, in one call."""
+    scn = _short(cosim.load_scenario(SCENARIO, fmu_dir=fmu_dir), 200)
+    monkeypatch.setattr(cosim.master, "_BLOCK", 50)
+    cosim.run(scn, out_dir=tmp_path / "free", figures=False)
+    writes, write = [], SignalWriter.write
+    monkeypatch.setattr(SignalWriter, "write", lambda self, rows: (writes.append(len(rows)), write(self, rows)))
+    closes, close = [], SignalWriter.close
+    monkeypatch.setattr(SignalWriter, "close", lambda self: (closes.append(sum(writes)), close(self)))
+    cosim.run(scn, out_dir=tmp_path / "rt", figures=False, real_time=RealTimeSettings(speed=0.25))
+    assert max(writes) <= SLACK_ROWS and sum(writes) == scn.n_steps + 1
+    assert closes[0] >= 150  # the first three blocks were written while the run was paced
+    assert (tmp_path / "rt" / "signals.csv").read_bytes() == (tmp_path / "free" / "signals.csv").read_bytes()
+    rt = json.loads((tmp_path / "rt" / "run.json").read_text())["real_time"]
+    assert 0 <= rt["involuntary_switches_late"] <= rt["involuntary_switches"]
+    assert rt["late_wakeups"] >= 0 and rt["late_idle"] >= 0
+
+
+class _Wall:
+    """A wall clock that moves 1 us per read and by what is slept or done (a step, idle work)."""
+
+    def __init__(self):
+        self.now, self.switches = 50.0, 0
+
+    def clock(self):
+        self.now += 1e-6
+        return self.now
+
+    def sleep(self, s):
+        self.now += s
+
+
+def _idle_work(wall, piece_s, pieces, started):
+    """Idle work of ``pieces`` pieces of ``piece_s`` each; ``started`` gets the wall time of each start."""
+    left = [pieces]
+
+    def idle():
+        if not left[0]:
+            return False
+        started.append(wall.now)
+        wall.now += piece_s
+        left[0] -= 1
+        return left[0] > 0
+    return idle, left
+
+
+@pytest.mark.parametrize("piece_s", [1.5e-4, 4e-4, 1.9e-3])
+@pytest.mark.parametrize("pieces", [3, 100000])
+def test_idle_work_runs_only_while_more_than_idle_s_remain_and_the_step_is_still_released_on_time(piece_s, pieces):
+    wall, started, releases = _Wall(), [], []
+    pacer = WallClockPacer(RealTimeSettings(), 0.0, clock=wall.clock, sleep=wall.sleep)
+    idle, left = _idle_work(wall, piece_s, pieces, started)
+    pacer.release(0.0, idle)  # the first release starts the clock: no idle work
+    w0, n_steps = wall.now, 20
+    for j in range(1, n_steps):
+        wall.now += 0.001  # the step computes for 1 ms of its 10 ms
+        pacer.release(j * 0.01, idle)
+        releases.append(wall.now - (w0 + j * 0.01))
+    deadlines = [w0 + j * 0.01 for j in range(1, n_steps)]
+    assert all(min(d - s for d in deadlines if d > s) > IDLE_S for s in started)
+    assert all(0.0 <= e < 1e-5 for e in releases)
+    s = pacer.summary()
+    assert s["overruns"] == 0 and s["late_idle"] == 0 and s["late_wakeups"] == 0
+    per_step = int(0.007 / piece_s * (1 - 1e-6))  # pieces that surely fit in 9 ms - IDLE_S
+    assert pieces - left[0] >= min(pieces, (n_steps - 1) * per_step)
+
+
+def test_an_idle_piece_longer_than_the_slack_delays_the_release_and_is_counted_as_late_idle():
+    wall, started = _Wall(), []
+    pacer = WallClockPacer(RealTimeSettings(), 0.0, clock=wall.clock, sleep=wall.sleep)
+    idle, _ = _idle_work(wall, 0.006, 2, started)
+    pacer.release(0.0)
+    w0 = wall.now
+    wall.now += 0.001
+    pacer.release(0.01, idle)  # 9 ms left: a 6 ms piece, 3 ms left (> IDLE_S): another, 3 ms late
+    assert len(started) == 2 and wall.now - (w0 + 0.01) == pytest.approx(0.003, abs=1e-5)
+    s = pacer.summary()
+    assert s["late_idle"] == 1 and s["overruns"] == 0 and s["jitter_max_s"] == pytest.approx(0.003, abs=1e-5)
+
+
+def test_a_late_step_gets_no_idle_work_and_its_context_switches_are_counted():
+    wall = _Wall()
+    pacer = WallClockPacer(RealTimeSettings(), 0.0, clock=wall.clock, sleep=wall.sleep,
+                           switches=lambda: wall.switches)
+    calls = []
+    pacer.release(0.0, lambda: calls.append(1))
+    wall.now, wall.switches = wall.now + 0.013, 3  # another process had the core: 13 ms for a 10 ms step
+    pacer.release(0.01, lambda: calls.append(1))
+    wall.switches = 5  # two more during a step that kept up
+    wall.now += 0.001
+    pacer.release(0.02)
+    s = pacer.summary()
+    assert not calls and s["overruns"] == 1 and s["involuntary_switches_late"] == 3
+    assert s["involuntary_switches"] == 5
