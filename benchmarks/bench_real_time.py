@@ -18,7 +18,8 @@ is that exceeding the base step.
 
 One factor at a time, to test a cause: ``--block`` rows per flush of ``signals.csv``
 (larger than the run: no write in the paced loop), ``--spin`` the pacer's spin window,
-``--cpu`` the core the process is pinned to, ``--gc-off`` no garbage collection.
+``--cpu`` the core the process is pinned to, ``--fifo`` SCHED_FIFO, ``--gc-off`` no garbage
+collection, ``--write-now`` each block written when flushed (the old paced path).
 """
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ from cosim.realtime import RealTimeSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 _NS = time.perf_counter_ns
+_EXTRA = ("overruns_knock_on", "late_wakeups", "late_idle", "involuntary_switches", "involuntary_switches_late")
 _PHASES = ("step", "events", "sample", "flush", "slack_write", "sleep_asked", "sleep_got")
 
 
@@ -71,6 +73,17 @@ class _Probe:
         self.pending = dict.fromkeys(_PHASES, 0)
         self.comps.clear()
         self.out = t_out
+
+
+class _WriteNow:
+    """``--write-now``: the paced run's writer writes a flushed block at once, in the step
+    loop, as before :class:`cosim.realtime.SlackWriter` (no idle work)."""
+
+    def __init__(self, writer):
+        self.write, self.close = writer.write, writer.close
+
+    def write_some(self):
+        return False
 
 
 def _timed(probe, phase, fn):
@@ -190,7 +203,7 @@ def _one_run(scn, a):
     print(f"  jitter p50 {rt['jitter_p50_s'] * 1e6:.1f} us, p99 {rt['jitter_p99_s'] * 1e6:.1f} us, "
           f"max {rt['jitter_max_s'] * 1e6:.1f} us; overruns {rt['overruns']} of {rt['steps']}; "
           f"worst lateness {rt['worst_lateness_s'] * 1e6:.1f} us"
-          + "".join(f"; {k} {rt[k]}" for k in ("involuntary_switches", "involuntary_switches_late") if k in rt))
+          + "".join(f"; {k} {rt[k]}" for k in _EXTRA if k in rt))
     if probe:
         _report_phases(probe)
 
@@ -205,10 +218,17 @@ def main():
     ap.add_argument("--spin", type=float, default=None, help="the pacer's spin window (s)")
     ap.add_argument("--cpu", type=int, default=None, help="pin the process to this core")
     ap.add_argument("--gc-off", action="store_true")
+    ap.add_argument("--fifo", action="store_true", help="run under SCHED_FIFO priority 1 (if permitted)")
+    ap.add_argument("--write-now", action="store_true",
+                    help="write each recorder block to signals.csv when it is flushed (as before the slack writer)")
     ap.add_argument("--python-stepper", action="store_true", help="step in Python (per-component times)")
     a = ap.parse_args()
     if a.cpu is not None:
         os.sched_setaffinity(0, {a.cpu})
+    if a.fifo:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    if a.write_now:
+        master.SlackWriter = _WriteNow
     if a.python_stepper:
         master.NATIVE = False
     scn = cosim.load_scenario(ROOT / "scenarios" / "auv" / "hover.toml")

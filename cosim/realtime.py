@@ -13,7 +13,9 @@ because of the scheduler's sleep granularity. What it records, per step:
 * the release error :math:`e_j = w_j - d_j` (:math:`w_j`: when the step was released), whose
   absolute value is the jitter (p50, p99, max);
 * an overrun when step :math:`j-1` finished after :math:`d_j` (the computation fell behind:
-  :math:`e_j > 0` with no wait); the worst lateness is the largest such :math:`e_j`;
+  :math:`e_j > 0` with no wait); the worst lateness is the largest such :math:`e_j`. An
+  overrun whose step took less than its period, :math:`w_j^{in} - w_{j-1} < d_j - d_{j-1}`,
+  is a knock-on: late only because step :math:`j-1` was released late;
 * a late wake-up when the sleep ended after :math:`d_j` (the scheduler woke the process
   more than :data:`SPIN_S` late), and a late idle when the idle work (below) did;
 * the process's involuntary context switches (the scheduler gave its core to another
@@ -108,6 +110,8 @@ class WallClockPacer:
         self._overruns = self._late_wakeups = self._late_idle = 0
         self._worst = 0.0
         self._n0 = self._n = self._n_late = 0
+        self._knock_on = 0
+        self._prev = None  # (deadline, release wall time) of the last step
 
     def release(self, t, idle=None):
         """Wait until the deadline of the step that starts at simulated time ``t``, calling
@@ -123,18 +127,32 @@ class WallClockPacer:
         if self._w0 is None:
             self._w0, self._n0 = now, self._n
             self._errors.append(0.0)
+            self._prev = (now, now)
             return
         deadline = self._w0 + (t - self._t0) / self.settings.speed
+        (d_prev, w_prev), self._prev = self._prev, (deadline, now)
         if now > deadline:
-            late = now - deadline
-            self._overruns += 1
-            self._n_late += self._n - n
-            self._worst = max(self._worst, late)
-            self._errors.append(late)
-            if self.settings.strict:
-                raise RealTimeOverrun(f"real time lost at t = {t:.6g} s: {late * 1e3:.3f} ms behind "
-                                      f"the wall clock (--strict)")
+            self._overrun(t, now - deadline, now - w_prev < deadline - d_prev, self._n - n)
             return
+        now = self._wait(deadline, now, idle)
+        self._prev = (deadline, now)
+        self._errors.append(now - deadline)
+
+    def _overrun(self, t, late, knock_on, switches):
+        """Count an overrun ``late`` seconds behind (a knock-on if the step fit its period;
+        ``switches``: involuntary context switches since the last release)."""
+        self._overruns += 1
+        self._knock_on += knock_on
+        self._n_late += switches
+        self._worst = max(self._worst, late)
+        self._errors.append(late)
+        if self.settings.strict:
+            raise RealTimeOverrun(f"real time lost at t = {t:.6g} s: {late * 1e3:.3f} ms behind "
+                                  f"the wall clock (--strict)")
+
+    def _wait(self, deadline, now, idle):
+        """Idle work while more than :data:`IDLE_S` remain, sleep until :data:`SPIN_S` before
+        ``deadline``, spin to it; the wall time of the release."""
         if idle is not None:
             while deadline - now > IDLE_S and idle():
                 now = self._clock()
@@ -146,16 +164,17 @@ class WallClockPacer:
             self._late_wakeups += now > deadline
         while now < deadline:
             now = self._clock()
-        self._errors.append(now - deadline)
+        return now
 
     def summary(self):
-        """``run.json``'s ``real_time`` record: speed, jitter p50/p99/max (s), overruns, worst
-        lateness (s), late wake-ups and idles, involuntary context switches (all; in overrun intervals)."""
+        """``run.json``'s ``real_time`` record: speed, jitter p50/p99/max (s), overruns (and the
+        knock-on ones), worst lateness (s), late wake-ups and idles, involuntary context
+        switches (all; in the intervals that ended in an overrun)."""
         jitter = np.abs(np.array(self._errors)) if self._errors else np.zeros(1)
         return {"speed": self.settings.speed, "strict": self.settings.strict, "steps": len(self._errors),
                 "jitter_p50_s": float(np.percentile(jitter, 50)), "jitter_p99_s": float(np.percentile(jitter, 99)),
                 "jitter_max_s": float(jitter.max()), "overruns": self._overruns, "worst_lateness_s": self._worst,
-                "kept_up": self._overruns == 0, "late_wakeups": self._late_wakeups,
+                "kept_up": self._overruns == 0, "overruns_knock_on": self._knock_on, "late_wakeups": self._late_wakeups,
                 "late_idle": self._late_idle,
                 "involuntary_switches": self._n - self._n0, "involuntary_switches_late": self._n_late}
 

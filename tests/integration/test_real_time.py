@@ -170,3 +170,23 @@ def test_a_late_step_gets_no_idle_work_and_its_context_switches_are_counted():
     s = pacer.summary()
     assert not calls and s["overruns"] == 1 and s["involuntary_switches_late"] == 3
     assert s["involuntary_switches"] == 5
+
+
+def test_an_overrun_after_a_late_wake_up_is_a_knock_on_and_a_slow_step_is_not():
+    wall = _Wall()
+    pacer = WallClockPacer(RealTimeSettings(), 0.0, clock=wall.clock, sleep=wall.sleep)
+    pacer.release(0.0)
+    sleep = wall.sleep
+    wall.sleep = lambda s: sleep(s + 0.015)  # the scheduler wakes the run 15 ms late, once
+    pacer._sleep = wall.sleep
+    wall.now += 0.001
+    pacer.release(0.01)  # released 14.5 ms late: a late wake-up, not an overrun
+    pacer._sleep = sleep
+    wall.now += 0.001
+    pacer.release(0.02)  # 1 ms of work, yet behind: a knock-on overrun
+    wall.now += 0.001
+    pacer.release(0.03)  # back on time
+    wall.now += 0.012
+    pacer.release(0.04)  # a step of 12 ms: an overrun of its own
+    s = pacer.summary()
+    assert s["late_wakeups"] == 1 and s["overruns"] == 2 and s["overruns_knock_on"] == 1
