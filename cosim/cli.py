@@ -172,10 +172,14 @@ def _real_time_line(out):
     rt = json.loads((Path(out) / "run.json").read_text())["real_time"]
     jitter = f"jitter p50 {rt['jitter_p50_s'] * 1e3:.3f} ms, p99 {rt['jitter_p99_s'] * 1e3:.3f} ms, " \
              f"max {rt['jitter_max_s'] * 1e3:.3f} ms"
+    if rt.get("late_wakeups"):  # the OS scheduler, not the run, took that time
+        jitter += f"; woken late by the OS {rt['late_wakeups']} times"
     if rt["kept_up"]:
         return f"real time (speed {rt['speed']:g}): kept up at every step; {jitter}"
+    knock_on = f", {rt['overruns_knock_on']} only because the step before was released late" \
+        if rt.get("overruns_knock_on") else ""
     return (f"real time (speed {rt['speed']:g}): FELL BEHIND at {rt['overruns']} of {rt['steps']} steps "
-            f"(worst lateness {rt['worst_lateness_s'] * 1e3:.3f} ms); {jitter}")
+            f"(worst lateness {rt['worst_lateness_s'] * 1e3:.3f} ms{knock_on}); {jitter}")
 
 
 def _main(args):

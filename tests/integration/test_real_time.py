@@ -190,3 +190,19 @@ def test_an_overrun_after_a_late_wake_up_is_a_knock_on_and_a_slow_step_is_not():
     pacer.release(0.04)  # a step of 12 ms: an overrun of its own
     s = pacer.summary()
     assert s["late_wakeups"] == 1 and s["overruns"] == 2 and s["overruns_knock_on"] == 1
+
+
+@pytest.mark.parametrize("counts, says, not_says", [
+    ({"overruns": 3, "overruns_knock_on": 2, "late_wakeups": 1}, ["FELL BEHIND at 3 of", "2 only because the step "
+                                                                  "before was released late", "woken late by the OS 1"],
+     []),
+    ({"overruns": 1, "overruns_knock_on": 0, "late_wakeups": 0}, ["FELL BEHIND at 1 of"], ["only because", "woken"]),
+    ({"overruns": 0, "overruns_knock_on": 0, "late_wakeups": 4}, ["kept up", "woken late by the OS 4"], ["BEHIND"])])
+def test_the_end_of_run_line_says_which_overruns_and_wake_ups_were_not_the_runs(tmp_path, counts, says, not_says):
+    from cosim.cli import _real_time_line
+
+    rt = {"speed": 1.0, "steps": 100, "jitter_p50_s": 0.0, "jitter_p99_s": 1e-4, "jitter_max_s": 0.02,
+          "worst_lateness_s": 0.02, "kept_up": counts["overruns"] == 0, **counts}
+    (tmp_path / "run.json").write_text(json.dumps({"real_time": rt}))
+    line = _real_time_line(tmp_path)
+    assert all(s in line for s in says) and not any(s in line for s in not_says), line
