@@ -206,3 +206,27 @@ def test_the_end_of_run_line_says_which_overruns_and_wake_ups_were_not_the_runs(
     (tmp_path / "run.json").write_text(json.dumps({"real_time": rt}))
     line = _real_time_line(tmp_path)
     assert all(s in line for s in says) and not any(s in line for s in not_says), line
+
+
+def test_disk_full_during_a_slack_write_stops_the_paced_run_naming_signals_csv(fmu_dir, tmp_path, monkeypatch):
+    import errno
+
+    from cosim.outdir import OutputError
+
+    calls, write = [], SignalWriter.write
+
+    def full_after_one(self, rows):
+        calls.append(len(rows))
+        if len(calls) > 1:
+            raise OSError(errno.ENOSPC, "No space left on device", str(self.path))
+        return write(self, rows)
+
+    monkeypatch.setattr(SignalWriter, "write", full_after_one)
+    monkeypatch.setattr(cosim.master, "_BLOCK", 16)
+    scn = _short(cosim.load_scenario(SCENARIO, fmu_dir=fmu_dir), 200)
+    with pytest.raises(OutputError, match="signals.csv.*No space left"):
+        cosim.run(scn, out_dir=tmp_path / "rt", figures=False, real_time=RealTimeSettings(speed=0.25))
+    run = json.loads((tmp_path / "rt" / "run.json").read_text())
+    assert run["completed"] is False and "No space left on device" in run["error"]
+    assert 0 < run["steps_done"] < scn.n_steps  # stopped in the run, at the slack write, not at close
+    assert len((tmp_path / "rt" / "signals.csv").read_text().splitlines()) == 1 + 16
