@@ -42,7 +42,8 @@ from cosim.realtime import RealTimeSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 _NS = time.perf_counter_ns
-_EXTRA = ("overruns_knock_on", "late_wakeups", "late_idle", "involuntary_switches", "involuntary_switches_late")
+_EXTRA = ("overruns_knock_on", "late_wakeups", "late_idle", "involuntary_switches", "involuntary_switches_late",
+          "scheduler")
 _PHASES = ("step", "events", "sample", "flush", "slack_write", "sleep_asked", "sleep_got")
 
 
@@ -167,7 +168,7 @@ def _report_phases(probe):
     overshoot = np.array([r["sleep_got"] - r["sleep_asked"] for r in rows if r["sleep_asked"]]) / 1e3
     for name, values in [("work", [r["work"] for r in rows]), ("step", [r["step"] for r in rows]),
                          ("sample", [r["sample"] for r in rows]), ("flush (when any)", [r["flush"] for r in rows if r["flush"]]),
-                         ("slack write (when any)", [r["slack_write"] for r in rows if r["slack_write"]])]:
+                         ("slack write per interval (when any)", [r["slack_write"] for r in rows if r["slack_write"]])]:
         v = np.array(values or [0]) / 1e3
         print(f"  {name}: p50 {np.percentile(v, 50):.0f}, p99 {np.percentile(v, 99):.0f}, max {v.max():.0f} us (n {len(values)})")
     if len(overshoot):

@@ -33,6 +33,7 @@ Work that is not the step's, such as writing recorded rows to ``signals.csv``
 from __future__ import annotations
 
 import collections
+import os
 import time
 from dataclasses import dataclass
 
@@ -50,6 +51,17 @@ try:
 except ImportError:  # Windows: not counted
     def _involuntary_switches():
         return 0
+
+
+def _scheduler():
+    """The process's scheduling policy (``"SCHED_OTHER"``, ``"SCHED_FIFO"``...; None where unknown):
+    with the default one, other processes' load delays the wake-ups."""
+    try:
+        policy = os.sched_getscheduler(0)
+    except (AttributeError, OSError):
+        return None
+    return next((n for n in ("SCHED_OTHER", "SCHED_FIFO", "SCHED_RR", "SCHED_BATCH", "SCHED_IDLE")
+                 if getattr(os, n, None) == policy), str(policy))
 
 #: the last part of a wait that is spun, not slept (s): longer than the scheduler's usual
 #: sleep overshoot on Linux (~0.1 ms), short enough not to burn a core
@@ -169,14 +181,15 @@ class WallClockPacer:
     def summary(self):
         """``run.json``'s ``real_time`` record: speed, jitter p50/p99/max (s), overruns (and the
         knock-on ones), worst lateness (s), late wake-ups and idles, involuntary context
-        switches (all; in the intervals that ended in an overrun)."""
+        switches (all; in the intervals that ended in an overrun), the scheduling policy."""
         jitter = np.abs(np.array(self._errors)) if self._errors else np.zeros(1)
         return {"speed": self.settings.speed, "strict": self.settings.strict, "steps": len(self._errors),
                 "jitter_p50_s": float(np.percentile(jitter, 50)), "jitter_p99_s": float(np.percentile(jitter, 99)),
                 "jitter_max_s": float(jitter.max()), "overruns": self._overruns, "worst_lateness_s": self._worst,
                 "kept_up": self._overruns == 0, "overruns_knock_on": self._knock_on, "late_wakeups": self._late_wakeups,
                 "late_idle": self._late_idle,
-                "involuntary_switches": self._n - self._n0, "involuntary_switches_late": self._n_late}
+                "involuntary_switches": self._n - self._n0, "involuntary_switches_late": self._n_late,
+                "scheduler": _scheduler()}
 
 
 class SlackWriter:

@@ -92,6 +92,7 @@ def test_signals_csv_is_written_in_the_slack_a_few_rows_at_a_time_and_equals_the
     rt = json.loads((tmp_path / "rt" / "run.json").read_text())["real_time"]
     assert 0 <= rt["involuntary_switches_late"] <= rt["involuntary_switches"]
     assert rt["late_wakeups"] >= 0 and rt["late_idle"] >= 0
+    assert rt["scheduler"] is None or rt["scheduler"].startswith("SCHED_")
 
 
 class _Wall:
