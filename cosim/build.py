@@ -32,10 +32,14 @@ The bundled kit's ``from .model_slave import ModelSlave`` becomes ``from
 stand-in ``slavekit/fmi3/fmi2_names`` is bundled as the private ``pythonfmu`` (the names a
 slave script imports from it, as pythonfmu3's), pythonfmu3's own package gets its private
 name like pythonfmu's, and the script gets the line ``class <Name>(<Name>,
-pythonfmu3.Fmi3Slave)`` by which pythonfmu3 finds the class. Their binary is pythonfmu3's
-stock one (the export layer is FMI 2.0 only; the build output and the FMU's marker, hence
-run.json, say so); no guard is appended. Units as in FMI 2.0. ``fmi3/manifest.json``
-records them the same way.
+pythonfmu3.Fmi3Slave)`` by which pythonfmu3 finds the class. Their Linux binary
+``binaries/x86_64-linux/<id>.so`` is adrc-cosim's FMI 3.0 export layer
+(``cosim/fmi3_export/fmi3_python.c``, :mod:`cosim.export_layer`; pythonfmu3's other binaries
+are kept), with the marker ``resources/cosim_export_layer.txt`` in the FMI 2.0 marker's form;
+without a C compiler pythonfmu3's stock binary, and the build output, the marker and hence
+run.json say so. No guard is appended (the layer turns a Python exception into fmi3Error).
+Units as in FMI 2.0. ``fmi3/manifest.json`` records them the same way, with the layer's key
+(``export_layer_key``: a change of the FMI 3.0 layer rebuilds them).
 
 ``manifest.json`` in the FMU folder records, per FMU, a hash over the slave, the bundled
 package, the pythonfmu version and this module's format number (``digest``), and the
@@ -86,7 +90,7 @@ from .private_names import PREFIX, is_private, package_mapping, private_name, re
 BUILD_FORMAT = 7
 
 #: bump when the FMI 3.0 edition's build (staging, options, post-processing) changes
-FMI3_BUILD_FORMAT = 2
+FMI3_BUILD_FORMAT = 3
 
 #: bump when the layout of ``manifest.json`` changes (format 1: class -> digest string)
 MANIFEST_FORMAT = 2
@@ -535,7 +539,7 @@ def _stale_reason(slave, digest, record, target, edition="2.0"):
         return "no record of the built file in the manifest"
     if record.get("digest") != digest:
         return "sources changed"
-    if edition == "2.0" and record.get("export_layer_key") != _export_layer_key():
+    if record.get("export_layer_key") != _export_layer_key(edition):
         return "the export layer changed"
     try:
         size = os.stat(target).st_size
@@ -662,8 +666,8 @@ def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
     The FMI 2.0 editions go to the folder itself; with ``"3.0"`` in ``editions`` the FMI 3.0
     editions (pythonfmu3, the same slave declarations) go to its subfolder
     :data:`FMI3_FOLDER`, ``<folder>/fmi3/<Class>.fmu``, recorded in that folder's own
-    ``manifest.json`` the same way (``digest``, ``sha256``, ``size``, and ``export_layer``:
-    :func:`fmi3_binary`).
+    ``manifest.json`` the same way (``digest``, ``sha256``, ``size``, ``export_layer``:
+    :func:`fmi3_binary`, and ``export_layer_key``).
 
     Parameters
     ----------
@@ -722,11 +726,7 @@ def _build_locked(folder, force, log, built, edition="2.0"):
             _check_overwrite(slave, target, entries, force)
     out = []
     if any(reason for *_, reason in plan):
-        if edition == "2.0":
-            _log_export_layer(log)
-        else:
-            log(f"building the FMI 3.0 editions with the {fmi3_binary()} binary: adrc-cosim's export "
-                "layer is FMI 2.0 only")
+        _log_export_layer(log, edition)
     for slave, target, digest, reason in plan:
         if reason:
             log(f"building {target} ({reason})")
@@ -741,7 +741,7 @@ def _build_and_record(slave, target, digest, entries, folder, edition="2.0"):
     tmp = _temp_path(target)
     try:
         (_build_to if edition == "2.0" else _build_fmi3_to)(slave, tmp)
-        layer = _export_layer_record(tmp) if edition == "2.0" else {"export_layer": fmi3_binary()}
+        layer = _export_layer_record(tmp, edition)
         entries[slave.class_name] = {"digest": digest, **_file_record(tmp), **layer}
         _write_manifest(folder, entries)
         os.replace(tmp, target)
@@ -957,9 +957,11 @@ def _postprocess_fmi3(src, dest, doc, slave):
     pythonfmu3 writes each Float64's ``unit`` (the kit's registration takes it from the
     description); the units are declared in ``<UnitDefinitions>`` with the base units of
     :data:`_BASE_UNITS`, as in the FMI 2.0 edition. Every output gets ``dependencies=""``
-    (see :func:`_declare_no_feedthrough`). The binary stays pythonfmu3's stock one (the
-    export layer is FMI 2.0 only); ``resources/cosim_export_layer.txt`` says so
-    (:func:`fmi3_binary`, run.json's ``export_layer`` of the component).
+    (see :func:`_declare_no_feedthrough`). ``binaries/x86_64-linux/<id>.so`` becomes
+    adrc-cosim's FMI 3.0 export layer and ``resources/cosim_export_layer.txt`` names the
+    binary, with the instantiation token and FMU-state capabilities the layer reads
+    (:func:`cosim.export_layer.with_layer`; without a compiler the stock binary stays and the
+    marker says so: :func:`fmi3_binary`, run.json's ``export_layer`` of the component).
     """
     with zipfile.ZipFile(src) as zin:
         md = ET.fromstring(zin.read("modelDescription.xml"))
@@ -980,20 +982,22 @@ def _postprocess_fmi3(src, dest, doc, slave):
         md.insert(list(md).index(md.find("CoSimulation")) + 1, _unit_definitions(units))
     ET.indent(md, space="  ")
     xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(md, encoding="utf-8")
-    entries = _private_entries(entries, slave, "3.0")
-    from .export_layer import MARKER
-
+    entries = _with_export_layer(_private_entries(entries, slave, "3.0"), md)
     with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
             zout.writestr(info, data)
-        zout.writestr(MARKER, fmi3_binary() + "\n")
         zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
 
 
 def fmi3_binary():
-    """What an FMI 3.0 edition's binary is: ``pythonfmu3 <version> stock (FMI 3.0)``."""
-    return f"{PYTHONFMU3} {_builder_version('3.0')} stock (FMI 3.0)"
+    """What an FMI 3.0 edition's Linux binary is now: adrc-cosim's FMI 3.0 export layer
+    (``adrc-cosim <version> (FMI 3.0)``), or without a compiler ``pythonfmu3 <version> stock
+    (FMI 3.0)``."""
+    from .export_layer import compiled_layer, stock_name
+
+    layer = compiled_layer(fmi="3.0")
+    return layer.version if layer is not None else stock_name("3.0")
 
 
 def _unit_definitions(units):
@@ -1054,17 +1058,17 @@ def _renamed_member(info, name):
 
 # --- the FMUs' Linux binary: adrc-cosim's export layer (cosim/export_layer.py) or pythonfmu's
 
-def _export_layer_key():
+def _export_layer_key(edition="2.0"):
     from .export_layer import expected_key
 
-    return expected_key()
+    return expected_key(edition)
 
 
-def _log_export_layer(log):
+def _log_export_layer(log, edition="2.0"):
     """Say in the build output which Linux binary the FMUs get (compiling the layer if needed)."""
     from .export_layer import compiled_layer
 
-    layer = compiled_layer(log)
+    layer = compiled_layer(log, fmi=edition)
     if layer is not None:
         log(f"building with the export layer {layer.version} ({layer.path})")
 
@@ -1075,14 +1079,14 @@ def _with_export_layer(entries, md):
     return with_layer(entries, md)
 
 
-def _export_layer_record(path):
+def _export_layer_record(path, edition="2.0"):
     """The manifest's note of an FMU's Linux binary: ``export_layer`` (the marker's text) and
     ``export_layer_key`` (what it was built from, see :func:`cosim.export_layer.expected_key`)."""
     from .export_layer import MARKER
 
     with zipfile.ZipFile(path) as z:
         version = z.read(MARKER).decode().splitlines()[0].strip()
-    return {"export_layer": version, "export_layer_key": _export_layer_key()}
+    return {"export_layer": version, "export_layer_key": _export_layer_key(edition)}
 
 
 def _doc_html(name, doc, rows):

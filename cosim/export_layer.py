@@ -1,8 +1,12 @@
-"""adrc-cosim's own FMI 2.0 export layer: ``fmi2_export/fmi2_python.c``, compiled for the build.
+"""adrc-cosim's own FMI export layers: ``fmi2_export/fmi2_python.c`` (FMI 2.0, pythonfmu slaves)
+and ``fmi3_export/fmi3_python.c`` (FMI 3.0, pythonfmu3 slaves), compiled for the build.
 
-``cosim build`` puts the compiled layer into each FMU as ``binaries/linux64/<id>.so`` in place
-of pythonfmu's stock binary (see :mod:`cosim.build`). What the layer does and why is in the C
-file's header; the Python it runs in the host to load a slave is ``fmi2_export/slave_loader.py``,
+``cosim build`` puts the compiled layer into each FMU as ``binaries/linux64/<id>.so`` (FMI 3.0:
+``binaries/x86_64-linux/<id>.so``) in place of pythonfmu's (pythonfmu3's) stock binary (see
+:mod:`cosim.build`). What a layer does and why is in its C file's header; what both share
+(Python's start-up, the C-API lookup, the loader's start) is ``fmi2_export/python_runtime.h``,
+which both include. The Python a layer runs in the host to load a slave is
+``fmi2_export/slave_loader.py`` (FMI 3.0: followed by ``fmi3_export/slave_loader3.py``),
 compiled into the library as a C string (an FMU never imports the installed project).
 
 The library is compiled once per source, compiler and Python, with the system C compiler
@@ -10,7 +14,7 @@ The library is compiled once per source, compiler and Python, with the system C 
 
     cc -shared -fPIC -O2 -fvisibility=hidden -Wl,-z,nodelete fmi2_python.c -ldl -lpthread
 
-against the FMI 2.0 headers vendored beside it, into the per-user cache of
+against the FMI 2.0 (3.0) headers vendored beside it, into the per-user cache of
 :mod:`cosim.native` (``<user cache>/adrc-cosim``), written atomically. It does not link
 libpython (see the C file): the path of this Python's shared libpython and its home are
 compiled in, for hosts without Python. Without a compiler (or with ``COSIM_EXPORT_LAYER=stock``
@@ -44,17 +48,71 @@ def _cosim_version():
         return "unknown"
 
 _HERE = Path(__file__).with_name("fmi2_export")
+_HERE3 = Path(__file__).with_name("fmi3_export")
 SOURCE = _HERE / "fmi2_python.c"
 LOADER = _HERE / "slave_loader.py"
+#: the C both layers include (``python_runtime.h``)
+RUNTIME = _HERE / "python_runtime.h"
 _HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+SOURCE3 = _HERE3 / "fmi3_python.c"
+LOADER3 = _HERE3 / "slave_loader3.py"
+_HEADERS3 = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
 
 #: what the FMU says about its Linux binary (``resources/cosim_export_layer.txt``, run.json)
 LAYER_VERSION = f"adrc-cosim {_cosim_version()}"
+LAYER_VERSION3 = f"{LAYER_VERSION} (FMI 3.0)"
 STOCK = "pythonfmu stock"
 #: the marker file the build writes into each FMU
 MARKER = "resources/cosim_export_layer.txt"
 
 FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")
+
+
+@dataclass(frozen=True)
+class _Edition:
+    """What one layer is compiled from, and where it goes in an FMU."""
+
+    source: Path
+    loaders: tuple        # the loader texts, in order: (file, name of its C-string include)
+    headers: tuple        # every other file it includes (hashed into the cache key)
+    include_dirs: tuple
+    stem: str             # of the cached library's file name
+    version: str          # the marker's first line
+    binary: str           # the Linux binary in the FMU, ``{id}`` the model identifier
+    token: str            # the marker key of the GUID (FMI 3.0: instantiation token)
+    flags: tuple          # the marker keys of the FMU-state capabilities
+
+
+_EDITIONS = {
+    "2.0": _Edition(SOURCE, ((LOADER, "slave_loader.inc"),), (*(_HERE / n for n in _HEADERS), RUNTIME),
+                    (_HERE,), "fmi2_python", LAYER_VERSION, "binaries/linux64/{id}.so", "guid",
+                    ("canGetAndSetFMUstate", "canSerializeFMUstate")),
+    "3.0": _Edition(SOURCE3, ((LOADER, "slave_loader.inc"), (LOADER3, "slave_loader3.inc")),
+                    (*(_HERE3 / n for n in _HEADERS3), RUNTIME), (_HERE3, _HERE), "fmi3_python", LAYER_VERSION3,
+                    "binaries/x86_64-linux/{id}.so", "instantiationToken",
+                    ("canGetAndSetFMUState", "canSerializeFMUState")),
+}
+
+
+def _edition(fmi):
+    try:
+        return _EDITIONS[fmi]
+    except KeyError:
+        raise ValueError(f"FMI version {fmi!r}: expected one of {', '.join(_EDITIONS)}") from None
+
+
+def stock_name(fmi="2.0"):
+    """What an FMU's marker calls the stock binary: ``STOCK`` for FMI 2.0 (pythonfmu), or
+    ``pythonfmu3 <version> stock (FMI 3.0)``."""
+    if _edition(fmi) is _EDITIONS["2.0"]:
+        return STOCK
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        v = version("pythonfmu3")
+    except PackageNotFoundError:
+        v = "unknown"
+    return f"pythonfmu3 {v} stock (FMI 3.0)"
 
 
 @dataclass(frozen=True)
@@ -65,13 +123,15 @@ class Layer:
     version: str
 
 
-def marker_text(layer, guid, cosimulation):
+def marker_text(layer, guid, cosimulation, fmi="2.0"):
     """The text of ``resources/cosim_export_layer.txt``: first line the binary (``LAYER_VERSION``
-    or ``STOCK``), then ``key=value`` lines the layer reads at instantiation (a host such as
-    fmpy extracts only ``binaries/`` and ``resources/``, not ``modelDescription.xml``): the
-    GUID and the FMU-state capabilities of the ``<CoSimulation>`` element."""
-    lines = [layer.version if layer is not None else STOCK, f"guid={guid}"]
-    for flag in ("canGetAndSetFMUstate", "canSerializeFMUstate"):
+    or ``STOCK``; FMI 3.0: ``LAYER_VERSION3`` or :func:`stock_name`), then ``key=value`` lines
+    the layer reads at instantiation (a host such as fmpy extracts only ``binaries/`` and
+    ``resources/``, not ``modelDescription.xml``): the GUID (FMI 3.0: ``instantiationToken``)
+    and the FMU-state capabilities of the ``<CoSimulation>`` element."""
+    ed = _edition(fmi)
+    lines = [layer.version if layer is not None else stock_name(fmi), f"{ed.token}={guid}"]
+    for flag in ed.flags:
         lines.append(f"{flag}={cosimulation.get(flag, 'false')}")
     return "\n".join(lines) + "\n"
 
@@ -94,7 +154,8 @@ def layer_of_fmu(path):
             md = ET.fromstring(z.read("modelDescription.xml"))
     except (OSError, zipfile.BadZipFile, KeyError, ET.ParseError, ValueError):
         return None
-    return STOCK if (md.get("generationTool") or "").startswith("PythonFMU") else None
+    tool = md.get("generationTool") or ""
+    return stock_name("3.0") if tool.startswith("PythonFMU3") else STOCK if tool.startswith("PythonFMU") else None
 
 
 def compiler():
@@ -120,19 +181,19 @@ def loader_include(text):
     return "\n".join(lines) + "\n"
 
 
-def _defines():
+def _defines(ed):
     def c_string(value):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
     return {"COSIM_LIBPYTHON": c_string(libpython()), "COSIM_PYTHONHOME": c_string(sys.base_prefix),
-            "COSIM_LAYER_VERSION": c_string(LAYER_VERSION)}
+            "COSIM_LAYER_VERSION": c_string(ed.version)}
 
 
-def _cache_key(cc):
+def _cache_key(cc, ed):
     h = hashlib.sha256()
-    for f in (SOURCE, LOADER, *(_HERE / n for n in _HEADERS)):
+    for f in (ed.source, *(path for path, _ in ed.loaders), *ed.headers):
         h.update(f.read_bytes())
-    h.update(repr((cc, FLAGS, sorted(_defines().items()))).encode())
+    h.update(repr((cc, FLAGS, sorted(_defines(ed).items()))).encode())
     return h.hexdigest()[:16]
 
 
@@ -142,47 +203,50 @@ def _cache_dir():
     return native_cache()
 
 
-def expected_key():
-    """What the FMUs' Linux binary is built from now: the layer's cache key, or ``STOCK``
-    (recorded per FMU in the build's manifest: a change rebuilds the FMUs)."""
-    cc = compiler()
+def expected_key(fmi="2.0"):
+    """What the FMUs' Linux binary is built from now: the layer's cache key, or the stock
+    binary's name (recorded per FMU in the build's manifest: a change rebuilds the FMUs)."""
+    ed, cc = _edition(fmi), compiler()
     if os.environ.get("COSIM_EXPORT_LAYER", "") == "stock" or cc is None:
-        return STOCK
-    return f"{LAYER_VERSION} {_cache_key(cc)}"
+        return stock_name(fmi)
+    return f"{ed.version} {_cache_key(cc, ed)}"
 
 
-def compiled_layer(log=None):
-    """The layer compiled for this Python (cached), or None: no compiler, a failed compile or
-    ``COSIM_EXPORT_LAYER=stock``. ``log`` gets one line saying why it is None."""
+def compiled_layer(log=None, fmi="2.0"):
+    """The layer of FMI version ``fmi`` compiled for this Python (cached), or None: no
+    compiler, a failed compile or ``COSIM_EXPORT_LAYER=stock``. ``log`` gets one line saying
+    why it is None."""
     log = log or (lambda message: None)
+    ed, stock = _edition(fmi), stock_name(fmi)
     if os.environ.get("COSIM_EXPORT_LAYER", "") == "stock":
-        log(f"building with the {STOCK} binary: COSIM_EXPORT_LAYER=stock")
+        log(f"building with the {stock} binary: COSIM_EXPORT_LAYER=stock")
         return None
     cc = compiler()
     if cc is None:
-        log(f"building with the {STOCK} binary: no C compiler (cc/gcc, or $CC)")
+        log(f"building with the {stock} binary: no C compiler (cc/gcc, or $CC)")
         return None
     try:
-        target = _cache_dir() / f"fmi2_python-{_cache_key(cc)}-{sys.implementation.cache_tag}.so"
+        target = _cache_dir() / f"{ed.stem}-{_cache_key(cc, ed)}-{sys.implementation.cache_tag}.so"
         if not target.is_file():
-            problem = _compile(cc, target)
+            problem = _compile(cc, target, ed)
             if problem:
-                log(f"building with the {STOCK} binary: compiling {SOURCE} failed ({problem})")
+                log(f"building with the {stock} binary: compiling {ed.source} failed ({problem})")
                 return None
     except (OSError, LocationError) as exc:  # LocationError: no usable home folder
-        log(f"building with the {STOCK} binary: no cache folder for the export layer ({exc})")
+        log(f"building with the {stock} binary: no cache folder for the export layer ({exc})")
         return None
-    return Layer(target, LAYER_VERSION)
+    return Layer(target, ed.version)
 
 
-def _compile(cc, target):
+def _compile(cc, target, ed):
     """Compile into ``target`` atomically; the compiler's last error line, or None."""
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="cosim_layer_") as tmp:
-        (Path(tmp) / "slave_loader.inc").write_text(loader_include(LOADER.read_text()))
+        for loader, include in ed.loaders:
+            (Path(tmp) / include).write_text(loader_include(loader.read_text()))
         out = Path(tmp) / "layer.so"
-        cmd = [cc, *FLAGS, f"-I{_HERE}", f"-I{tmp}", *(f"-D{k}={v}" for k, v in _defines().items()),
-               "-o", str(out), str(SOURCE), "-ldl", "-lpthread"]
+        cmd = [cc, *FLAGS, *(f"-I{d}" for d in ed.include_dirs), f"-I{tmp}",
+               *(f"-D{k}={v}" for k, v in _defines(ed).items()), "-o", str(out), str(ed.source), "-ldl", "-lpthread"]
         try:
             done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
         except (OSError, subprocess.SubprocessError) as exc:
@@ -204,14 +268,18 @@ def _compile(cc, target):
 def with_layer(entries, md, layer=...):
     """Archive members ``[(ZipInfo, bytes), ...]`` of a pythonfmu FMU with
     ``binaries/linux64/<id>.so`` replaced by the compiled layer (kept when there is none) and
-    the marker ``resources/cosim_export_layer.txt`` (:func:`marker_text`) added.
+    the marker ``resources/cosim_export_layer.txt`` (:func:`marker_text`) added; for a
+    pythonfmu3 FMU (``fmiVersion="3.0"``) the FMI 3.0 layer as ``binaries/x86_64-linux/<id>.so``
+    (every other binary is kept).
 
     ``md`` is the parsed ``modelDescription.xml``; ``layer`` defaults to :func:`compiled_layer`
-    (pass None for pythonfmu's stock binary).
+    of the FMU's FMI version (pass None for the stock binary).
     """
-    layer = compiled_layer() if layer is ... else layer
+    fmi = "3.0" if (md.get("fmiVersion") or "").startswith("3") else "2.0"
+    layer = compiled_layer(fmi=fmi) if layer is ... else layer
     cs = md.find("CoSimulation")
-    binary = f"binaries/linux64/{cs.get('modelIdentifier')}.so"
+    binary = _edition(fmi).binary.format(id=cs.get("modelIdentifier"))
+    token = md.get("instantiationToken" if fmi == "3.0" else "guid")
     out = []
     for info, data in entries:
         if info.filename == binary and layer is not None:
@@ -220,7 +288,7 @@ def with_layer(entries, md, layer=...):
             out.append((info, data))
     marker = zipfile.ZipInfo(MARKER, date_time=out[-1][0].date_time if out else (1980, 1, 1, 0, 0, 0))
     marker.compress_type = zipfile.ZIP_DEFLATED
-    out.append((marker, marker_text(layer, md.get("guid"), cs).encode()))
+    out.append((marker, marker_text(layer, token, cs, fmi).encode()))
     return out
 
 

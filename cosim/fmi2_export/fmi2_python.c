@@ -30,92 +30,13 @@
  * symbols undefined would make dlopen(RTLD_NOW) fail in a host without libpython. Hence no
  * Python.h here: only the few opaque types and functions of the stable C-API used below.
  */
-#include <dlfcn.h>
-#include <math.h>
-#include <pthread.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <sys/types.h>
-#include <wchar.h>
-
 #include "fmi2Functions.h"
-
-#ifndef COSIM_LIBPYTHON
-#define COSIM_LIBPYTHON ""
-#endif
-#ifndef COSIM_PYTHONHOME
-#define COSIM_PYTHONHOME ""
-#endif
-#ifndef COSIM_LAYER_VERSION
-#define COSIM_LAYER_VERSION "adrc-cosim"
-#endif
-
-/* the version of this layer, also in resources/cosim_export_layer.txt of the FMU */
-__attribute__((visibility("default"))) const char cosim_export_layer_version[] = COSIM_LAYER_VERSION;
+#include "python_runtime.h"
 
 static const char SLAVE_LOADER_SOURCE[] =
 #include "slave_loader.inc"
     ;
 
-/* ------------------------------------------------------------------ the Python C-API */
-typedef struct _object PyObject;
-typedef ssize_t Py_ssize_t;
-typedef int PyGILState_STATE;
-#define PY_FILE_INPUT 257
-/* the callee may use args[-1] (a bound method puts self there: no argument tuple is made) */
-#define PY_VECTORCALL_ARGUMENTS_OFFSET ((size_t)1 << (8 * sizeof(size_t) - 1))
-
-#define PY_API(X)                                                                         \
-    X(int, Py_IsInitialized, (void))                                                      \
-    X(void, Py_InitializeEx, (int))                                                       \
-    X(void, Py_SetPythonHome, (const wchar_t *))                                          \
-    X(wchar_t *, Py_DecodeLocale, (const char *, size_t *))                               \
-    X(void *, PyEval_SaveThread, (void))                                                  \
-    X(PyGILState_STATE, PyGILState_Ensure, (void))                                        \
-    X(void, PyGILState_Release, (PyGILState_STATE))                                       \
-    X(void, Py_IncRef, (PyObject *))                                                      \
-    X(void, Py_DecRef, (PyObject *))                                                      \
-    X(PyObject *, Py_CompileStringExFlags, (const char *, const char *, int, void *, int)) \
-    X(PyObject *, PyEval_EvalCode, (PyObject *, PyObject *, PyObject *))                  \
-    X(PyObject *, PyDict_New, (void))                                                     \
-    X(int, PyDict_SetItemString, (PyObject *, const char *, PyObject *))                  \
-    X(PyObject *, PyDict_GetItemString, (PyObject *, const char *))                       \
-    X(PyObject *, PyObject_CallFunctionObjArgs, (PyObject *, ...))                        \
-    X(PyObject *, PyObject_Vectorcall, (PyObject *, PyObject *const *, size_t, PyObject *)) \
-    X(PyObject *, PyObject_CallNoArgs, (PyObject *))                                      \
-    X(PyObject *, PyObject_GetAttr, (PyObject *, PyObject *))                             \
-    X(int, PyObject_SetAttr, (PyObject *, PyObject *, PyObject *))                        \
-    X(PyObject *, PyObject_GetItem, (PyObject *, PyObject *))                             \
-    X(int, PyObject_SetItem, (PyObject *, PyObject *, PyObject *))                        \
-    X(int, PyObject_IsTrue, (PyObject *))                                                 \
-    X(PyObject *, PyFloat_FromDouble, (double))                                           \
-    X(double, PyFloat_AsDouble, (PyObject *))                                             \
-    X(PyObject *, PyLong_FromLong, (long))                                                \
-    X(long, PyLong_AsLong, (PyObject *))                                                  \
-    X(PyObject *, PyBool_FromLong, (long))                                                \
-    X(PyObject *, PyUnicode_FromString, (const char *))                                   \
-    X(const char *, PyUnicode_AsUTF8, (PyObject *))                                       \
-    X(PyObject *, PyList_New, (Py_ssize_t))                                               \
-    X(int, PyList_SetItem, (PyObject *, Py_ssize_t, PyObject *))                          \
-    X(PyObject *, PyList_GetItem, (PyObject *, Py_ssize_t))                               \
-    X(Py_ssize_t, PyList_Size, (PyObject *))                                              \
-    X(int, PyList_SetSlice, (PyObject *, Py_ssize_t, Py_ssize_t, PyObject *))             \
-    X(PyObject *, PySequence_List, (PyObject *))                                          \
-    X(PyObject *, PyTuple_GetItem, (PyObject *, Py_ssize_t))                              \
-    X(Py_ssize_t, PyTuple_Size, (PyObject *))                                             \
-    X(PyObject *, PyBytes_FromStringAndSize, (const char *, Py_ssize_t))                  \
-    X(int, PyBytes_AsStringAndSize, (PyObject *, char **, Py_ssize_t *))                  \
-    X(PyObject *, PyErr_Occurred, (void))                                                 \
-    X(void, PyErr_Fetch, (PyObject **, PyObject **, PyObject **))                         \
-    X(void, PyErr_Clear, (void))
-
-#define PY_DECLARE(ret, name, args) ret(*name) args;
-static struct { PY_API(PY_DECLARE) PyObject *none; } py;
-
-static pthread_mutex_t g_init_lock = PTHREAD_MUTEX_INITIALIZER;
-static int g_ready;           /* the API is resolved and Python runs */
 static PyObject *g_load, *g_instantiate, *g_describe, *g_log_entry; /* slave_loader.py */
 
 /* ------------------------------------------------------------------ instances */
@@ -227,17 +148,12 @@ static void forward_logs(Instance *c) {
 
 /* a Python exception raised in `call`: logged with its text, the instance in error (GIL held) */
 static fmi2Status py_failed(Instance *c, const char *call) {
-    PyObject *type, *value, *tb, *text;
-    py.PyErr_Fetch(&type, &value, &tb);
-    text = py.PyObject_CallFunctionObjArgs(g_describe, type ? type : py.none, value ? value : py.none, NULL);
+    PyObject *text = py_error_text(g_describe);
     const char *s = text ? py.PyUnicode_AsUTF8(text) : NULL;
     py.PyErr_Clear();
     forward_logs(c);
     refuse(c, "%s: %s", call, s ? s : "a Python exception (its text could not be read)");
     py.Py_DecRef(text);
-    py.Py_DecRef(type);
-    py.Py_DecRef(value);
-    py.Py_DecRef(tb);
     return fmi2Error;
 }
 
@@ -260,68 +176,16 @@ static int allowed(Instance *c, int mask, const char *call) {
     return 0;
 }
 
-/* ------------------------------------------------------------------ start-up */
-static const char *resolve_api(void) {
-    void *lib = RTLD_DEFAULT;
-    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
-        /* a host without Python: the libpython this layer was built against */
-        if (!COSIM_LIBPYTHON[0] || !(lib = dlopen(COSIM_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL)))
-            return "the host has no Python and the libpython of the build (" COSIM_LIBPYTHON ") cannot be loaded";
-    }
-#define PY_RESOLVE(ret, name, args) \
-    if (!(*(void **)&py.name = dlsym(lib, #name))) return "the Python C-API lacks " #name;
-    PY_API(PY_RESOLVE)
-    if (!(py.none = dlsym(lib, "_Py_NoneStruct"))) return "the Python C-API lacks _Py_NoneStruct";
-    return NULL;
-}
-
-static const char *start_python(void) {
-    const char *problem = resolve_api();
-    if (problem) return problem;
-    if (!py.Py_IsInitialized()) {
-        /* this layer's libpython: its standard library is the build's unless PYTHONHOME says */
-        if (!getenv("PYTHONHOME") && COSIM_PYTHONHOME[0]) {
-            static wchar_t *home;
-            if (!home) home = py.Py_DecodeLocale(COSIM_PYTHONHOME, NULL);
-            if (home) py.Py_SetPythonHome(home);
-        }
-        py.Py_InitializeEx(0);
-        py.PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
-    }
-    return NULL;
-}
-
 /* compile slave_loader.py once into a namespace of this library (GIL held) */
+/* the loader's functions, bound once (GIL held) */
 static const char *start_loader(void) {
-    PyObject *code = py.Py_CompileStringExFlags(SLAVE_LOADER_SOURCE, "<adrc-cosim slave_loader.py>", PY_FILE_INPUT, NULL, -1);
-    PyObject *ns = py.PyDict_New(), *name = py.PyUnicode_FromString("adrc_cosim_slave_loader"), *done = NULL;
-    if (code && ns && name && py.PyDict_SetItemString(ns, "__name__", name) == 0)
-        done = py.PyEval_EvalCode(code, ns, ns);
-    py.Py_DecRef(code);
-    py.Py_DecRef(name);
-    py.Py_DecRef(done);
-    if (!done) { py.PyErr_Clear(); py.Py_DecRef(ns); return "the slave loader did not start in the host's Python"; }
+    PyObject *ns = run_loader(SLAVE_LOADER_SOURCE, "<adrc-cosim slave_loader.py>");
+    if (!ns) return "the slave loader did not start in the host's Python";
     g_load = py.PyDict_GetItemString(ns, "load");
     g_instantiate = py.PyDict_GetItemString(ns, "instantiate");
     g_describe = py.PyDict_GetItemString(ns, "describe");
     g_log_entry = py.PyDict_GetItemString(ns, "log_entry");
     return NULL; /* ns stays alive with its functions: this library is never unloaded */
-}
-
-static const char *ensure_ready(void) {
-    const char *problem = NULL;
-    pthread_mutex_lock(&g_init_lock);
-    if (!g_ready) {
-        problem = start_python();
-        if (!problem) {
-            PyGILState_STATE gil = py.PyGILState_Ensure();
-            problem = start_loader();
-            py.PyGILState_Release(gil);
-        }
-        g_ready = problem == NULL;
-    }
-    pthread_mutex_unlock(&g_init_lock);
-    return problem;
 }
 
 /* ------------------------------------------------------------------ binding a slave */
@@ -423,7 +287,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free_instance(c);
         return NULL;
     }
-    const char *problem = ensure_ready();
+    const char *problem = ensure_ready(start_loader);
     if (problem) {
         log_to(c, fmi2Error, "fmi2Instantiate: %s", problem);
         free_instance(c);

@@ -53,16 +53,24 @@ def resources_folder(uri):
     return os.path.normpath(path)
 
 
+def marker_keys(resources):
+    """The ``key=value`` lines of ``resources/cosim_export_layer.txt`` as a dict, or None
+    without that file."""
+    marker = os.path.join(resources, "cosim_export_layer.txt")
+    if not os.path.isfile(marker):
+        return None
+    with open(marker, encoding="utf-8") as f:
+        return dict(line.strip().split("=", 1) for line in f if "=" in line)
+
+
 def model_description(resources):
     """``(guid, canGetAndSetFMUstate, canSerializeFMUstate)`` of the FMU.
 
     Read from ``resources/cosim_export_layer.txt`` (written by adrc-cosim's build: a host may
     extract only ``binaries/`` and ``resources/``), else from ``../modelDescription.xml``.
     """
-    marker = os.path.join(resources, "cosim_export_layer.txt")
-    if os.path.isfile(marker):
-        with open(marker, encoding="utf-8") as f:
-            keys = dict(line.strip().split("=", 1) for line in f if "=" in line)
+    keys = marker_keys(resources)
+    if keys is not None:
         return (keys.get("guid"), keys.get("canGetAndSetFMUstate") == "true",
                 keys.get("canSerializeFMUstate") == "true")
     path = os.path.join(os.path.dirname(resources), "modelDescription.xml")
@@ -77,8 +85,9 @@ def model_description(resources):
             cs.get("canSerializeFMUstate") == "true")
 
 
-def slave_class(resources):
-    """The slave class, found by pythonfmu's contract (see the module docstring)."""
+def slave_class(resources, base="Fmi2Slave"):
+    """The slave class, found by pythonfmu's contract (see the module docstring): the deepest
+    subclass of a class named ``base`` (``Fmi3Slave`` for the FMI 3.0 layer)."""
     listing = os.path.join(resources, "slavemodule.txt")
     try:
         with open(listing, encoding="utf-8") as f:
@@ -90,11 +99,11 @@ def slave_class(resources):
     module = importlib.import_module(name)
     depth = {cls: len(cls.__mro__) for cls in vars(module).values()
              if isinstance(cls, type) and cls.__module__ == module.__name__
-             and any(base.__name__ == "Fmi2Slave" for base in cls.__mro__[1:])}
+             and any(parent.__name__ == base for parent in cls.__mro__[1:])}
     deepest = [cls for cls, n in depth.items() if n == max(depth.values(), default=0)]
     if len(deepest) != 1:
         found = ", ".join(sorted(c.__name__ for c in deepest)) or "none"
-        raise LoadError(f"module {name}: expected one deepest Fmi2Slave subclass (pythonfmu's rule), "
+        raise LoadError(f"module {name}: expected one deepest {base} subclass (pythonfmu's rule), "
                         f"found {found}")
     return deepest[0]
 
