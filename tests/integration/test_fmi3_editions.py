@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
+from cosim import export_layer
 from cosim.build import FMI3_FOLDER, build_all, discover_slaves, validate_all
 from cosim.errors import ScenarioError
 from cosim.master import run
@@ -139,7 +140,7 @@ def test_fmi3_edition_bundles_only_private_names(fmi3_dir, slave):
     assert tops == {f"{private}.py", "slavemodule.txt", "cosim_export_layer.txt", f"{private}_pythonfmu3",
                     f"{private}_pythonfmu", f"{private}_controllers_fmu"} | (
         {f"{private}_plants_fmu"} if slave == "AuvPlant" else set())
-    assert marker.startswith("pythonfmu3 ") and "stock" in marker
+    assert export_layer.read_marker(marker) == export_layer.LAYER_VERSION3  # adrc-cosim's FMI 3.0 layer
 
 
 def _shortened(scenario):
@@ -184,7 +185,7 @@ def test_paper_scenario_in_fmi3_editions_equals_fmi2_run(fmi3_dir, tmp_path, pat
     assert worst <= 1e-12, where
     info = json.loads((tmp_path / "out3" / "run.json").read_text())
     assert info["native_step"] is False
-    assert all(v.startswith("pythonfmu3 ") for v in info["export_layer"].values())
+    assert set(info["export_layer"].values()) == {export_layer.LAYER_VERSION3}
 
 
 _TYPED_SLAVE = '''
