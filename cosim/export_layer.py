@@ -4,8 +4,9 @@ and ``fmi3_export/fmi3_python.c`` (FMI 3.0, pythonfmu3 slaves), compiled for the
 ``cosim build`` puts the compiled layer into each FMU as ``binaries/linux64/<id>.so`` (FMI 3.0:
 ``binaries/x86_64-linux/<id>.so``) in place of pythonfmu's (pythonfmu3's) stock binary (see
 :mod:`cosim.build`). What a layer does and why is in its C file's header; what both share
-(Python's start-up, the C-API lookup, the loader's start) is ``fmi2_export/python_runtime.h``,
-which both include. The Python a layer runs in the host to load a slave is
+(Python's start-up, the C-API lookup, the loader's start, logging and FMU-state helpers, the
+calls of a bound slave) is ``fmi2_export/python_runtime.h`` and ``python_slave.h``, which both
+include. The Python a layer runs in the host to load a slave is
 ``fmi2_export/slave_loader.py`` (FMI 3.0: followed by ``fmi3_export/slave_loader3.py``),
 compiled into the library as a C string (an FMU never imports the installed project).
 
@@ -51,8 +52,8 @@ _HERE = Path(__file__).with_name("fmi2_export")
 _HERE3 = Path(__file__).with_name("fmi3_export")
 SOURCE = _HERE / "fmi2_python.c"
 LOADER = _HERE / "slave_loader.py"
-#: the C both layers include (``python_runtime.h``)
-RUNTIME = _HERE / "python_runtime.h"
+#: the C both layers include (``python_runtime.h``, ``python_slave.h``)
+RUNTIME = (_HERE / "python_runtime.h", _HERE / "python_slave.h")
 _HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 SOURCE3 = _HERE3 / "fmi3_python.c"
 LOADER3 = _HERE3 / "slave_loader3.py"
@@ -84,11 +85,11 @@ class _Edition:
 
 
 _EDITIONS = {
-    "2.0": _Edition(SOURCE, ((LOADER, "slave_loader.inc"),), (*(_HERE / n for n in _HEADERS), RUNTIME),
+    "2.0": _Edition(SOURCE, ((LOADER, "slave_loader.inc"),), (*(_HERE / n for n in _HEADERS), *RUNTIME),
                     (_HERE,), "fmi2_python", LAYER_VERSION, "binaries/linux64/{id}.so", "guid",
                     ("canGetAndSetFMUstate", "canSerializeFMUstate")),
     "3.0": _Edition(SOURCE3, ((LOADER, "slave_loader.inc"), (LOADER3, "slave_loader3.inc")),
-                    (*(_HERE3 / n for n in _HEADERS3), RUNTIME), (_HERE3, _HERE), "fmi3_python", LAYER_VERSION3,
+                    (*(_HERE3 / n for n in _HEADERS3), *RUNTIME), (_HERE3, _HERE), "fmi3_python", LAYER_VERSION3,
                     "binaries/x86_64-linux/{id}.so", "instantiationToken",
                     ("canGetAndSetFMUState", "canSerializeFMUState")),
 }

@@ -82,8 +82,7 @@ typedef struct {
     size_t n_strings;
 } Instance;
 
-typedef struct { unsigned magic; PyObject *state; PyObject *bytes; } StateBox;
-#define STATE_MAGIC 0xC05135u
+#define STATE_MAGIC 0xC05135u /* of this layer's StateBox (python_runtime.h) */
 
 /* ------------------------------------------------------------------ logging */
 static void emit(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name,
@@ -124,38 +123,19 @@ static fmi2Status refuse(Instance *c, const char *fmt, ...) {
 }
 
 /* the slave's queued log() messages, to the host's logger (GIL held) */
-static void forward_logs(Instance *c) {
-    if (!c->log_queue) return;
-    Py_ssize_t n = py.PyList_Size(c->log_queue);
-    if (n <= 0) {
-        if (n < 0) py.PyErr_Clear();
-        return;
-    }
-    for (Py_ssize_t i = 0; i < n; i++) {
-        PyObject *entry = py.PyObject_CallFunctionObjArgs(g_log_entry, py.PyList_GetItem(c->log_queue, i), NULL);
-        if (!entry) { py.PyErr_Clear(); continue; }
-        long status = py.PyLong_AsLong(py.PyTuple_GetItem(entry, 0));
-        const char *category = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 1));
-        const char *text = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 2));
-        if (category && text && c->cb.logger && (status != fmi2OK || c->logging_on))
-            emit(c->cb.logger, c->cb.componentEnvironment, c->name, (fmi2Status)status, category, text);
-        py.PyErr_Clear();
-        py.Py_DecRef(entry);
-    }
-    py.PyList_SetSlice(c->log_queue, 0, n, NULL);
-    py.PyErr_Clear();
+static void log_sink(void *instance, long status, const char *category, const char *text) {
+    Instance *c = instance;
+    if (c->cb.logger) emit(c->cb.logger, c->cb.componentEnvironment, c->name, (fmi2Status)status, category, text);
 }
 
-/* a Python exception raised in `call`: logged with its text, the instance in error (GIL held) */
-static fmi2Status py_failed(Instance *c, const char *call) {
-    PyObject *text = py_error_text(g_describe);
-    const char *s = text ? py.PyUnicode_AsUTF8(text) : NULL;
-    py.PyErr_Clear();
-    forward_logs(c);
-    refuse(c, "%s: %s", call, s ? s : "a Python exception (its text could not be read)");
-    py.Py_DecRef(text);
-    return fmi2Error;
+static void forward_logs(Instance *c) {
+    py_forward_queue(c->log_queue, g_log_entry, c->logging_on, log_sink, c);
 }
+
+#define LAYER_STATUS fmi2Status
+#define LAYER_OK fmi2OK
+#define LAYER_ERROR fmi2Error
+#include "python_slave.h" /* py_failed, call, call_simple, state_bytes */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -326,28 +306,6 @@ void fmi2FreeInstance(fmi2Component comp) {
     if (comp) free_instance(comp);
 }
 
-/* call one bound method with up to three arguments (NULL-terminated), logs forwarded (GIL held);
- * returns the result (a new reference) or NULL after py_failed */
-static PyObject *call(Instance *c, int m, const char *fmi_name, PyObject *a, PyObject *b, PyObject *d) {
-    if (!c->methods[m]) {
-        refuse(c, "%s: the slave has no method for it", fmi_name);
-        return NULL;
-    }
-    PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[m], a, b, d, NULL);
-    if (!r) { py_failed(c, fmi_name); return NULL; }
-    forward_logs(c);
-    return r;
-}
-
-/* a method without a result that matters: its status */
-static fmi2Status call_simple(Instance *c, int m, const char *fmi_name) {
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *r = call(c, m, fmi_name, NULL, NULL, NULL);
-    py.Py_DecRef(r);
-    py.PyGILState_Release(gil);
-    return r ? fmi2OK : fmi2Error;
-}
-
 #define INSTANCE(comp, mask, fmi_name)                   \
     Instance *c = (Instance *)(comp);                    \
     if (!c) return fmi2Error;                            \
@@ -415,10 +373,7 @@ static const char *type_name(int t) {
 
 /* the variable's name for a message (GIL held) */
 static const char *var_name(Instance *c, fmi2ValueReference vr) {
-    PyObject *n = py.PyTuple_GetItem(c->names, (Py_ssize_t)vr);
-    const char *s = n ? py.PyUnicode_AsUTF8(n) : NULL;
-    if (!s) py.PyErr_Clear();
-    return s ? s : "?";
+    return py_name_at(c->names, vr);
 }
 
 /* refuse unless every value reference is a variable of type `vt` (and settable now, when `setting`) */
@@ -589,9 +544,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 
 /* Integer, Boolean and String: the slave's generic get/set with lists (GIL held inside) */
 static PyObject *vr_list(const fmi2ValueReference vr[], size_t n) {
-    PyObject *list = py.PyList_New((Py_ssize_t)n);
-    for (size_t i = 0; list && i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
-    return list;
+    return py_vr_list(vr, n);
 }
 
 static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi2ValueReference vr[], size_t n) {
@@ -805,36 +758,15 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
 #define STATE_MASK (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
 
 static StateBox *box_of(Instance *c, fmi2FMUstate s, const char *fmi_name) {
-    StateBox *b = s;
-    if (!b || b->magic != STATE_MAGIC) {
-        refuse(c, "%s: not an FMU state of this FMU", fmi_name);
-        return NULL;
-    }
+    StateBox *b = py_box_of(s, STATE_MAGIC);
+    if (!b) refuse(c, "%s: not an FMU state of this FMU", fmi_name);
     return b;
-}
-
-static void free_box(StateBox *b) {
-    b->magic = 0;
-    py.Py_DecRef(b->state);
-    py.Py_DecRef(b->bytes);
-    free(b);
 }
 
 /* put a new state (and its bytes, if known) into *s, replacing one already there as FMI 2.0
  * says; takes both references (GIL held) */
 static fmi2Status store_box(fmi2FMUstate *s, PyObject *state, PyObject *bytes) {
-    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
-    if (!b) {
-        py.Py_DecRef(state);
-        py.Py_DecRef(bytes);
-        return fmi2Error;
-    }
-    if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s);
-    b->magic = STATE_MAGIC;
-    b->state = state;
-    b->bytes = bytes;
-    *s = b;
-    return fmi2OK;
+    return py_store_box(s, STATE_MAGIC, 0, state, bytes) == 0 ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
@@ -869,17 +801,11 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     if (!b) return fmi2Error;
     if (py.Py_IsInitialized()) {
         PyGILState_STATE gil = py.PyGILState_Ensure();
-        free_box(b);
+        py_free_box(b);
         py.PyGILState_Release(gil);
     }
     *s = NULL;
     return fmi2OK;
-}
-
-/* the state's bytes, made once per state (GIL held) */
-static PyObject *state_bytes(Instance *c, StateBox *b, const char *fmi_name) {
-    if (!b->bytes) b->bytes = call(c, M_STATE_TO_BYTES, fmi_name, b->state, NULL, NULL);
-    return b->bytes;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t *size) {

@@ -10,7 +10,10 @@
  *    PyGILState_Ensure), never finalised;
  *  - the slave loader (Python text compiled into the library) run once in a namespace of its
  *    own, under one lock (ensure_ready);
- *  - the text of a Python exception, by the loader's describe() (py_error_text).
+ *  - the text of a Python exception, by the loader's describe() (py_error_text);
+ *  - the value-reference list, a variable's name, the forwarding of the slave's log queue and
+ *    the FMU-state box (StateBox), which hold no FMI type (python_slave.h: what needs the
+ *    layer's types).
  * A layer defines its own instances, state machine and logging (the FMI 2.0 and FMI 3.0
  * logger callbacks differ) on top.
  */
@@ -175,6 +178,83 @@ static PyObject *py_error_text(PyObject *describe) {
     py.Py_DecRef(value);
     py.Py_DecRef(tb);
     return text;
+}
+
+/* ------------------------------------------------------------------ helpers of both layers */
+/* value references as a Python list (GIL held) */
+static PyObject *py_vr_list(const unsigned int vr[], size_t n) {
+    PyObject *list = py.PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; list && i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
+    return list;
+}
+
+/* item `vr` of the loader's tuple of variable names, for a message (GIL held) */
+static const char *py_name_at(PyObject *names, unsigned int vr) {
+    PyObject *n = py.PyTuple_GetItem(names, (Py_ssize_t)vr);
+    const char *s = n ? py.PyUnicode_AsUTF8(n) : NULL;
+    if (!s) py.PyErr_Clear();
+    return s ? s : "?";
+}
+
+/* a layer's way to hand one slave message to the host's logger */
+typedef void (*py_log_sink)(void *instance, long status, const char *category, const char *text);
+
+/* the slave's queued log() messages, each turned into (status, category, text) by the loader's
+ * log_entry and handed to `sink` (unless its status is OK and logging is off), then the queue
+ * emptied (GIL held) */
+static void py_forward_queue(PyObject *queue, PyObject *log_entry, int logging_on, py_log_sink sink, void *instance) {
+    if (!queue) return;
+    Py_ssize_t n = py.PyList_Size(queue);
+    if (n <= 0) {
+        if (n < 0) py.PyErr_Clear();
+        return;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *entry = py.PyObject_CallFunctionObjArgs(log_entry, py.PyList_GetItem(queue, i), NULL);
+        if (!entry) { py.PyErr_Clear(); continue; }
+        long status = py.PyLong_AsLong(py.PyTuple_GetItem(entry, 0));
+        const char *category = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 1));
+        const char *text = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 2));
+        if (category && text && (status != 0 || logging_on)) sink(instance, status, category, text);
+        py.PyErr_Clear();
+        py.Py_DecRef(entry);
+    }
+    py.PyList_SetSlice(queue, 0, n, NULL);
+    py.PyErr_Clear();
+}
+
+/* an FMU state: the slave's state object, its bytes once serialised, and (FMI 3.0) the mode it
+ * was taken in; `magic` tells a state of this layer from anything else */
+typedef struct { unsigned magic; int mode; PyObject *state; PyObject *bytes; } StateBox;
+
+static StateBox *py_box_of(void *s, unsigned magic) {
+    StateBox *b = s;
+    return b && b->magic == magic ? b : NULL;
+}
+
+static void py_free_box(StateBox *b) {
+    b->magic = 0;
+    py.Py_DecRef(b->state);
+    py.Py_DecRef(b->bytes);
+    free(b);
+}
+
+/* put a new state (and its bytes, if known) into *s, replacing one already there (FMI 2.0 and
+ * 3.0 say so); takes both references (GIL held); 0, or -1 without a state or memory */
+static int py_store_box(void **s, unsigned magic, int mode, PyObject *state, PyObject *bytes) {
+    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
+    if (!b) {
+        py.Py_DecRef(state);
+        py.Py_DecRef(bytes);
+        return -1;
+    }
+    if (py_box_of(*s, magic)) py_free_box(*s);
+    b->magic = magic;
+    b->mode = mode;
+    b->state = state;
+    b->bytes = bytes;
+    *s = b;
+    return 0;
 }
 
 #endif

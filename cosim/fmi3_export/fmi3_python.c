@@ -72,8 +72,7 @@ typedef struct {
     size_t n_strings;
 } Instance;
 
-typedef struct { unsigned magic; int mode; PyObject *state; PyObject *bytes; } StateBox;
-#define STATE_MAGIC 0xC05136u
+#define STATE_MAGIC 0xC05136u /* of this layer's StateBox (python_runtime.h) */
 
 /* ------------------------------------------------------------------ logging */
 static const char *category_of(fmi3Status status) {
@@ -109,38 +108,19 @@ static fmi3Status refuse(Instance *c, const char *fmt, ...) {
 }
 
 /* the slave's queued log() messages, to the host's logger (GIL held) */
-static void forward_logs(Instance *c) {
-    if (!c->log_queue) return;
-    Py_ssize_t n = py.PyList_Size(c->log_queue);
-    if (n <= 0) {
-        if (n < 0) py.PyErr_Clear();
-        return;
-    }
-    for (Py_ssize_t i = 0; i < n; i++) {
-        PyObject *entry = py.PyObject_CallFunctionObjArgs(g_log_entry, py.PyList_GetItem(c->log_queue, i), NULL);
-        if (!entry) { py.PyErr_Clear(); continue; }
-        long status = py.PyLong_AsLong(py.PyTuple_GetItem(entry, 0));
-        const char *category = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 1));
-        const char *text = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 2));
-        if (category && text && c->logger && (status != fmi3OK || c->logging_on))
-            c->logger(c->env, (fmi3Status)status, category, text);
-        py.PyErr_Clear();
-        py.Py_DecRef(entry);
-    }
-    py.PyList_SetSlice(c->log_queue, 0, n, NULL);
-    py.PyErr_Clear();
+static void log_sink(void *instance, long status, const char *category, const char *text) {
+    Instance *c = instance;
+    if (c->logger) c->logger(c->env, (fmi3Status)status, category, text);
 }
 
-/* a Python exception raised in `call`: logged with its text, the instance in error (GIL held) */
-static fmi3Status py_failed(Instance *c, const char *call) {
-    PyObject *text = py_error_text(g_describe);
-    const char *s = text ? py.PyUnicode_AsUTF8(text) : NULL;
-    py.PyErr_Clear();
-    forward_logs(c);
-    refuse(c, "%s: %s", call, s ? s : "a Python exception (its text could not be read)");
-    py.Py_DecRef(text);
-    return fmi3Error;
+static void forward_logs(Instance *c) {
+    py_forward_queue(c->log_queue, g_log_entry, c->logging_on, log_sink, c);
 }
+
+#define LAYER_STATUS fmi3Status
+#define LAYER_OK fmi3OK
+#define LAYER_ERROR fmi3Error
+#include "python_slave.h" /* py_failed, call, call_simple, state_bytes */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -361,27 +341,6 @@ void fmi3FreeInstance(fmi3Instance comp) {
 }
 
 /* ------------------------------------------------------------------ the lifecycle */
-/* call one bound method with up to three arguments (NULL-terminated), logs forwarded (GIL held);
- * the result (a new reference) or NULL after py_failed */
-static PyObject *call(Instance *c, int m, const char *fmi_name, PyObject *a, PyObject *b, PyObject *d) {
-    if (!c->methods[m]) {
-        refuse(c, "%s: the slave has no method for it", fmi_name);
-        return NULL;
-    }
-    PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[m], a, b, d, NULL);
-    if (!r) { py_failed(c, fmi_name); return NULL; }
-    forward_logs(c);
-    return r;
-}
-
-static fmi3Status call_simple(Instance *c, int m, const char *fmi_name) {
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *r = call(c, m, fmi_name, NULL, NULL, NULL);
-    py.Py_DecRef(r);
-    py.PyGILState_Release(gil);
-    return r ? fmi3OK : fmi3Error;
-}
-
 fmi3Status fmi3EnterInitializationMode(fmi3Instance comp, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     INSTANCE(comp, S_INSTANTIATED, "fmi3EnterInitializationMode")
@@ -438,10 +397,7 @@ static const char *type_name(int t) {
 
 /* the variable's name for a message (GIL held) */
 static const char *var_name(Instance *c, fmi3ValueReference vr) {
-    PyObject *n = py.PyTuple_GetItem(c->names, (Py_ssize_t)vr);
-    const char *s = n ? py.PyUnicode_AsUTF8(n) : NULL;
-    if (!s) py.PyErr_Clear();
-    return s ? s : "?";
+    return py_name_at(c->names, vr);
 }
 
 /* refuse about one variable, by name (takes the GIL for the name) */
@@ -478,16 +434,9 @@ static fmi3Status check_vrs(Instance *c, const char *fmi_name, const fmi3ValueRe
     return fmi3OK;
 }
 
-/* the value references as a Python list (GIL held) */
-static PyObject *vr_list(const fmi3ValueReference vr[], size_t n) {
-    PyObject *list = py.PyList_New((Py_ssize_t)n);
-    for (size_t i = 0; list && i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
-    return list;
-}
-
 /* the slave's get_<type>(vrs) as a list of nValues items, or NULL after a refusal (GIL held) */
 static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi3ValueReference vr[], size_t nvr, size_t nValues) {
-    PyObject *list = vr_list(vr, nvr);
+    PyObject *list = py_vr_list(vr, nvr);
     PyObject *r = list ? call(c, m, fmi_name, list, NULL, NULL) : NULL;
     py.Py_DecRef(list);
     if (!r) return NULL;
@@ -572,7 +521,7 @@ fmi3Status fmi3GetString(fmi3Instance comp, const fmi3ValueReference vr[], size_
 
 /* the slave's set_<type>(vrs, values); takes `values` (GIL held) */
 static fmi3Status set_values(Instance *c, int m, const char *fmi_name, const fmi3ValueReference vr[], size_t nvr, PyObject *values) {
-    PyObject *list = vr_list(vr, nvr);
+    PyObject *list = py_vr_list(vr, nvr);
     PyObject *r = list && values ? call(c, m, fmi_name, list, values, NULL) : NULL;
     fmi3Status status = r ? fmi3OK : c->state == S_ERROR ? fmi3Error : py_failed(c, fmi_name);
     py.Py_DecRef(list);
@@ -792,37 +741,15 @@ REFUSED(fmi3GetNumberOfContinuousStates, S_LIVE, CS_ONLY, size_t *n)
 #define STATE_MASK (S_LIVE | S_ERROR)
 
 static StateBox *box_of(Instance *c, fmi3FMUState s, const char *fmi_name) {
-    StateBox *b = s;
-    if (!b || b->magic != STATE_MAGIC) {
-        refuse(c, "%s: not an FMU state of this FMU", fmi_name);
-        return NULL;
-    }
+    StateBox *b = py_box_of(s, STATE_MAGIC);
+    if (!b) refuse(c, "%s: not an FMU state of this FMU", fmi_name);
     return b;
-}
-
-static void free_box(StateBox *b) {
-    b->magic = 0;
-    py.Py_DecRef(b->state);
-    py.Py_DecRef(b->bytes);
-    free(b);
 }
 
 /* put a new state (and its bytes, if known) into *s, replacing one already there as FMI 3.0
  * says; takes both references (GIL held) */
 static fmi3Status store_box(fmi3FMUState *s, int mode, PyObject *state, PyObject *bytes) {
-    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
-    if (!b) {
-        py.Py_DecRef(state);
-        py.Py_DecRef(bytes);
-        return fmi3Error;
-    }
-    if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s);
-    b->magic = STATE_MAGIC;
-    b->mode = mode;
-    b->state = state;
-    b->bytes = bytes;
-    *s = b;
-    return fmi3OK;
+    return py_store_box(s, STATE_MAGIC, mode, state, bytes) == 0 ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance comp, fmi3FMUState *s) {
@@ -857,16 +784,10 @@ fmi3Status fmi3FreeFMUState(fmi3Instance comp, fmi3FMUState *s) {
     StateBox *b = box_of(c, *s, "fmi3FreeFMUState");
     if (!b) return fmi3Error;
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    free_box(b);
+    py_free_box(b);
     py.PyGILState_Release(gil);
     *s = NULL;
     return fmi3OK;
-}
-
-/* the state's bytes, made once per state (GIL held) */
-static PyObject *state_bytes(Instance *c, StateBox *b, const char *fmi_name) {
-    if (!b->bytes) b->bytes = call(c, M_STATE_TO_BYTES, fmi_name, b->state, NULL, NULL);
-    return b->bytes;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance comp, fmi3FMUState s, size_t *size) {

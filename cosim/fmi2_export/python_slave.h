@@ -1,0 +1,53 @@
+/* adrc-cosim's export layers for pythonfmu slaves: the calls of a bound slave both layers make
+ * the same way (a part of python_runtime.h that needs the layer's own types).
+ *
+ * Included by fmi2_python.c and ../fmi3_export/fmi3_python.c after they have defined:
+ *  - LAYER_STATUS, LAYER_OK, LAYER_ERROR: their FMI status type and its OK and Error values;
+ *  - Instance, with `PyObject *methods[]` (the bound slave methods, NULL where missing);
+ *  - M_STATE_TO_BYTES (the index of _fmu_state_to_bytes in methods), and g_describe (the
+ *    loader's describe());
+ *  - refuse(Instance *, fmt, ...) (log an error, enter the error state) and forward_logs().
+ */
+#ifndef COSIM_PYTHON_SLAVE_H
+#define COSIM_PYTHON_SLAVE_H
+
+/* a Python exception raised in `call`: logged with its text, the instance in error (GIL held) */
+static LAYER_STATUS py_failed(Instance *c, const char *call) {
+    PyObject *text = py_error_text(g_describe);
+    const char *s = text ? py.PyUnicode_AsUTF8(text) : NULL;
+    py.PyErr_Clear();
+    forward_logs(c);
+    refuse(c, "%s: %s", call, s ? s : "a Python exception (its text could not be read)");
+    py.Py_DecRef(text);
+    return LAYER_ERROR;
+}
+
+/* call one bound method with up to three arguments (NULL-terminated), logs forwarded (GIL held);
+ * returns the result (a new reference) or NULL after py_failed */
+static PyObject *call(Instance *c, int m, const char *fmi_name, PyObject *a, PyObject *b, PyObject *d) {
+    if (!c->methods[m]) {
+        refuse(c, "%s: the slave has no method for it", fmi_name);
+        return NULL;
+    }
+    PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[m], a, b, d, NULL);
+    if (!r) { py_failed(c, fmi_name); return NULL; }
+    forward_logs(c);
+    return r;
+}
+
+/* a method without a result that matters: its status */
+static LAYER_STATUS call_simple(Instance *c, int m, const char *fmi_name) {
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    PyObject *r = call(c, m, fmi_name, NULL, NULL, NULL);
+    py.Py_DecRef(r);
+    py.PyGILState_Release(gil);
+    return r ? LAYER_OK : LAYER_ERROR;
+}
+
+/* the state's bytes, made once per state (GIL held) */
+static PyObject *state_bytes(Instance *c, StateBox *b, const char *fmi_name) {
+    if (!b->bytes) b->bytes = call(c, M_STATE_TO_BYTES, fmi_name, b->state, NULL, NULL);
+    return b->bytes;
+}
+
+#endif
