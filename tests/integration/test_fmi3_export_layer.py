@@ -710,3 +710,30 @@ def test_a_bad_instantiate_returns_null_with_a_message(how, fmus, tmp_path):
     host = Host3(fmus["LinearADRC"], tmp_path, **kw)
     assert not host.c
     assert host.errors(), how
+
+
+def test_without_a_compiler_the_fmi3_build_keeps_the_stock_binary_and_says_so(tmp_path, monkeypatch):
+    import json
+
+    import pythonfmu3
+
+    stock_so = (Path(pythonfmu3.__file__).parent / "resources" / "binaries" / "x86_64-linux"
+                / "libpythonfmu-export.so").read_bytes()
+    stock = export_layer.stock_name("3.0")
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    lines = []
+    built = build_all(tmp_path / "fmus", log=lines.append, editions=("3.0",))
+    assert any("no C compiler" in line and stock in line for line in lines), lines
+    manifest = json.loads((tmp_path / "fmus" / FMI3_FOLDER / "manifest.json").read_text())["fmus"]
+    for name, path, _ in built:
+        assert manifest[name]["export_layer"] == stock and manifest[name]["export_layer_key"] == stock
+        assert export_layer.layer_of_fmu(path) == stock
+        with zipfile.ZipFile(path) as z:
+            assert z.read(f"binaries/x86_64-linux/{name}.so") == stock_so, name
+    monkeypatch.delenv("CC")  # a compiler again: every FMI 3.0 edition is rebuilt with our layer
+    lines.clear()
+    rebuilt = build_all(tmp_path / "fmus", log=lines.append, editions=("3.0",))
+    assert all(again for _, _, again in rebuilt)
+    assert any("the export layer changed" in line for line in lines), lines
+    assert all(export_layer.layer_of_fmu(path) == export_layer.LAYER_VERSION3 for _, path, _ in rebuilt)
+    assert not any(again for _, _, again in build_all(tmp_path / "fmus", editions=("3.0",)))  # then up to date
