@@ -653,6 +653,7 @@ fmi3Status fmi3DoStep(fmi3Instance comp, fmi3Float64 t, fmi3Float64 h, fmi3Boole
     *lastSuccessfulTime = c->last_time;
     if (!(h > 0.0) || !isfinite(h) || !isfinite(t))
         return refuse(c, "fmi3DoStep: expected a finite time and a positive finite step, got t = %g, h = %g", t, h);
+    if (!c->methods[M_STEP]) return refuse(c, "fmi3DoStep: the slave has no do_step");
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), py.PyFloat_FromDouble(h)};
     PyObject *r = args[1] && args[2]
