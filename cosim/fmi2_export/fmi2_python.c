@@ -274,22 +274,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *uri = py.PyUnicode_FromString(resourceLocation), *g = py.PyUnicode_FromString(guid);
-    PyObject *loaded = uri && g ? py.PyObject_CallFunctionObjArgs(g_load, uri, g, NULL) : NULL;
-    py.Py_DecRef(uri);
-    py.Py_DecRef(g);
-    int ok = loaded != NULL;
-    if (ok) {
-        c->resources = py.PyTuple_GetItem(loaded, 0);
-        c->cls = py.PyTuple_GetItem(loaded, 1);
-        c->can_state = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 2)) == 1;
-        c->can_serialize = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 3)) == 1;
-        py.Py_IncRef(c->resources);
-        py.Py_IncRef(c->cls);
-        py.Py_DecRef(loaded);
-        ok = bind(c, visible != fmi2False);
-    }
-    if (!ok) {
+    if (!load_slave(c, resourceLocation, guid, visible != fmi2False)) {
         c->state = S_INSTANTIATED; /* for the message only */
         py_failed(c, "fmi2Instantiate");
         py.PyGILState_Release(gil);

@@ -4,9 +4,11 @@
  * Included by fmi2_python.c and ../fmi3_export/fmi3_python.c after they have defined:
  *  - LAYER_STATUS, LAYER_OK, LAYER_ERROR: their FMI status type and its OK and Error values;
  *  - Instance, with `PyObject *methods[]` (the bound slave methods, NULL where missing);
- *  - M_STATE_TO_BYTES (the index of _fmu_state_to_bytes in methods), and g_describe (the
- *    loader's describe());
- *  - refuse(Instance *, fmt, ...) (log an error, enter the error state) and forward_logs().
+ *  - its fields resources, cls, can_state and can_serialize (set by load_slave);
+ *  - M_STATE_TO_BYTES (the index of _fmu_state_to_bytes in methods), g_describe and g_load (the
+ *    loader's describe() and load());
+ *  - refuse(Instance *, fmt, ...) (log an error, enter the error state) and forward_logs();
+ *  and define bind(Instance *, int visible) (a new slave object and its bound methods).
  */
 #ifndef COSIM_PYTHON_SLAVE_H
 #define COSIM_PYTHON_SLAVE_H
@@ -42,6 +44,26 @@ static LAYER_STATUS call_simple(Instance *c, int m, const char *fmi_name) {
     py.Py_DecRef(r);
     py.PyGILState_Release(gil);
     return r ? LAYER_OK : LAYER_ERROR;
+}
+
+static int bind(Instance *c, int visible);
+
+/* the loader's load(where, token): the slave's class and resources, the FMU-state capabilities,
+ * then a slave bound (GIL held); 0 on a Python error (pending) */
+static int load_slave(Instance *c, const char *where, const char *token, int visible) {
+    PyObject *w = py.PyUnicode_FromString(where), *t = py.PyUnicode_FromString(token);
+    PyObject *loaded = w && t ? py.PyObject_CallFunctionObjArgs(g_load, w, t, NULL) : NULL;
+    py.Py_DecRef(w);
+    py.Py_DecRef(t);
+    if (!loaded) return 0;
+    c->resources = py.PyTuple_GetItem(loaded, 0);
+    c->cls = py.PyTuple_GetItem(loaded, 1);
+    c->can_state = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 2)) == 1;
+    c->can_serialize = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 3)) == 1;
+    py.Py_IncRef(c->resources);
+    py.Py_IncRef(c->cls);
+    py.Py_DecRef(loaded);
+    return bind(c, visible);
 }
 
 /* the state's bytes, made once per state (GIL held) */

@@ -284,22 +284,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         return NULL;
     }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *where = py.PyUnicode_FromString(resourcePath), *token = py.PyUnicode_FromString(instantiationToken);
-    PyObject *loaded = where && token ? py.PyObject_CallFunctionObjArgs(g_load, where, token, NULL) : NULL;
-    py.Py_DecRef(where);
-    py.Py_DecRef(token);
-    int ok = loaded != NULL;
-    if (ok) {
-        c->resources = py.PyTuple_GetItem(loaded, 0);
-        c->cls = py.PyTuple_GetItem(loaded, 1);
-        c->can_state = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 2)) == 1;
-        c->can_serialize = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 3)) == 1;
-        py.Py_IncRef(c->resources);
-        py.Py_IncRef(c->cls);
-        py.Py_DecRef(loaded);
-        ok = bind(c, visible);
-    }
-    if (!ok) {
+    if (!load_slave(c, resourcePath, instantiationToken, visible)) {
         c->state = S_INSTANTIATED; /* for the message only */
         py_failed(c, "fmi3InstantiateCoSimulation");
         py.PyGILState_Release(gil);
