@@ -135,7 +135,7 @@ static void forward_logs(Instance *c) {
 #define LAYER_STATUS fmi2Status
 #define LAYER_OK fmi2OK
 #define LAYER_ERROR fmi2Error
-#include "python_slave.h" /* py_failed, call, call_simple, state_bytes */
+#include "python_slave.h" /* py_failed, call, call_simple, load_slave, state_data */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -801,9 +801,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t
     PyGILState_STATE gil = py.PyGILState_Ensure();
     char *data;
     Py_ssize_t n = 0;
-    PyObject *bytes = state_bytes(c, b, "fmi2SerializedFMUstateSize");
-    fmi2Status status = !bytes ? fmi2Error
-        : py.PyBytes_AsStringAndSize(bytes, &data, &n) == 0 ? fmi2OK : py_failed(c, "fmi2SerializedFMUstateSize");
+    fmi2Status status = state_data(c, b, "fmi2SerializedFMUstateSize", &data, &n);
     py.PyGILState_Release(gil);
     if (status == fmi2OK) *size = (size_t)n;
     return status;
@@ -817,9 +815,8 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate s, fmi2Byte ou
     PyGILState_STATE gil = py.PyGILState_Ensure();
     char *data;
     Py_ssize_t n = 0;
-    PyObject *bytes = state_bytes(c, b, "fmi2SerializeFMUstate");
-    fmi2Status status = !bytes ? fmi2Error
-        : py.PyBytes_AsStringAndSize(bytes, &data, &n) != 0 ? py_failed(c, "fmi2SerializeFMUstate")
+    fmi2Status status = state_data(c, b, "fmi2SerializeFMUstate", &data, &n);
+    status = status != fmi2OK ? status
         : (!out || size < (size_t)n) ? refuse(c, "fmi2SerializeFMUstate: the buffer of %zu bytes is smaller than "
                                                  "the %zd of the state (fmi2SerializedFMUstateSize)", size, n)
         : (memcpy(out, data, (size_t)n), fmi2OK);

@@ -66,10 +66,11 @@ static int load_slave(Instance *c, const char *where, const char *token, int vis
     return bind(c, visible);
 }
 
-/* the state's bytes, made once per state (GIL held) */
-static PyObject *state_bytes(Instance *c, StateBox *b, const char *fmi_name) {
+/* the state's bytes, made once per state, as *data and *n (GIL held) */
+static LAYER_STATUS state_data(Instance *c, StateBox *b, const char *fmi_name, char **data, Py_ssize_t *n) {
     if (!b->bytes) b->bytes = call(c, M_STATE_TO_BYTES, fmi_name, b->state, NULL, NULL);
-    return b->bytes;
+    if (!b->bytes) return LAYER_ERROR;
+    return py.PyBytes_AsStringAndSize(b->bytes, data, n) == 0 ? LAYER_OK : py_failed(c, fmi_name);
 }
 
 #endif

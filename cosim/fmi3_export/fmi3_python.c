@@ -120,7 +120,7 @@ static void forward_logs(Instance *c) {
 #define LAYER_STATUS fmi3Status
 #define LAYER_OK fmi3OK
 #define LAYER_ERROR fmi3Error
-#include "python_slave.h" /* py_failed, call, call_simple, state_bytes */
+#include "python_slave.h" /* py_failed, call, call_simple, load_slave, state_data */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -784,9 +784,7 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance comp, fmi3FMUState s, size_t 
     PyGILState_STATE gil = py.PyGILState_Ensure();
     char *data;
     Py_ssize_t n = 0;
-    PyObject *bytes = state_bytes(c, b, "fmi3SerializedFMUStateSize");
-    fmi3Status status = !bytes ? fmi3Error
-        : py.PyBytes_AsStringAndSize(bytes, &data, &n) == 0 ? fmi3OK : py_failed(c, "fmi3SerializedFMUStateSize");
+    fmi3Status status = state_data(c, b, "fmi3SerializedFMUStateSize", &data, &n);
     py.PyGILState_Release(gil);
     if (status == fmi3OK) *size = (size_t)n + 1; /* one byte more: the mode */
     return status;
@@ -800,9 +798,8 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance comp, fmi3FMUState s, fmi3Byte out
     PyGILState_STATE gil = py.PyGILState_Ensure();
     char *data;
     Py_ssize_t n = 0;
-    PyObject *bytes = state_bytes(c, b, "fmi3SerializeFMUState");
-    fmi3Status status = !bytes ? fmi3Error
-        : py.PyBytes_AsStringAndSize(bytes, &data, &n) != 0 ? py_failed(c, "fmi3SerializeFMUState")
+    fmi3Status status = state_data(c, b, "fmi3SerializeFMUState", &data, &n);
+    status = status != fmi3OK ? status
         : (!out || size < (size_t)n + 1) ? refuse(c, "fmi3SerializeFMUState: the buffer of %zu bytes is smaller than "
                                                      "the %zd of the state (fmi3SerializedFMUStateSize)", size, n + 1)
         : (out[0] = (fmi3Byte)b->mode, memcpy(out + 1, data, (size_t)n), fmi3OK);
