@@ -30,92 +30,13 @@
  * symbols undefined would make dlopen(RTLD_NOW) fail in a host without libpython. Hence no
  * Python.h here: only the few opaque types and functions of the stable C-API used below.
  */
-#include <dlfcn.h>
-#include <math.h>
-#include <pthread.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <sys/types.h>
-#include <wchar.h>
-
 #include "fmi2Functions.h"
-
-#ifndef COSIM_LIBPYTHON
-#define COSIM_LIBPYTHON ""
-#endif
-#ifndef COSIM_PYTHONHOME
-#define COSIM_PYTHONHOME ""
-#endif
-#ifndef COSIM_LAYER_VERSION
-#define COSIM_LAYER_VERSION "adrc-cosim"
-#endif
-
-/* the version of this layer, also in resources/cosim_export_layer.txt of the FMU */
-__attribute__((visibility("default"))) const char cosim_export_layer_version[] = COSIM_LAYER_VERSION;
+#include "python_runtime.h"
 
 static const char SLAVE_LOADER_SOURCE[] =
 #include "slave_loader.inc"
     ;
 
-/* ------------------------------------------------------------------ the Python C-API */
-typedef struct _object PyObject;
-typedef ssize_t Py_ssize_t;
-typedef int PyGILState_STATE;
-#define PY_FILE_INPUT 257
-/* the callee may use args[-1] (a bound method puts self there: no argument tuple is made) */
-#define PY_VECTORCALL_ARGUMENTS_OFFSET ((size_t)1 << (8 * sizeof(size_t) - 1))
-
-#define PY_API(X)                                                                         \
-    X(int, Py_IsInitialized, (void))                                                      \
-    X(void, Py_InitializeEx, (int))                                                       \
-    X(void, Py_SetPythonHome, (const wchar_t *))                                          \
-    X(wchar_t *, Py_DecodeLocale, (const char *, size_t *))                               \
-    X(void *, PyEval_SaveThread, (void))                                                  \
-    X(PyGILState_STATE, PyGILState_Ensure, (void))                                        \
-    X(void, PyGILState_Release, (PyGILState_STATE))                                       \
-    X(void, Py_IncRef, (PyObject *))                                                      \
-    X(void, Py_DecRef, (PyObject *))                                                      \
-    X(PyObject *, Py_CompileStringExFlags, (const char *, const char *, int, void *, int)) \
-    X(PyObject *, PyEval_EvalCode, (PyObject *, PyObject *, PyObject *))                  \
-    X(PyObject *, PyDict_New, (void))                                                     \
-    X(int, PyDict_SetItemString, (PyObject *, const char *, PyObject *))                  \
-    X(PyObject *, PyDict_GetItemString, (PyObject *, const char *))                       \
-    X(PyObject *, PyObject_CallFunctionObjArgs, (PyObject *, ...))                        \
-    X(PyObject *, PyObject_Vectorcall, (PyObject *, PyObject *const *, size_t, PyObject *)) \
-    X(PyObject *, PyObject_CallNoArgs, (PyObject *))                                      \
-    X(PyObject *, PyObject_GetAttr, (PyObject *, PyObject *))                             \
-    X(int, PyObject_SetAttr, (PyObject *, PyObject *, PyObject *))                        \
-    X(PyObject *, PyObject_GetItem, (PyObject *, PyObject *))                             \
-    X(int, PyObject_SetItem, (PyObject *, PyObject *, PyObject *))                        \
-    X(int, PyObject_IsTrue, (PyObject *))                                                 \
-    X(PyObject *, PyFloat_FromDouble, (double))                                           \
-    X(double, PyFloat_AsDouble, (PyObject *))                                             \
-    X(PyObject *, PyLong_FromLong, (long))                                                \
-    X(long, PyLong_AsLong, (PyObject *))                                                  \
-    X(PyObject *, PyBool_FromLong, (long))                                                \
-    X(PyObject *, PyUnicode_FromString, (const char *))                                   \
-    X(const char *, PyUnicode_AsUTF8, (PyObject *))                                       \
-    X(PyObject *, PyList_New, (Py_ssize_t))                                               \
-    X(int, PyList_SetItem, (PyObject *, Py_ssize_t, PyObject *))                          \
-    X(PyObject *, PyList_GetItem, (PyObject *, Py_ssize_t))                               \
-    X(Py_ssize_t, PyList_Size, (PyObject *))                                              \
-    X(int, PyList_SetSlice, (PyObject *, Py_ssize_t, Py_ssize_t, PyObject *))             \
-    X(PyObject *, PySequence_List, (PyObject *))                                          \
-    X(PyObject *, PyTuple_GetItem, (PyObject *, Py_ssize_t))                              \
-    X(Py_ssize_t, PyTuple_Size, (PyObject *))                                             \
-    X(PyObject *, PyBytes_FromStringAndSize, (const char *, Py_ssize_t))                  \
-    X(int, PyBytes_AsStringAndSize, (PyObject *, char **, Py_ssize_t *))                  \
-    X(PyObject *, PyErr_Occurred, (void))                                                 \
-    X(void, PyErr_Fetch, (PyObject **, PyObject **, PyObject **))                         \
-    X(void, PyErr_Clear, (void))
-
-#define PY_DECLARE(ret, name, args) ret(*name) args;
-static struct { PY_API(PY_DECLARE) PyObject *none; } py;
-
-static pthread_mutex_t g_init_lock = PTHREAD_MUTEX_INITIALIZER;
-static int g_ready;           /* the API is resolved and Python runs */
 static PyObject *g_load, *g_instantiate, *g_describe, *g_log_entry; /* slave_loader.py */
 
 /* ------------------------------------------------------------------ instances */
@@ -161,8 +82,7 @@ typedef struct {
     size_t n_strings;
 } Instance;
 
-typedef struct { unsigned magic; PyObject *state; PyObject *bytes; } StateBox;
-#define STATE_MAGIC 0xC05135u
+#define STATE_MAGIC 0xC05135u /* of this layer's StateBox (python_runtime.h) */
 
 /* ------------------------------------------------------------------ logging */
 static void emit(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name,
@@ -203,43 +123,19 @@ static fmi2Status refuse(Instance *c, const char *fmt, ...) {
 }
 
 /* the slave's queued log() messages, to the host's logger (GIL held) */
-static void forward_logs(Instance *c) {
-    if (!c->log_queue) return;
-    Py_ssize_t n = py.PyList_Size(c->log_queue);
-    if (n <= 0) {
-        if (n < 0) py.PyErr_Clear();
-        return;
-    }
-    for (Py_ssize_t i = 0; i < n; i++) {
-        PyObject *entry = py.PyObject_CallFunctionObjArgs(g_log_entry, py.PyList_GetItem(c->log_queue, i), NULL);
-        if (!entry) { py.PyErr_Clear(); continue; }
-        long status = py.PyLong_AsLong(py.PyTuple_GetItem(entry, 0));
-        const char *category = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 1));
-        const char *text = py.PyUnicode_AsUTF8(py.PyTuple_GetItem(entry, 2));
-        if (category && text && c->cb.logger && (status != fmi2OK || c->logging_on))
-            emit(c->cb.logger, c->cb.componentEnvironment, c->name, (fmi2Status)status, category, text);
-        py.PyErr_Clear();
-        py.Py_DecRef(entry);
-    }
-    py.PyList_SetSlice(c->log_queue, 0, n, NULL);
-    py.PyErr_Clear();
+static void log_sink(void *instance, long status, const char *category, const char *text) {
+    Instance *c = instance;
+    if (c->cb.logger) emit(c->cb.logger, c->cb.componentEnvironment, c->name, (fmi2Status)status, category, text);
 }
 
-/* a Python exception raised in `call`: logged with its text, the instance in error (GIL held) */
-static fmi2Status py_failed(Instance *c, const char *call) {
-    PyObject *type, *value, *tb, *text;
-    py.PyErr_Fetch(&type, &value, &tb);
-    text = py.PyObject_CallFunctionObjArgs(g_describe, type ? type : py.none, value ? value : py.none, NULL);
-    const char *s = text ? py.PyUnicode_AsUTF8(text) : NULL;
-    py.PyErr_Clear();
-    forward_logs(c);
-    refuse(c, "%s: %s", call, s ? s : "a Python exception (its text could not be read)");
-    py.Py_DecRef(text);
-    py.Py_DecRef(type);
-    py.Py_DecRef(value);
-    py.Py_DecRef(tb);
-    return fmi2Error;
+static void forward_logs(Instance *c) {
+    py_forward_queue(c->log_queue, g_log_entry, c->logging_on, log_sink, c);
 }
+
+#define LAYER_STATUS fmi2Status
+#define LAYER_OK fmi2OK
+#define LAYER_ERROR fmi2Error
+#include "python_slave.h" /* py_failed, call, call_simple, load_slave, state_data */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -260,68 +156,16 @@ static int allowed(Instance *c, int mask, const char *call) {
     return 0;
 }
 
-/* ------------------------------------------------------------------ start-up */
-static const char *resolve_api(void) {
-    void *lib = RTLD_DEFAULT;
-    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
-        /* a host without Python: the libpython this layer was built against */
-        if (!COSIM_LIBPYTHON[0] || !(lib = dlopen(COSIM_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL)))
-            return "the host has no Python and the libpython of the build (" COSIM_LIBPYTHON ") cannot be loaded";
-    }
-#define PY_RESOLVE(ret, name, args) \
-    if (!(*(void **)&py.name = dlsym(lib, #name))) return "the Python C-API lacks " #name;
-    PY_API(PY_RESOLVE)
-    if (!(py.none = dlsym(lib, "_Py_NoneStruct"))) return "the Python C-API lacks _Py_NoneStruct";
-    return NULL;
-}
-
-static const char *start_python(void) {
-    const char *problem = resolve_api();
-    if (problem) return problem;
-    if (!py.Py_IsInitialized()) {
-        /* this layer's libpython: its standard library is the build's unless PYTHONHOME says */
-        if (!getenv("PYTHONHOME") && COSIM_PYTHONHOME[0]) {
-            static wchar_t *home;
-            if (!home) home = py.Py_DecodeLocale(COSIM_PYTHONHOME, NULL);
-            if (home) py.Py_SetPythonHome(home);
-        }
-        py.Py_InitializeEx(0);
-        py.PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
-    }
-    return NULL;
-}
-
 /* compile slave_loader.py once into a namespace of this library (GIL held) */
+/* the loader's functions, bound once (GIL held) */
 static const char *start_loader(void) {
-    PyObject *code = py.Py_CompileStringExFlags(SLAVE_LOADER_SOURCE, "<adrc-cosim slave_loader.py>", PY_FILE_INPUT, NULL, -1);
-    PyObject *ns = py.PyDict_New(), *name = py.PyUnicode_FromString("adrc_cosim_slave_loader"), *done = NULL;
-    if (code && ns && name && py.PyDict_SetItemString(ns, "__name__", name) == 0)
-        done = py.PyEval_EvalCode(code, ns, ns);
-    py.Py_DecRef(code);
-    py.Py_DecRef(name);
-    py.Py_DecRef(done);
-    if (!done) { py.PyErr_Clear(); py.Py_DecRef(ns); return "the slave loader did not start in the host's Python"; }
+    PyObject *ns = run_loader(SLAVE_LOADER_SOURCE, "<adrc-cosim slave_loader.py>");
+    if (!ns) return "the slave loader did not start in the host's Python";
     g_load = py.PyDict_GetItemString(ns, "load");
     g_instantiate = py.PyDict_GetItemString(ns, "instantiate");
     g_describe = py.PyDict_GetItemString(ns, "describe");
     g_log_entry = py.PyDict_GetItemString(ns, "log_entry");
     return NULL; /* ns stays alive with its functions: this library is never unloaded */
-}
-
-static const char *ensure_ready(void) {
-    const char *problem = NULL;
-    pthread_mutex_lock(&g_init_lock);
-    if (!g_ready) {
-        problem = start_python();
-        if (!problem) {
-            PyGILState_STATE gil = py.PyGILState_Ensure();
-            problem = start_loader();
-            py.PyGILState_Release(gil);
-        }
-        g_ready = problem == NULL;
-    }
-    pthread_mutex_unlock(&g_init_lock);
-    return problem;
 }
 
 /* ------------------------------------------------------------------ binding a slave */
@@ -423,29 +267,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free_instance(c);
         return NULL;
     }
-    const char *problem = ensure_ready();
+    const char *problem = ensure_ready(start_loader);
     if (problem) {
         log_to(c, fmi2Error, "fmi2Instantiate: %s", problem);
         free_instance(c);
         return NULL;
     }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *uri = py.PyUnicode_FromString(resourceLocation), *g = py.PyUnicode_FromString(guid);
-    PyObject *loaded = uri && g ? py.PyObject_CallFunctionObjArgs(g_load, uri, g, NULL) : NULL;
-    py.Py_DecRef(uri);
-    py.Py_DecRef(g);
-    int ok = loaded != NULL;
-    if (ok) {
-        c->resources = py.PyTuple_GetItem(loaded, 0);
-        c->cls = py.PyTuple_GetItem(loaded, 1);
-        c->can_state = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 2)) == 1;
-        c->can_serialize = py.PyObject_IsTrue(py.PyTuple_GetItem(loaded, 3)) == 1;
-        py.Py_IncRef(c->resources);
-        py.Py_IncRef(c->cls);
-        py.Py_DecRef(loaded);
-        ok = bind(c, visible != fmi2False);
-    }
-    if (!ok) {
+    if (!load_slave(c, resourceLocation, guid, visible != fmi2False)) {
         c->state = S_INSTANTIATED; /* for the message only */
         py_failed(c, "fmi2Instantiate");
         py.PyGILState_Release(gil);
@@ -460,28 +289,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 
 void fmi2FreeInstance(fmi2Component comp) {
     if (comp) free_instance(comp);
-}
-
-/* call one bound method with up to three arguments (NULL-terminated), logs forwarded (GIL held);
- * returns the result (a new reference) or NULL after py_failed */
-static PyObject *call(Instance *c, int m, const char *fmi_name, PyObject *a, PyObject *b, PyObject *d) {
-    if (!c->methods[m]) {
-        refuse(c, "%s: the slave has no method for it", fmi_name);
-        return NULL;
-    }
-    PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[m], a, b, d, NULL);
-    if (!r) { py_failed(c, fmi_name); return NULL; }
-    forward_logs(c);
-    return r;
-}
-
-/* a method without a result that matters: its status */
-static fmi2Status call_simple(Instance *c, int m, const char *fmi_name) {
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *r = call(c, m, fmi_name, NULL, NULL, NULL);
-    py.Py_DecRef(r);
-    py.PyGILState_Release(gil);
-    return r ? fmi2OK : fmi2Error;
 }
 
 #define INSTANCE(comp, mask, fmi_name)                   \
@@ -551,10 +358,7 @@ static const char *type_name(int t) {
 
 /* the variable's name for a message (GIL held) */
 static const char *var_name(Instance *c, fmi2ValueReference vr) {
-    PyObject *n = py.PyTuple_GetItem(c->names, (Py_ssize_t)vr);
-    const char *s = n ? py.PyUnicode_AsUTF8(n) : NULL;
-    if (!s) py.PyErr_Clear();
-    return s ? s : "?";
+    return py_name_at(c->names, vr);
 }
 
 /* refuse unless every value reference is a variable of type `vt` (and settable now, when `setting`) */
@@ -725,9 +529,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 
 /* Integer, Boolean and String: the slave's generic get/set with lists (GIL held inside) */
 static PyObject *vr_list(const fmi2ValueReference vr[], size_t n) {
-    PyObject *list = py.PyList_New((Py_ssize_t)n);
-    for (size_t i = 0; list && i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
-    return list;
+    return py_vr_list(vr, n);
 }
 
 static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi2ValueReference vr[], size_t n) {
@@ -941,36 +743,15 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
 #define STATE_MASK (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
 
 static StateBox *box_of(Instance *c, fmi2FMUstate s, const char *fmi_name) {
-    StateBox *b = s;
-    if (!b || b->magic != STATE_MAGIC) {
-        refuse(c, "%s: not an FMU state of this FMU", fmi_name);
-        return NULL;
-    }
+    StateBox *b = py_box_of(s, STATE_MAGIC);
+    if (!b) refuse(c, "%s: not an FMU state of this FMU", fmi_name);
     return b;
-}
-
-static void free_box(StateBox *b) {
-    b->magic = 0;
-    py.Py_DecRef(b->state);
-    py.Py_DecRef(b->bytes);
-    free(b);
 }
 
 /* put a new state (and its bytes, if known) into *s, replacing one already there as FMI 2.0
  * says; takes both references (GIL held) */
 static fmi2Status store_box(fmi2FMUstate *s, PyObject *state, PyObject *bytes) {
-    StateBox *b = state ? calloc(1, sizeof *b) : NULL;
-    if (!b) {
-        py.Py_DecRef(state);
-        py.Py_DecRef(bytes);
-        return fmi2Error;
-    }
-    if (*s && ((StateBox *)*s)->magic == STATE_MAGIC) free_box(*s);
-    b->magic = STATE_MAGIC;
-    b->state = state;
-    b->bytes = bytes;
-    *s = b;
-    return fmi2OK;
+    return py_store_box(s, STATE_MAGIC, 0, state, bytes) == 0 ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
@@ -1005,17 +786,11 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     if (!b) return fmi2Error;
     if (py.Py_IsInitialized()) {
         PyGILState_STATE gil = py.PyGILState_Ensure();
-        free_box(b);
+        py_free_box(b);
         py.PyGILState_Release(gil);
     }
     *s = NULL;
     return fmi2OK;
-}
-
-/* the state's bytes, made once per state (GIL held) */
-static PyObject *state_bytes(Instance *c, StateBox *b, const char *fmi_name) {
-    if (!b->bytes) b->bytes = call(c, M_STATE_TO_BYTES, fmi_name, b->state, NULL, NULL);
-    return b->bytes;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t *size) {
@@ -1026,9 +801,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t
     PyGILState_STATE gil = py.PyGILState_Ensure();
     char *data;
     Py_ssize_t n = 0;
-    PyObject *bytes = state_bytes(c, b, "fmi2SerializedFMUstateSize");
-    fmi2Status status = !bytes ? fmi2Error
-        : py.PyBytes_AsStringAndSize(bytes, &data, &n) == 0 ? fmi2OK : py_failed(c, "fmi2SerializedFMUstateSize");
+    fmi2Status status = state_data(c, b, "fmi2SerializedFMUstateSize", &data, &n);
     py.PyGILState_Release(gil);
     if (status == fmi2OK) *size = (size_t)n;
     return status;
@@ -1042,9 +815,8 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate s, fmi2Byte ou
     PyGILState_STATE gil = py.PyGILState_Ensure();
     char *data;
     Py_ssize_t n = 0;
-    PyObject *bytes = state_bytes(c, b, "fmi2SerializeFMUstate");
-    fmi2Status status = !bytes ? fmi2Error
-        : py.PyBytes_AsStringAndSize(bytes, &data, &n) != 0 ? py_failed(c, "fmi2SerializeFMUstate")
+    fmi2Status status = state_data(c, b, "fmi2SerializeFMUstate", &data, &n);
+    status = status != fmi2OK ? status
         : (!out || size < (size_t)n) ? refuse(c, "fmi2SerializeFMUstate: the buffer of %zu bytes is smaller than "
                                                  "the %zd of the state (fmi2SerializedFMUstateSize)", size, n)
         : (memcpy(out, data, (size_t)n), fmi2OK);
