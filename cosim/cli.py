@@ -68,6 +68,9 @@ def _parser():
     r.add_argument("--speed", type=float, default=None,
                    help="with --real-time: simulated seconds per wall second (default 1)")
     r.add_argument("--strict", action="store_true", help="with --real-time: stop at the first overrun")
+    r.add_argument("--priority", type=int, default=None,
+                   help="with --real-time: run under SCHED_FIFO at this priority (1-99; needs root or "
+                        "CAP_SYS_NICE), so other processes cannot delay the steps")
     fmu_dir(r)
 
     e = sub.add_parser("export-ssp", help="export a scenario as an SSP 1.0 archive",
@@ -157,12 +160,13 @@ def _scenario_components(scenario_path):
 def _real_time(args):
     """The run's :class:`~cosim.realtime.RealTimeSettings`, or None (no --real-time)."""
     if not args.real_time:
-        if args.speed is not None or args.strict:
-            raise OptionError("--speed and --strict need --real-time")
+        if args.speed is not None or args.strict or args.priority is not None:
+            raise OptionError("--speed, --strict and --priority need --real-time")
         return None
     from .realtime import RealTimeSettings
 
-    return RealTimeSettings(speed=1.0 if args.speed is None else args.speed, strict=args.strict)
+    return RealTimeSettings(speed=1.0 if args.speed is None else args.speed, strict=args.strict,
+                            priority=args.priority)
 
 
 def _real_time_line(out):
@@ -222,6 +226,10 @@ def _main(args):
 
         real_time = _real_time(args)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
+        if real_time is not None and real_time.priority is not None:
+            from .realtime import use_fifo
+
+            use_fifo(real_time.priority)  # after the build: only the run is real-time
         out = args.out or default_results_dir() / scenario.name
         result = run(scenario, out_dir=out, coupling=args.coupling, progress=not real_time,
                      figures=not args.no_figures, keep_signals=False,

@@ -59,15 +59,40 @@ def test_a_run_that_falls_behind_says_so_at_the_end(fmu_dir, tmp_path):
     assert "FELL BEHIND" in r.stdout and "worst lateness" in r.stdout
 
 
-@pytest.mark.parametrize("args, message", [(["--speed", "2"], "--speed and --strict need --real-time"),
+@pytest.mark.parametrize("args, message", [(["--speed", "2"], "--speed, --strict and --priority need --real-time"),
+                                           (["--priority", "10"], "--speed, --strict and --priority need --real-time"),
                                            (["--real-time", "--speed", "0"], "--speed: expected a positive"),
-                                           (["--real-time", "--speed", "inf"], "--speed: expected a positive")])
+                                           (["--real-time", "--speed", "inf"], "--speed: expected a positive"),
+                                           (["--real-time", "--priority", "0"], "--priority: expected an integer"),
+                                           (["--real-time", "--priority", "100"], "--priority: expected an integer"),
+                                           (["--real-time", "--priority", "high"], "--priority")])
 def test_bad_real_time_options_are_one_line_with_exit_2(fmu_dir, tmp_path, args, message):
     r = subprocess.run([sys.executable, "-m", "cosim", "run", str(SCENARIO), "--out", str(tmp_path / "o"),
                         "--fmu-dir", str(fmu_dir), *args], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def _fifo_permitted():
+    """Whether a child process of this one may switch itself to SCHED_FIFO (root, CAP_SYS_NICE)."""
+    probe = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=60).returncode == 0
+
+
+def test_priority_runs_under_sched_fifo_or_says_in_one_line_that_it_may_not(fmu_dir, tmp_path):
+    """``--priority``: where the OS allows it the run's run.json names SCHED_FIFO; where it does
+    not, the CLI stops before the run with one line and exit 2, and writes nothing."""
+    out = tmp_path / "rt"
+    r = subprocess.run([sys.executable, "-m", "cosim", "run", str(SCENARIO), "--out", str(out), "--fmu-dir",
+                        str(fmu_dir), "--real-time", "--speed", "1e6", "--priority", "1", "--no-figures"],
+                       capture_output=True, text=True, timeout=120)
+    if _fifo_permitted():
+        assert r.returncode == 0, r.stderr
+        assert json.loads((out / "run.json").read_text())["real_time"]["scheduler"] == "SCHED_FIFO"
+    else:
+        assert r.returncode == 2 and "not permitted to use SCHED_FIFO" in r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
 
 
 def _short(scn, steps):
