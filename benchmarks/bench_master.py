@@ -14,12 +14,21 @@ and, with ``--all``, the wall time of ``cosim reproduce`` (target <= 30 s on 2 c
 of a 16-run sweep with 1 and with 2 workers, best of ``--sweep-repeat`` interleaved rounds
 (target speed-up >= 1.8).
 
-Run: ``python benchmarks/bench_master.py [--repeat N] [--all]``. Not a test: it prints, it
-does not assert.
+With ``--fmi3`` it prints only the editions' ratio: the same AUV hover run with every
+component's FMI 3.0 edition and with its FMI 2.0 edition, ``--steps`` base steps (default
+100 000: the hover's stop moved to 1000 s), best of ``--repeat`` interleaved runs each,
+
+* FMI 3.0 editions / FMI 2.0   (target <= 1.2)
+
+Run: ``python benchmarks/bench_master.py [--repeat N] [--all | --fmi3 [--steps N]]``. Not a
+test: it prints, it does not assert.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
+import re
 import sys
 import tempfile
 import time
@@ -104,8 +113,13 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--all", action="store_true", help="also time reproduce and a sweep")
     ap.add_argument("--sweep-repeat", type=int, default=3, help="rounds of the 1- and 2-worker sweeps")
+    ap.add_argument("--fmi3", action="store_true", help="only the FMI 3.0 / FMI 2.0 editions ratio")
+    ap.add_argument("--steps", type=int, default=100_000, help="base steps of the --fmi3 runs")
     args = ap.parse_args(argv)
     fmu_dir = ROOT / "build" / "fmus"
+    if args.fmi3:
+        editions_ratio(fmu_dir, args.steps, args.repeat)
+        return
     build_all(fmu_dir)
     scn = cosim.load_scenario(ROOT / "scenarios" / "auv" / "hover.toml", fmu_dir=fmu_dir)
     n = scn.n_steps
@@ -139,6 +153,39 @@ def main(argv=None):
     print(f"  ecos / master       = {t_ec / t_master:.2f}    (target >= 5)")
     if args.all:
         reproduce_and_sweep(fmu_dir, args.sweep_repeat)
+
+
+def hover_in_edition(fmu_dir, steps, fmi, folder):
+    """The AUV hover scenario run for ``steps`` base steps (its stop moved), every component
+    in edition ``fmi`` ("2.0" or "3.0"), from a copy written into ``folder``."""
+    text = (ROOT / "scenarios" / "auv" / "hover.toml").read_text()
+    text = re.sub(r"(?m)^stop = .*$", f"stop = {steps * 0.01!r}", text)
+    if fmi == "3.0":
+        text = re.sub(r"(?m)^(\[components\.\w+\])[ \t]*$", r'\1\nfmi = "3.0"', text)
+    path = Path(folder) / f"hover_fmi{fmi[0]}.toml"
+    path.write_text(text)
+    scn = cosim.load_scenario(path, fmu_dir=fmu_dir)
+    assert scn.n_steps == steps and {c.fmi for c in scn.components} == {fmi}
+    return scn
+
+
+def editions_ratio(fmu_dir, steps, repeat):
+    """Print the wall time of the AUV hover run in the FMI 3.0 and FMI 2.0 editions and
+    their ratio (best of ``repeat`` interleaved runs each)."""
+    build_all(fmu_dir, editions=("2.0", "3.0"))
+    folder = tempfile.mkdtemp(prefix="bench_fmi3_")
+    scn2, scn3 = (hover_in_edition(fmu_dir, steps, fmi, folder) for fmi in ("2.0", "3.0"))
+    t2, t3 = best_of_interleaved([lambda: cosim.run(scn2), lambda: cosim.run(scn3)], repeat)
+    native = {}
+    for scn in (scn2, scn3):  # run.json says how each edition stepped
+        out = Path(tempfile.mkdtemp(dir=folder))
+        cosim.run(dataclasses.replace(scn, stop=scn.start + 10 * scn.base_step, n_steps=10), out_dir=out,
+                  figures=False)
+        native[scn.components[0].fmi] = json.loads((out / "run.json").read_text())["native_step"]
+    print(f"AUV hover, {steps} steps, 2 FMUs, best of {repeat}")
+    print(f"  FMI 2.0 editions   {1e6 * t2 / steps:8.1f} us/step   ({t2:.3f} s)   native_step {native['2.0']}")
+    print(f"  FMI 3.0 editions   {1e6 * t3 / steps:8.1f} us/step   ({t3:.3f} s)   native_step {native['3.0']}")
+    print(f"  FMI 3.0 / FMI 2.0   = {t3 / t2:.3f}   (target <= 1.2)")
 
 
 def other_tools(scn, fmu_dir):
