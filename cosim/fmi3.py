@@ -33,9 +33,11 @@ A scenario picks the edition per component (``fmi = "3.0"`` in ``[components.X]`
   (``setupExperiment``, ``enterInitializationMode``, ``fmi2FreeInstance``...). The
   Integer/Enumeration/Boolean/String exchange is :class:`Fmi3TypedExchange`.
 
-So an FMI 2.0 run's per-step loop is the same code as before (no edition test in it),
-and an FMI 3.0 component steps in the Python loop (the compiled step helper of
-:mod:`cosim.native` calls FMI 2.0 functions; ``native_step = False``).
+So an FMI 2.0 run's per-step loop is the same code as before (no edition test in it).
+The compiled step helper of :mod:`cosim.native` calls an FMI 3.0 component's
+``fmi3DoStep``, ``fmi3GetFloat64`` and ``fmi3SetFloat64`` itself when it exchanges scalar
+Float64 variables only (:attr:`Fmi3Instance.native_step`); otherwise the run steps in the
+Python loop.
 
 ``fmi3DoStep`` with ``terminateSimulation`` true (and a status of at most Warning) is the
 FMI 3.0 form of FMI 2.0's Discard with ``fmi2Terminated``: ``do_step`` then returns
@@ -48,6 +50,7 @@ import ctypes
 from typing import NamedTuple
 
 from .master import _Instance, _logger, _TypedExchange
+from .native import scalar_float64_exchange
 
 #: FMI 3.0 variable types the master exchanges (scalars and arrays of fixed size), as the
 #: master's type names
@@ -264,7 +267,6 @@ class Fmi3TypedExchange(_TypedExchange):
 class Fmi3Instance(_Instance):
     """An FMI 3.0 co-simulation component with the interface of the master's FMI 2.0 instance."""
 
-    native_step = False
     call_names = {"fmi2DoStep": "fmi3DoStep", "fmi2GetReal": "fmi3GetFloat64", "fmi2SetReal": "fmi3SetFloat64"}
 
     def __init__(self, comp, unzip_dir):
@@ -279,6 +281,11 @@ class Fmi3Instance(_Instance):
         self.fmu = _Fmi2Lifecycle(fmu3)
         self.terminated = False
         self.bind(comp)
+
+    @property
+    def native_step(self):
+        """The compiled step helper may step it: :func:`cosim.native.scalar_float64_exchange`."""
+        return scalar_float64_exchange(self)
 
     def bind(self, comp):
         self._step_flags = [ctypes.c_bool(False) for _ in range(3)] + [ctypes.c_double(0.0)]

@@ -359,7 +359,7 @@ def _doubles(arr):
 class _Instance:
     """One instantiated component and its preallocated exchange buffers."""
 
-    #: the compiled step helper may step it (FMI 2.0 only; an FMI 3.0 one is Python-stepped)
+    #: the compiled step helper may step it (an FMI 3.0 one: :attr:`cosim.fmi3.Fmi3Instance.native_step`)
     native_step = True
     #: the FMI function a fault names, by the FMI 2.0 name the master uses
     call_names = {}
@@ -1477,9 +1477,15 @@ def _native_plan(instances):
     addr = ctypes.addressof
     for rec, i in zip(comps, instances):
         rec.c = i.c.value
-        rec.do_step = _native.function_address(i.do_step)
-        rec.get_real = _native.function_address(i.get_real)
-        rec.set_real = _native.function_address(i.set_real)
+        if getattr(i.comp, "fmi", "2.0") == "3.0":  # fmi3DoStep's out-arguments in its own record
+            out = _native.Fmi3Step()
+            keep.append(out)
+            rec.fmi3 = addr(out)
+            rec.do_step, rec.get_real, rec.set_real = _native.fmi3_functions(i.fmu.dll)
+        else:
+            rec.do_step = _native.function_address(i.do_step)
+            rec.get_real = _native.function_address(i.get_real)
+            rec.set_real = _native.function_address(i.set_real)
         rec.n_in, rec.n_out, rec.h, rec.ratio = i.n_in, i.n_out, i.h, i.ratio
         if i.n_in:
             rec.in_vrs, rec.in_vals = addr(i.in_vrs), addr(i.in_vals)
@@ -1506,13 +1512,17 @@ class _Terminated(Exception):
 
 def _step_failed(inst, status, t, j, logger):
     """``fmi2DoStep`` returned ``status`` > Warning: raise :class:`_Terminated` for a
-    Discard with ``fmi2Terminated`` (a normal end), else the :class:`RunFault`."""
-    if status == 2 and not _fmu_facts(inst.comp)["pythonfmu"] and _terminated(inst) \
+    Discard with ``fmi2Terminated`` (a normal end; PythonFMU's FMI 2.0 ``fmi2Terminated``
+    is not believed, see :func:`_fmu_facts`) or an FMI 3.0 step with ``terminateSimulation``
+    (``inst.terminated``, any FMU), else the :class:`RunFault`."""
+    fmi3_end = getattr(inst, "terminated", False)
+    if status == 2 and (fmi3_end or not _fmu_facts(inst.comp)["pythonfmu"] and _terminated(inst)) \
             and not logger.ended_with_error(inst.name):
         last = _last_successful_time(inst)
         when = f" at t = {last:.6g} s" if last is not None else ""
-        raise _Terminated(f"{inst.name} ended the simulation{when} (fmi2DoStep returned Discard "
-                          f"with fmi2Terminated) in the step from t = {t:.6g} s")
+        how = "fmi3DoStep returned terminateSimulation" if fmi3_end else \
+            "fmi2DoStep returned Discard with fmi2Terminated"
+        raise _Terminated(f"{inst.name} ended the simulation{when} ({how}) in the step from t = {t:.6g} s")
     detail = _fault_detail(inst, "fmi2DoStep", status, logger)
     if status == 5:
         detail += " (an asynchronous step, which this master does not support)"
@@ -1553,6 +1563,8 @@ def _native_fault(code, status, instances, t, j, logger):
     if kind == 0:
         _check_finite(inst, t + inst.h, j)
     if kind == 2:
+        if status < 2:  # an FMI 3.0 step with terminateSimulation (native_step.c): as fmi3.py reads it
+            inst.terminated, status = True, 2
         _step_failed(inst, status, t, j, logger)
     call = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}.get(kind, "cosim_step")
     raise RunFault(inst.name, None, t + inst.h if kind == 3 else t, j, _fault_detail(inst, call, status, logger))

@@ -8,6 +8,16 @@ semantics of the Python loop in :mod:`cosim.master` (Gauss–Seidel or Jacobi, m
 status and finite checks), and the Python loop keeps the events, the recording, the stop
 request and the fault reports.
 
+An FMI 3.0 component (:mod:`cosim.fmi3`) is stepped in the same call, FMI 2.0 and FMI 3.0
+components mixed, when it exchanges scalar Float64 variables only
+(:func:`scalar_float64_exchange`): its ``fmi3SetFloat64``, ``fmi3DoStep`` and
+``fmi3GetFloat64`` are called with ``nValues`` equal to the number of value references,
+and ``fmi3DoStep``'s out-arguments land in its :class:`Fmi3Step`. A step that returns
+``terminateSimulation`` true with a status of at most Warning comes back as a step code
+with that status, which the master reads as the FMU ending the run (as its Python loop
+does). An FMI 3.0 component with a connected or recorded Float64 array element, or any
+Int32, Enumeration, Boolean or String exchange, sends the run to the Python loop.
+
 The C file is compiled on first use with the system C compiler (``cc``, or ``$CC``) into
 a per-user cache (``$XDG_CACHE_HOME/adrc-cosim`` when that is an absolute path, else
 ``~/.cache/adrc-cosim``: the rule of :func:`cosim.locations.xdg_dir`), keyed by
@@ -34,14 +44,47 @@ _LIB = None  # the loaded library, False once it proved unavailable
 
 
 class NativeComp(ctypes.Structure):
-    """One component as ``cosim_step`` sees it (``cosim_comp`` in native_step.c)."""
+    """One component as ``cosim_step`` sees it (``cosim_comp`` in native_step.c); ``fmi3``
+    is NULL for an FMI 2.0 component, else the address of its :class:`Fmi3Step`."""
 
     _fields_ = [("c", ctypes.c_void_p), ("do_step", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
                 ("set_real", ctypes.c_void_p), ("in_vrs", ctypes.c_void_p), ("n_in", ctypes.c_size_t),
                 ("in_vals", ctypes.c_void_p), ("copy_src", ctypes.c_void_p), ("copy_dst", ctypes.c_void_p),
                 ("n_copies", ctypes.c_size_t), ("out_vrs", ctypes.c_void_p), ("n_out", ctypes.c_size_t),
                 ("out_vals", ctypes.c_void_p), ("h", ctypes.c_double), ("ratio", ctypes.c_long),
-                ("copy_scale", ctypes.c_void_p), ("copy_offset", ctypes.c_void_p)]
+                ("copy_scale", ctypes.c_void_p), ("copy_offset", ctypes.c_void_p), ("fmi3", ctypes.c_void_p)]
+
+
+class Fmi3Step(ctypes.Structure):
+    """``fmi3DoStep``'s out-arguments for one FMI 3.0 component (``cosim_fmi3_step``)."""
+
+    _fields_ = [("event_handling_needed", ctypes.c_bool), ("terminate_simulation", ctypes.c_bool),
+                ("early_return", ctypes.c_bool), ("last_successful_time", ctypes.c_double)]
+
+
+#: the FMI 3.0 functions ``cosim_step`` calls, in the order of :class:`NativeComp`'s fields
+FMI3_CALLS = ("fmi3DoStep", "fmi3GetFloat64", "fmi3SetFloat64")
+
+
+def scalar_float64_exchange(inst):
+    """Whether the compiled helper may step the FMI 3.0 instance ``inst`` (a
+    :class:`cosim.fmi3.Fmi3Instance`, after the master wired it).
+
+    True when everything it exchanges each step is a scalar Float64 variable: then one
+    ``fmi3SetFloat64`` on its connected inputs and one ``fmi3GetFloat64`` on the outputs
+    anybody reads, on their value references as wired (``in_names``, ``out_names``), are its
+    whole exchange. False when it has an Int32, Enumeration, Boolean or String exchange
+    (``typed``) or a connected or recorded element of a Float64 array (``element``: the
+    instance moves whole arrays, in Python); such a run steps in the Python loop.
+    """
+    variables = inst.comp.variables
+    return inst.typed is None and all(variables[n].type == "Real" and not variables[n].element
+                                      for n in (*inst.in_names, *inst.out_names))
+
+
+def fmi3_functions(dll):
+    """The C addresses of :data:`FMI3_CALLS` in a loaded FMI 3.0 library (ctypes ``CDLL``)."""
+    return tuple(function_address(getattr(dll, name)) for name in FMI3_CALLS)
 
 
 def _cache_dir():

@@ -1,27 +1,46 @@
 /* One base step of the cosim master in C (see cosim/native.py).
  *
  * The Python master calls cosim_step once per base step instead of making three ctypes
- * calls per component (fmi2SetReal, fmi2DoStep, fmi2GetReal) and the glue between them.
- * The semantics are exactly those of the Python loop in cosim/master.py:
+ * calls per component (set, step, get) and the glue between them. The semantics are
+ * exactly those of the Python loop in cosim/master.py:
  *
  *   Gauss-Seidel: for each due component in order: copy its inputs from the exchange
- *   buffer, fmi2SetReal, fmi2DoStep(t, h), fmi2GetReal into the buffer, finite check.
+ *   buffer, set them, step (t, h), get its outputs into the buffer, finite check.
  *   Jacobi: first the inputs of every due component, then the steps.
  *
- * Returns 0, or 4 * (index + 1) + code for the first failing component: code 1 setReal,
- * 2 doStep, 3 getReal (the FMI status in *status), 0 a non-finite output.
+ * A component is FMI 2.0 (fmi3 == NULL: fmi2SetReal, fmi2DoStep, fmi2GetReal) or FMI 3.0
+ * (fmi3 points at its fmi3DoStep out-arguments; set_real, do_step, get_real then hold
+ * fmi3SetFloat64, fmi3DoStep, fmi3GetFloat64, called with nValues = the count of value
+ * references: scalar Float64 variables only).
+ *
+ * Returns 0, or 4 * (index + 1) + code for the first failing component: code 1 set,
+ * 2 step, 3 get (the FMI status in *status), 0 a non-finite output. Code 2 with a status
+ * of at most Warning is an FMI 3.0 step that returned terminateSimulation true.
  */
+#include <stdbool.h>
 #include <stddef.h>
 
 typedef int (*cosim_do_step_t)(void*, double, double, int);
 typedef int (*cosim_get_real_t)(void*, const unsigned int*, size_t, double*);
 typedef int (*cosim_set_real_t)(void*, const unsigned int*, size_t, const double*);
 
+/* FMI 3.0 (fmi3Instance, fmi3ValueReference = uint32, fmi3Boolean = bool) */
+typedef int (*cosim_do_step3_t)(void*, double, double, bool, bool*, bool*, bool*, double*);
+typedef int (*cosim_get_float64_t)(void*, const unsigned int*, size_t, double*, size_t);
+typedef int (*cosim_set_float64_t)(void*, const unsigned int*, size_t, const double*, size_t);
+
+typedef struct { /* fmi3DoStep's out-arguments */
+    bool event_handling_needed;
+    bool terminate_simulation;
+    bool early_return;
+    double last_successful_time;
+} cosim_fmi3_step;
+
 typedef struct {
     void* c;
-    cosim_do_step_t do_step;
-    cosim_get_real_t get_real;
-    cosim_set_real_t set_real;
+    union { cosim_do_step_t fmi2; cosim_do_step3_t fmi3; } do_step;
+    union { cosim_get_real_t fmi2; cosim_get_float64_t fmi3; } get_real;
+    union { cosim_set_real_t fmi2; cosim_set_float64_t fmi3; } set_real;
     const unsigned int* in_vrs;
     size_t n_in;
     double* in_vals;
@@ -35,6 +54,7 @@ typedef struct {
     long ratio;
     const double* copy_scale;  /* NULL, or a unit conversion per copy: */
     const double* copy_offset; /* in_vals[dst] = scale * buf[src] + offset */
+    cosim_fmi3_step* fmi3;     /* NULL: an FMI 2.0 component */
 } cosim_comp;
 
 static int cosim_set_inputs(const cosim_comp* p, const double* buf)
@@ -47,7 +67,28 @@ static int cosim_set_inputs(const cosim_comp* p, const double* buf)
         for (k = 0; k < p->n_copies; k++)
             p->in_vals[p->copy_dst[k]] = buf[p->copy_src[k]];
     }
-    return p->set_real(p->c, p->in_vrs, p->n_in, p->in_vals);
+    if (!p->fmi3)
+        return p->set_real.fmi2(p->c, p->in_vrs, p->n_in, p->in_vals);
+    return p->set_real.fmi3(p->c, p->in_vrs, p->n_in, p->in_vals, p->n_in);
+}
+
+/* The step's status; for an FMI 3.0 step that asks to end the simulation, -1 - status. */
+static int cosim_do_step(const cosim_comp* p, double t)
+{
+    cosim_fmi3_step* o = p->fmi3;
+    int st;
+    if (!o)
+        return p->do_step.fmi2(p->c, t, p->h, 1);
+    st = p->do_step.fmi3(p->c, t, p->h, true, &o->event_handling_needed, &o->terminate_simulation,
+                         &o->early_return, &o->last_successful_time);
+    return o->terminate_simulation && st < 2 ? -1 - st : st;
+}
+
+static int cosim_get_outputs(const cosim_comp* p)
+{
+    if (!p->fmi3)
+        return p->get_real.fmi2(p->c, p->out_vrs, p->n_out, p->out_vals);
+    return p->get_real.fmi3(p->c, p->out_vrs, p->n_out, p->out_vals, p->n_out);
 }
 
 long cosim_step(const cosim_comp* comps, size_t n, double t, long j, int jacobi,
@@ -78,13 +119,13 @@ long cosim_step(const cosim_comp* comps, size_t n, double t, long j, int jacobi,
                 return 4 * (long)(i + 1) + 1;
             }
         }
-        st = p->do_step(p->c, t, p->h, 1);
-        if (st > 1) {
-            *status = st;
+        st = cosim_do_step(p, t);
+        if ((unsigned)st > 1u) { /* worse than Warning, or (negative) terminateSimulation */
+            *status = st < 0 ? -1 - st : st;
             return 4 * (long)(i + 1) + 2;
         }
         if (p->n_out) {
-            st = p->get_real(p->c, p->out_vrs, p->n_out, p->out_vals);
+            st = cosim_get_outputs(p);
             if (st > 1) {
                 *status = st;
                 return 4 * (long)(i + 1) + 3;

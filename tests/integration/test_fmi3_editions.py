@@ -166,7 +166,7 @@ def test_paper_scenario_in_fmi3_editions_equals_fmi2_run(fmi3_dir, tmp_path, pat
     sc2 = _load(path, fmi3_dir, tmp_path, False)
     sc3 = _load(path, fmi3_dir, tmp_path, True)
     assert {c.fmi for c in sc2.components} == {"2.0"} and {c.fmi for c in sc3.components} == {"3.0"}
-    r2 = run(sc2, figures=False, size_check=False)
+    r2 = run(sc2, out_dir=tmp_path / "out2", figures=False, size_check=False)
     r3 = run(sc3, out_dir=tmp_path / "out3", figures=False, size_check=False)
     assert r2.completed and r3.completed and r3.steps_done == r2.steps_done == sc2.n_steps
     a, b = r2.signals, r3.signals
@@ -184,7 +184,7 @@ def test_paper_scenario_in_fmi3_editions_equals_fmi2_run(fmi3_dir, tmp_path, pat
           f"largest difference FMI 3.0 - FMI 2.0: {worst:.3g} ({where if worst else 'every signal'})")
     assert worst <= 1e-12, where
     info = json.loads((tmp_path / "out3" / "run.json").read_text())
-    assert info["native_step"] is False
+    assert info["native_step"] == json.loads((tmp_path / "out2" / "run.json").read_text())["native_step"]
     assert set(info["export_layer"].values()) == {export_layer.LAYER_VERSION3}
 
 
