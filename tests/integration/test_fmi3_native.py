@@ -9,8 +9,8 @@ per base step, FMI 2.0 and FMI 3.0 components mixed. Against the Python loop
   Python loop's signals, and ``run.json`` says ``native_step`` true (false for the
   reference);
 * an FMI 3.0 component that returns ``terminateSimulation`` ends the run normally, one
-  that returns Discard or Error, raises, or puts out NaN stops it with the Python loop's
-  fault; both keep the same rows, on disk too;
+  that returns Discard or Error or puts out NaN stops it with the Python loop's fault; both
+  keep the same rows, on disk too;
 * an FMI 3.0 component with a connected or recorded Float64 array element, or a Boolean
   connection, sends the run to the Python loop (:func:`cosim.native.scalar_float64_exchange`).
 """
@@ -121,7 +121,8 @@ from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3StepResult, Fmi
 
 class NativeStop3(Fmi3Slave):
     """y = u + the number of steps done; from the step that begins at t_stop on it does
-    what mode says: 0 nothing, 1 terminateSimulation, 2 Discard, 3 Error, 4 raise, 5 y = NaN."""
+    what mode says: 0 nothing, 1 terminateSimulation, 2 Discard, 3 Error, 4 y = NaN (no mode
+    raises: pythonfmu3 0.3.4's stock binary then corrupts the interpreter, Python loop or not)."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -144,8 +145,6 @@ class NativeStop3(Fmi3Slave):
             if self.mode == 3:
                 self.log("NativeStop3 fails on purpose", status=Fmi3Status.error)
                 return Fmi3StepResult(status=Fmi3Status.error)
-            if self.mode == 4:
-                raise RuntimeError("NativeStop3 raises on purpose")
             self.y = math.nan
             return Fmi3StepResult()
         self.n += 1
@@ -188,15 +187,20 @@ signals = ["stop.y", "plant.omega", "after.y"]
 '''
 
 
-@pytest.fixture(scope="module")
-def stop_fmu(tmp_path_factory):
-    """The pythonfmu3 test slave NativeStop3, built once (one build: see the README's traps)."""
+def _build_slave(tmp_path_factory, name, source):
+    """The pythonfmu3 test slave ``name`` built once per module from ``source`` (one build
+    per script: the README's traps)."""
     from pythonfmu3.builder import FmuBuilder
 
-    folder = tmp_path_factory.mktemp("stop3")
-    script = folder / "NativeStop3.py"
-    script.write_text(_STOP_SLAVE)
+    folder = tmp_path_factory.mktemp(name)
+    script = folder / f"{name}.py"
+    script.write_text(source)
     return FmuBuilder.build_FMU(script, dest=folder)
+
+
+@pytest.fixture(scope="module")
+def stop_fmu(tmp_path_factory):
+    return _build_slave(tmp_path_factory, "NativeStop3", _STOP_SLAVE)
 
 
 def _stop_scenario(tmp_path, fmu_dir, fmu, mode, step_stop=0.01, step_after=0.01, stop=0.1):
@@ -219,9 +223,8 @@ def test_multirate_fmi3_components_step_in_c_and_equal_the_python_loop(fmi3_dir,
     (1, None),
     (2, "run stopped at t = 0.05 s (step 5): stop: fmi3DoStep returned Discard"),
     (3, "run stopped at t = 0.05 s (step 5): stop: fmi3DoStep returned Error: NativeStop3 fails on purpose"),
-    (4, "NativeStop3 raises on purpose"),
-    (5, "run stopped at t = 0.06 s (step 5): stop.y: non-finite value nan"),
-], ids=["terminate", "discard", "error", "raise", "nan"])
+    (4, "run stopped at t = 0.06 s (step 5): stop.y: non-finite value nan"),
+], ids=["terminate", "discard", "error", "nan"])
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
 def test_fmi3_component_ending_or_failing_behaves_as_in_the_python_loop(fmi3_dir, stop_fmu, tmp_path, monkeypatch,
                                                                          coupling, mode, message):
@@ -297,12 +300,7 @@ signals = {record}
 
 @pytest.fixture(scope="module")
 def array_fmu(tmp_path_factory):
-    from pythonfmu3.builder import FmuBuilder
-
-    folder = tmp_path_factory.mktemp("array3")
-    script = folder / "NativeArray3.py"
-    script.write_text(_ARRAY_SLAVE)
-    return FmuBuilder.build_FMU(script, dest=folder)
+    return _build_slave(tmp_path_factory, "NativeArray3", _ARRAY_SLAVE)
 
 
 @pytest.mark.parametrize("src, dst, record, native_step, second_y", [
