@@ -11,6 +11,8 @@ per base step, FMI 2.0 and FMI 3.0 components mixed. Against the Python loop
 * an FMI 3.0 component that returns ``terminateSimulation`` ends the run normally, one
   that returns Discard or Error or puts out NaN stops it with the Python loop's fault; both
   keep the same rows, on disk too;
+* the same with FMI 3.0 FMUs written in C (``tests/c_fmus3.py``): one that ends the run with
+  ``terminateSimulation``, one whose step returns a warning (kept, the run goes on);
 * an FMI 3.0 component with a connected or recorded Float64 array element, or a Boolean
   connection, sends the run to the Python loop (:func:`cosim.native.scalar_float64_exchange`).
 """
@@ -30,6 +32,7 @@ from cosim.errors import RunFault
 from cosim.master import run
 from cosim.scenario import load_scenario
 
+from c_fmus3 import c_fmus3  # noqa: F401  (the session fixture)
 from conftest import SCENARIOS
 
 #: simulated seconds of each shortened shipped scenario
@@ -241,6 +244,52 @@ def test_fmi3_component_ending_or_failing_behaves_as_in_the_python_loop(fmi3_dir
     else:
         assert isinstance(outcome, RunFault) and info["completed"] is False and message in str(outcome)
         assert "\n" not in str(outcome)
+
+
+_C_SCENARIO = '''
+[experiment]
+name = "c3"
+stop = 0.1
+base_step = 0.01
+
+[components.c3]
+fmu = "{fmu}"
+fmi = "3.0"
+{settings}
+
+[components.plant]
+fmu = "DCMotor"
+
+[[connections]]
+from = "c3.{output}"
+to = "plant.V"
+scale = 100.0  # a declared conversion (the units differ): the scaled copies in C
+offset = 0.5
+
+[recording]
+signals = ["c3.{output}", "plant.omega"]
+'''
+
+
+@pytest.mark.parametrize("name, settings, output", [
+    ("Terminator3", "parameters = { stop_after = 4 }", "x"),
+    ("Warner3", "parameters = { warn_at = 2 }\ninputs = { u = 1.5 }", "y"),
+], ids=["Terminator3", "Warner3"])
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_c_written_fmi3_fmu_ending_or_warning_behaves_as_in_the_python_loop(c_fmus3, fmi3_dir, tmp_path,
+                                                                           monkeypatch, name, settings, output,
+                                                                           coupling):
+    path = tmp_path / "c3.toml"
+    path.write_text(_C_SCENARIO.format(fmu=c_fmus3[name], settings=settings, output=output))
+    runs = _both_loops(load_scenario(path, fmu_dir=fmi3_dir), tmp_path, monkeypatch, coupling)
+    _assert_same_run(runs)
+    (result, info), (_, py_info) = runs["native"], runs["python"]
+    assert result.completed and info.get("fmu_warnings") == py_info.get("fmu_warnings")
+    if name == "Terminator3":  # the 4th step, from t = 0.03 s, ends the run there
+        assert result.steps_done == 3 and result.ended_by.startswith("c3 ended the simulation")
+        assert "fmi3DoStep returned terminateSimulation" in result.ended_by
+    else:
+        assert result.steps_done == 10 and "step 2 is only approximate" in str(info["fmu_warnings"]["c3"])
 
 
 _ARRAY_SLAVE = '''
