@@ -1077,7 +1077,7 @@ class _NativeStepper:
     set, step and get in one C call."""
 
     def __init__(self, native, instances, jacobi, buf, t_arg, logger):
-        self.comps, self._keep = _native_plan(instances)
+        self.comps, self._keep, self.fmi3_steps = _native_plan(instances)
         self.j_arg = ctypes.c_long(0)
         self.status = ctypes.c_int(0)
         self._args = (self.comps, ctypes.c_size_t(len(instances)), t_arg, self.j_arg, ctypes.c_int(jacobi), buf,
@@ -1089,7 +1089,7 @@ class _NativeStepper:
         self.j_arg.value = j
         code = self._native(*self._args)
         if code:
-            _native_fault(code, self.status.value, self.instances, t, j, self.logger)
+            _native_fault(code, self.status.value, self.instances, t, j, self.logger, self.fmi3_steps)
 
 
 class _GaussSeidel:
@@ -1470,17 +1470,18 @@ def _conversion(con):
 
 
 def _native_plan(instances):
-    """The components as :class:`~cosim.native.NativeComp` records for ``cosim_step``
-    (and the arrays they point into, which must live as long as the records)."""
+    """The components as :class:`~cosim.native.NativeComp` records for ``cosim_step``, the
+    arrays they point into (which must live as long as the records) and per component its
+    :class:`~cosim.native.Fmi3Step` (None for an FMI 2.0 one)."""
     comps = (_native.NativeComp * len(instances))()
     keep = []
+    fmi3_steps = [None] * len(instances)
     addr = ctypes.addressof
-    for rec, i in zip(comps, instances):
+    for k, (rec, i) in enumerate(zip(comps, instances)):
         rec.c = i.c.value
         if getattr(i.comp, "fmi", "2.0") == "3.0":  # fmi3DoStep's out-arguments in its own record
-            out = _native.Fmi3Step()
-            keep.append(out)
-            rec.fmi3 = addr(out)
+            fmi3_steps[k] = _native.Fmi3Step()
+            rec.fmi3 = addr(fmi3_steps[k])
             rec.do_step, rec.get_real, rec.set_real = _native.fmi3_functions(i.fmu.dll)
         else:
             rec.do_step = _native.function_address(i.do_step)
@@ -1503,7 +1504,7 @@ def _native_plan(instances):
                 rec.copy_scale, rec.copy_offset = addr(scale), addr(offset)
         if i.n_out:
             rec.out_vrs, rec.out_vals = addr(i.out_vrs), addr(i.out_vals)
-    return comps, keep
+    return comps, keep, fmi3_steps
 
 
 class _Terminated(Exception):
@@ -1556,15 +1557,17 @@ def _last_successful_time(inst):
         return None
 
 
-def _native_fault(code, status, instances, t, j, logger):
-    """Raise the RunFault for a nonzero ``cosim_step`` code, as the Python loop would."""
+def _native_fault(code, status, instances, t, j, logger, fmi3_steps=()):
+    """Raise the RunFault (or :class:`_Terminated`) for a nonzero ``cosim_step`` code, as
+    the Python loop would; ``fmi3_steps`` from :func:`_native_plan`."""
     inst = instances[code // 4 - 1]
     kind = code % 4
     if kind == 0:
         _check_finite(inst, t + inst.h, j)
     if kind == 2:
-        if status < 2:  # an FMI 3.0 step with terminateSimulation (native_step.c): as fmi3.py reads it
-            inst.terminated, status = True, 2
+        out = fmi3_steps[code // 4 - 1] if fmi3_steps else None
+        if out is not None and out.ended:  # terminateSimulation, as cosim.fmi3's do_step reports it
+            inst.terminated = True
         _step_failed(inst, status, t, j, logger)
     call = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}.get(kind, "cosim_step")
     raise RunFault(inst.name, None, t + inst.h if kind == 3 else t, j, _fault_detail(inst, call, status, logger))

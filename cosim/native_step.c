@@ -14,8 +14,9 @@
  * references: scalar Float64 variables only).
  *
  * Returns 0, or 4 * (index + 1) + code for the first failing component: code 1 set,
- * 2 step, 3 get (the FMI status in *status), 0 a non-finite output. Code 2 with a status
- * of at most Warning is an FMI 3.0 step that returned terminateSimulation true.
+ * 2 step, 3 get (the FMI status in *status), 0 a non-finite output. An FMI 3.0 step that
+ * returns terminateSimulation true with a status of at most Warning is a Discard (code 2,
+ * status 2) with its record's `ended` set, as cosim/fmi3.py's do_step reports it.
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -29,11 +30,12 @@ typedef int (*cosim_do_step3_t)(void*, double, double, bool, bool*, bool*, bool*
 typedef int (*cosim_get_float64_t)(void*, const unsigned int*, size_t, double*, size_t);
 typedef int (*cosim_set_float64_t)(void*, const unsigned int*, size_t, const double*, size_t);
 
-typedef struct { /* fmi3DoStep's out-arguments */
+typedef struct { /* fmi3DoStep's out-arguments, and whether the FMU ended the simulation */
     bool event_handling_needed;
     bool terminate_simulation;
     bool early_return;
     double last_successful_time;
+    int ended;
 } cosim_fmi3_step;
 
 typedef struct {
@@ -72,7 +74,7 @@ static int cosim_set_inputs(const cosim_comp* p, const double* buf)
     return p->set_real.fmi3(p->c, p->in_vrs, p->n_in, p->in_vals, p->n_in);
 }
 
-/* The step's status; for an FMI 3.0 step that asks to end the simulation, -1 - status. */
+/* The step's status (an FMI 3.0 step that ends the simulation: Discard, and `ended` set). */
 static int cosim_do_step(const cosim_comp* p, double t)
 {
     cosim_fmi3_step* o = p->fmi3;
@@ -81,7 +83,11 @@ static int cosim_do_step(const cosim_comp* p, double t)
         return p->do_step.fmi2(p->c, t, p->h, 1);
     st = p->do_step.fmi3(p->c, t, p->h, true, &o->event_handling_needed, &o->terminate_simulation,
                          &o->early_return, &o->last_successful_time);
-    return o->terminate_simulation && st < 2 ? -1 - st : st;
+    if (o->terminate_simulation && st < 2) {
+        o->ended = 1;
+        return 2;
+    }
+    return st;
 }
 
 static int cosim_get_outputs(const cosim_comp* p)
@@ -120,8 +126,8 @@ long cosim_step(const cosim_comp* comps, size_t n, double t, long j, int jacobi,
             }
         }
         st = cosim_do_step(p, t);
-        if ((unsigned)st > 1u) { /* worse than Warning, or (negative) terminateSimulation */
-            *status = st < 0 ? -1 - st : st;
+        if (st > 1) {
+            *status = st;
             return 4 * (long)(i + 1) + 2;
         }
         if (p->n_out) {
