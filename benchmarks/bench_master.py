@@ -20,6 +20,8 @@ component's FMI 3.0 edition and with its FMI 2.0 edition, ``--steps`` base steps
 
 * FMI 3.0 editions / FMI 2.0   (target <= 1.2)
 
+and the FMI 3.0 run in the Python loop (``COSIM_NATIVE=0``) for comparison.
+
 Run: ``python benchmarks/bench_master.py [--repeat N] [--all | --fmi3 [--steps N]]``. Not a
 test: it prints, it does not assert.
 """
@@ -175,7 +177,15 @@ def editions_ratio(fmu_dir, steps, repeat):
     build_all(fmu_dir, editions=("2.0", "3.0"))
     folder = tempfile.mkdtemp(prefix="bench_fmi3_")
     scn2, scn3 = (hover_in_edition(fmu_dir, steps, fmi, folder) for fmi in ("2.0", "3.0"))
-    t2, t3 = best_of_interleaved([lambda: cosim.run(scn2), lambda: cosim.run(scn3)], repeat)
+    def fmi3_python_loop():
+        cosim.master.NATIVE = False
+        try:
+            cosim.run(scn3)
+        finally:
+            cosim.master.NATIVE = True
+
+    t2, t3, t3_python = best_of_interleaved([lambda: cosim.run(scn2), lambda: cosim.run(scn3), fmi3_python_loop],
+                                            repeat)
     native = {}
     for scn in (scn2, scn3):  # run.json says how each edition stepped
         out = Path(tempfile.mkdtemp(dir=folder))
@@ -185,7 +195,9 @@ def editions_ratio(fmu_dir, steps, repeat):
     print(f"AUV hover, {steps} steps, 2 FMUs, best of {repeat}")
     print(f"  FMI 2.0 editions   {1e6 * t2 / steps:8.1f} us/step   ({t2:.3f} s)   native_step {native['2.0']}")
     print(f"  FMI 3.0 editions   {1e6 * t3 / steps:8.1f} us/step   ({t3:.3f} s)   native_step {native['3.0']}")
+    print(f"  ... Python loop    {1e6 * t3_python / steps:8.1f} us/step   ({t3_python:.3f} s)   (COSIM_NATIVE=0)")
     print(f"  FMI 3.0 / FMI 2.0   = {t3 / t2:.3f}   (target <= 1.2)")
+    print(f"  FMI 3.0, Python loop / FMI 2.0 = {t3_python / t2:.3f}")
 
 
 def other_tools(scn, fmu_dir):
