@@ -116,8 +116,11 @@ def main(argv=None):
     ap.add_argument("--all", action="store_true", help="also time reproduce and a sweep")
     ap.add_argument("--sweep-repeat", type=int, default=3, help="rounds of the 1- and 2-worker sweeps")
     ap.add_argument("--fmi3", action="store_true", help="only the FMI 3.0 / FMI 2.0 editions ratio")
-    ap.add_argument("--steps", type=int, default=100_000, help="base steps of the --fmi3 runs")
+    ap.add_argument("--steps", type=int, default=100_000, help="base steps of the --fmi3 runs (>= 7000)")
     args = ap.parse_args(argv)
+    if args.steps < 7000:
+        ap.error(f"--steps: expected at least 7000 (the hover scenario's own 70 s: its events and metrics), "
+                 f"got {args.steps}")
     fmu_dir = ROOT / "build" / "fmus"
     if args.fmi3:
         editions_ratio(fmu_dir, args.steps, args.repeat)

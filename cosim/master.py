@@ -888,7 +888,8 @@ def _open_outputs(out_dir, run_info, names, units, types, strings):
 def _prepare(instances, scenario, coupling, strings, recorder, clock, logger):
     """Wire the instances to one exchange buffer (:func:`_wire`) and choose, once, how
     the run steps: ``(stepper, (publishers, holders))``. The compiled helper moves Reals
-    only: a run with other types steps in Python."""
+    only: a run with other types steps in Python, and so does one with an FMI 3.0
+    component that exchanges more than scalar Float64 values (its ``native_step``)."""
     jacobi = coupling == "jacobi"
     buf, rec_cols = _wire(instances, scenario, jacobi=jacobi, strings=strings)
     publishers, holders = _multirate_plan(instances)
