@@ -99,6 +99,19 @@ def bare_fmpy_loop(scn):
     return rows
 
 
+def in_python_loop(scn):
+    """A function that runs ``scn`` with the master's Python loop (as ``COSIM_NATIVE=0``)."""
+
+    def go():
+        cosim.master.NATIVE = False
+        try:
+            cosim.run(scn)
+        finally:
+            cosim.master.NATIVE = True
+
+    return go
+
+
 def best_of_interleaved(fns, repeat):
     """Best wall time of each of ``fns`` over ``repeat`` rounds in which each runs once."""
     best = [float("inf")] * len(fns)
@@ -131,16 +144,9 @@ def main(argv=None):
     cosim.run(scn)  # warm-up: extraction, library load, imports
     native = cosim.native.step_function() is not None
 
-    def master_python_loop():
-        cosim.master.NATIVE = False
-        try:
-            cosim.run(scn)
-        finally:
-            cosim.master.NATIVE = True
-
     # the candidates take turns, so that a change in the machine's load hits all alike
     t_master, t_python, t_bare, t_mono = best_of_interleaved(
-        [lambda: cosim.run(scn), master_python_loop, lambda: bare_fmpy_loop(scn), lambda: auv_loop(scn)],
+        [lambda: cosim.run(scn), in_python_loop(scn), lambda: bare_fmpy_loop(scn), lambda: auv_loop(scn)],
         args.repeat)
     us = lambda t: 1e6 * t / n  # noqa: E731
     print(f"AUV hover, {n} steps, 2 FMUs, 18 recorded signals, best of {args.repeat}")
@@ -180,15 +186,8 @@ def editions_ratio(fmu_dir, steps, repeat):
     build_all(fmu_dir, editions=("2.0", "3.0"))
     folder = tempfile.mkdtemp(prefix="bench_fmi3_")
     scn2, scn3 = (hover_in_edition(fmu_dir, steps, fmi, folder) for fmi in ("2.0", "3.0"))
-    def fmi3_python_loop():
-        cosim.master.NATIVE = False
-        try:
-            cosim.run(scn3)
-        finally:
-            cosim.master.NATIVE = True
-
-    t2, t3, t3_python = best_of_interleaved([lambda: cosim.run(scn2), lambda: cosim.run(scn3), fmi3_python_loop],
-                                            repeat)
+    t2, t3, t3_python = best_of_interleaved([lambda: cosim.run(scn2), lambda: cosim.run(scn3),
+                                             in_python_loop(scn3)], repeat)
     native = {}
     for scn in (scn2, scn3):  # run.json says how each edition stepped
         out = Path(tempfile.mkdtemp(dir=folder))
