@@ -359,7 +359,7 @@ def _doubles(arr):
 class _Instance:
     """One instantiated component and its preallocated exchange buffers."""
 
-    #: the compiled step helper may step it (FMI 2.0 only; an FMI 3.0 one is Python-stepped)
+    #: the compiled step helper may step it (an FMI 3.0 one: :attr:`cosim.fmi3.Fmi3Instance.native_step`)
     native_step = True
     #: the FMI function a fault names, by the FMI 2.0 name the master uses
     call_names = {}
@@ -888,7 +888,8 @@ def _open_outputs(out_dir, run_info, names, units, types, strings):
 def _prepare(instances, scenario, coupling, strings, recorder, clock, logger):
     """Wire the instances to one exchange buffer (:func:`_wire`) and choose, once, how
     the run steps: ``(stepper, (publishers, holders))``. The compiled helper moves Reals
-    only: a run with other types steps in Python."""
+    only: a run with other types steps in Python, and so does one with an FMI 3.0
+    component that exchanges more than scalar Float64 values (its ``native_step``)."""
     jacobi = coupling == "jacobi"
     buf, rec_cols = _wire(instances, scenario, jacobi=jacobi, strings=strings)
     publishers, holders = _multirate_plan(instances)
@@ -1077,7 +1078,7 @@ class _NativeStepper:
     set, step and get in one C call."""
 
     def __init__(self, native, instances, jacobi, buf, t_arg, logger):
-        self.comps, self._keep = _native_plan(instances)
+        self.comps, self._keep, self.fmi3_steps = _native_plan(instances)
         self.j_arg = ctypes.c_long(0)
         self.status = ctypes.c_int(0)
         self._args = (self.comps, ctypes.c_size_t(len(instances)), t_arg, self.j_arg, ctypes.c_int(jacobi), buf,
@@ -1089,7 +1090,7 @@ class _NativeStepper:
         self.j_arg.value = j
         code = self._native(*self._args)
         if code:
-            _native_fault(code, self.status.value, self.instances, t, j, self.logger)
+            _native_fault(code, self.status.value, self.instances, t, j, self.logger, self.fmi3_steps)
 
 
 class _GaussSeidel:
@@ -1470,16 +1471,23 @@ def _conversion(con):
 
 
 def _native_plan(instances):
-    """The components as :class:`~cosim.native.NativeComp` records for ``cosim_step``
-    (and the arrays they point into, which must live as long as the records)."""
+    """The components as :class:`~cosim.native.NativeComp` records for ``cosim_step``, the
+    arrays they point into (which must live as long as the records) and per component its
+    :class:`~cosim.native.Fmi3Step` (None for an FMI 2.0 one)."""
     comps = (_native.NativeComp * len(instances))()
     keep = []
+    fmi3_steps = [None] * len(instances)
     addr = ctypes.addressof
-    for rec, i in zip(comps, instances):
+    for k, (rec, i) in enumerate(zip(comps, instances)):
         rec.c = i.c.value
-        rec.do_step = _native.function_address(i.do_step)
-        rec.get_real = _native.function_address(i.get_real)
-        rec.set_real = _native.function_address(i.set_real)
+        if getattr(i.comp, "fmi", "2.0") == "3.0":  # fmi3DoStep's out-arguments in its own record
+            fmi3_steps[k] = _native.Fmi3Step()
+            rec.fmi3 = addr(fmi3_steps[k])
+            rec.do_step, rec.get_real, rec.set_real = _native.fmi3_functions(i.fmu.dll)
+        else:
+            rec.do_step = _native.function_address(i.do_step)
+            rec.get_real = _native.function_address(i.get_real)
+            rec.set_real = _native.function_address(i.set_real)
         rec.n_in, rec.n_out, rec.h, rec.ratio = i.n_in, i.n_out, i.h, i.ratio
         if i.n_in:
             rec.in_vrs, rec.in_vals = addr(i.in_vrs), addr(i.in_vals)
@@ -1497,7 +1505,7 @@ def _native_plan(instances):
                 rec.copy_scale, rec.copy_offset = addr(scale), addr(offset)
         if i.n_out:
             rec.out_vrs, rec.out_vals = addr(i.out_vrs), addr(i.out_vals)
-    return comps, keep
+    return comps, keep, fmi3_steps
 
 
 class _Terminated(Exception):
@@ -1506,13 +1514,17 @@ class _Terminated(Exception):
 
 def _step_failed(inst, status, t, j, logger):
     """``fmi2DoStep`` returned ``status`` > Warning: raise :class:`_Terminated` for a
-    Discard with ``fmi2Terminated`` (a normal end), else the :class:`RunFault`."""
-    if status == 2 and not _fmu_facts(inst.comp)["pythonfmu"] and _terminated(inst) \
+    Discard with ``fmi2Terminated`` (a normal end; PythonFMU's FMI 2.0 ``fmi2Terminated``
+    is not believed, see :func:`_fmu_facts`) or an FMI 3.0 step with ``terminateSimulation``
+    (``inst.terminated``, any FMU), else the :class:`RunFault`."""
+    fmi3_end = getattr(inst, "terminated", False)
+    if status == 2 and (fmi3_end or not _fmu_facts(inst.comp)["pythonfmu"] and _terminated(inst)) \
             and not logger.ended_with_error(inst.name):
         last = _last_successful_time(inst)
         when = f" at t = {last:.6g} s" if last is not None else ""
-        raise _Terminated(f"{inst.name} ended the simulation{when} (fmi2DoStep returned Discard "
-                          f"with fmi2Terminated) in the step from t = {t:.6g} s")
+        how = "fmi3DoStep returned terminateSimulation" if fmi3_end else \
+            "fmi2DoStep returned Discard with fmi2Terminated"
+        raise _Terminated(f"{inst.name} ended the simulation{when} ({how}) in the step from t = {t:.6g} s")
     detail = _fault_detail(inst, "fmi2DoStep", status, logger)
     if status == 5:
         detail += " (an asynchronous step, which this master does not support)"
@@ -1546,13 +1558,17 @@ def _last_successful_time(inst):
         return None
 
 
-def _native_fault(code, status, instances, t, j, logger):
-    """Raise the RunFault for a nonzero ``cosim_step`` code, as the Python loop would."""
+def _native_fault(code, status, instances, t, j, logger, fmi3_steps=()):
+    """Raise the RunFault (or :class:`_Terminated`) for a nonzero ``cosim_step`` code, as
+    the Python loop would; ``fmi3_steps`` from :func:`_native_plan`."""
     inst = instances[code // 4 - 1]
     kind = code % 4
     if kind == 0:
         _check_finite(inst, t + inst.h, j)
     if kind == 2:
+        out = fmi3_steps[code // 4 - 1] if fmi3_steps else None
+        if out is not None and out.ended:  # terminateSimulation, as cosim.fmi3's do_step reports it
+            inst.terminated = True
         _step_failed(inst, status, t, j, logger)
     call = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}.get(kind, "cosim_step")
     raise RunFault(inst.name, None, t + inst.h if kind == 3 else t, j, _fault_detail(inst, call, status, logger))
