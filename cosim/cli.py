@@ -337,10 +337,17 @@ class _GuardedStdout:
         return getattr(self._stream, name)
 
 
-def _interrupted_message(verb):
-    """What an interruption of ``verb`` kept: the folders it published, or nothing."""
+def _interrupted_message(verb, exc=None):
+    """What an interruption of ``verb`` kept: the folders it published, or nothing; for
+    ``reproduce``, where the results so far were set aside (the exception says)."""
     from .outdir import PUBLISHED
 
+    if verb == "reproduce":
+        from .report import ReproductionInterrupted
+
+        if isinstance(exc, ReproductionInterrupted):
+            return f"cosim: {exc}"
+        return "cosim: interrupted before any result was written"
     if verb in _INTERRUPTED:
         return _INTERRUPTED[verb]
     if not PUBLISHED:
@@ -396,8 +403,8 @@ def _main_guarded(args):
     except OSError as exc:  # a file system error no layer below named more precisely
         print(f"cosim: error: {describe_os_error(exc)}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(_interrupted_message(args.verb), file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(_interrupted_message(args.verb, exc), file=sys.stderr)
         return 130
 
 

@@ -12,6 +12,12 @@ Every verb that writes results (``run``, ``reproduce``, ``sweep``) writes throug
   was computed is kept), the files of the previous cosim run in that folder are removed,
   the staged files are moved into place with ``os.replace`` (``run.json`` last), and the
   list of files the folder's cosim results consist of is written to ``.cosim-owned.json``.
+* **Whole** (``whole=True``, ``cosim reproduce``). The staged files are published only
+  when the run ended without an exception, and only all together: after a fault, Ctrl-C,
+  a full disk, or a user's file found in the way at the end, nothing in the folder is
+  replaced and the staging folder is set aside, renamed to ``partial-<UTC time>/`` beside
+  the previous results, with its own ``.cosim-owned.json`` (:attr:`OutputFolder.set_aside`);
+  a staging folder left by a killed run is set aside the same way instead of removed.
 * **Ownership.** Only files listed in ``.cosim-owned.json`` (written by an earlier cosim
   run) are ever replaced or removed. A file of the user's with a name the run would
   write stops the run before it starts (:class:`OutputConflict`, exit code 2); every
@@ -37,8 +43,10 @@ except ImportError:  # pragma: no cover - Windows: no locking
 
 OWNED = ".cosim-owned.json"
 STAGING_PREFIX = ".cosim-staging-"
-#: files published last (a reader that sees the new run.json sees the whole new run)
-_LAST = ("run.json", "sweep_run.json")
+#: the folders a whole run (``whole=True``) that did not finish is set aside into
+PARTIAL_PREFIX = "partial-"
+#: files published last (a reader that sees the new run.json, or report.md, sees the whole new run)
+_LAST = ("run.json", "sweep_run.json", "reproduction.json", "report.md")
 _COUNTER = itertools.count()
 
 
@@ -126,6 +134,8 @@ _KIND_NAMES = {"run": "a cosim run", "reproduce": "cosim reproduce", "sweep": "a
 
 #: the folders whose results this process published (for the CLI's messages)
 PUBLISHED = []
+#: the ``partial-*`` folders this process set aside (for the CLI's messages)
+SET_ASIDE = []
 
 
 def _files_below(root):
@@ -142,16 +152,22 @@ class OutputFolder:
         The output folder (created when missing).
     expected : iterable of str
         Relative paths the run will write, checked against the user's files before the run.
+    whole : bool
+        Publish only a run that ended without an exception, all files or none (see the
+        module docstring); otherwise set the staged files aside into a ``partial-*``
+        folder, named by :attr:`set_aside`.
 
-    Use as a context manager; write into :attr:`staging`. On leaving (also on an exception)
-    the staged files are published and the lock is released.
+    Use as a context manager; write into :attr:`staging`. On leaving (also on an exception,
+    unless ``whole``) the staged files are published and the lock is released.
     """
 
-    def __init__(self, path, *, expected=(), kind="run"):
+    def __init__(self, path, *, expected=(), kind="run", whole=False):
         self.path = check_path(path, "--out")
         self.expected = tuple(expected)
         self.kind = kind
+        self.whole = whole
         self.staging = None
+        self.set_aside = None
         self._fd = None
         self._created = False
 
@@ -188,7 +204,10 @@ class OutputFolder:
                     f"{path / name}: exists and was not written by cosim; choose another --out "
                     "or move the file away (cosim never overwrites a file it did not write)")
         for stale in path.glob(STAGING_PREFIX + "*"):  # left by a killed run: ours, locked
-            shutil.rmtree(stale, ignore_errors=True)
+            if self.whole and _files_below(stale):
+                _set_aside(stale, path, self.kind)
+            else:
+                shutil.rmtree(stale, ignore_errors=True)
         self.staging = path / f"{STAGING_PREFIX}{os.getpid()}-{next(_COUNTER)}"
         try:
             self.staging.mkdir()
@@ -215,11 +234,26 @@ class OutputFolder:
     # -- leaving --------------------------------------------------------------------
     def __exit__(self, exc_type, exc, tb):
         try:
-            if self.staging is not None:
+            if self.staging is not None and self.whole and exc_type is not None:
+                self._keep_apart()
+            elif self.staging is not None:
                 self.publish()
         finally:
             self._unlock()
         return False
+
+    def _keep_apart(self):
+        """A whole run that did not finish: its staged files go to a ``partial-*`` folder,
+        the folder's previous results stay as they are."""
+        staging, self.staging = self.staging, None
+        if not staging.is_dir():
+            return
+        if not _files_below(staging):  # refused before it began: nothing to keep
+            shutil.rmtree(staging, ignore_errors=True)
+            if self._created:
+                self.path.rmdir()
+            return
+        self.set_aside = _set_aside(staging, self.path, self.kind)
 
     def publish(self):
         """Replace the previous cosim results in the folder by the staged files.
@@ -242,6 +276,8 @@ class OutputFolder:
                     path.rmdir()
                 return
             old = read_owned(path)[1]
+            if self.whole:
+                self._check_whole(new, old)
             kept_conflicts = [n for n in new if n not in old and (path / n).exists()]
             new = [n for n in new if n not in kept_conflicts]
             self._write_owned(sorted(old | set(new)))  # a crash from here on loses nothing
@@ -255,6 +291,8 @@ class OutputFolder:
             PUBLISHED.append(path)
             if not kept_conflicts:
                 shutil.rmtree(staging, ignore_errors=True)
+        except OutputConflict:
+            raise
         except OSError as exc:
             raise OutputError(describe_os_error(exc, path)) from None
         finally:
@@ -264,10 +302,18 @@ class OutputFolder:
                 f"{path / kept_conflicts[0]}: exists and was not written by cosim; this run's "
                 f"file is kept in {staging}")
 
+    def _check_whole(self, new, old):
+        """Before a whole run moves anything: a path it would write that is the user's (a
+        file, a link, or a file where it needs a folder) sets the run aside whole."""
+        blocked = [n for n in new if n not in old and _in_the_way(self.path, n)]
+        if blocked:
+            staging, self.staging = self.staging, None
+            self.set_aside = _set_aside(staging, self.path, self.kind)
+            raise OutputConflict(f"{self.path / blocked[0]}: exists and was not written by cosim; "
+                                 "nothing was replaced (cosim never overwrites a file it did not write)")
+
     def _write_owned(self, names):
-        tmp = self.path / (OWNED + ".tmp")
-        tmp.write_text(json.dumps({"kind": self.kind, "files": sorted(names)}, indent=0) + "\n")
-        os.replace(tmp, self.path / OWNED)
+        _write_owned(self.path, self.kind, names)
 
     def _remove(self, name):
         target = self.path / name
@@ -284,3 +330,67 @@ class OutputFolder:
                     break
                 raise
             parent = parent.parent
+
+
+def _write_owned(folder, kind, names):
+    """Write ``folder/.cosim-owned.json`` (through a temporary name)."""
+    tmp = Path(folder) / (OWNED + ".tmp")
+    tmp.write_text(json.dumps({"kind": kind, "files": sorted(names)}, indent=0) + "\n")
+    os.replace(tmp, Path(folder) / OWNED)
+
+
+def _in_the_way(root, name):
+    """True when writing ``root/name`` would replace something that is there already: the
+    path itself (also a dangling link) or a parent that is not a folder."""
+    target = Path(root) / name
+    if os.path.lexists(target):
+        return True
+    return any(p.is_symlink() or (os.path.lexists(p) and not p.is_dir())
+               for p in target.parents if root in p.parents)
+
+
+def partial_folders(folder):
+    """The ``partial-*`` folders of earlier whole runs in ``folder``, newest first."""
+    try:
+        found = [p for p in Path(folder).glob(PARTIAL_PREFIX + "*") if p.is_dir() and not p.is_symlink()]
+    except OSError:
+        return []
+    return sorted(found, key=lambda p: p.name, reverse=True)
+
+
+def _claim_partial_name(folder):
+    """Create an empty ``partial-<UTC time>[-n]`` folder in ``folder`` (exclusively: a folder
+    of that name of the user's is never used) and return it."""
+    import time
+
+    stem = PARTIAL_PREFIX + time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    for n in itertools.count(1):
+        target = Path(folder) / (stem if n == 1 else f"{stem}-{n}")
+        try:
+            target.mkdir()
+            return target
+        except FileExistsError:
+            continue
+
+
+def _set_aside(staging, folder, kind):
+    """Rename the staging folder to a new ``partial-*`` folder with its own
+    ``.cosim-owned.json``; returns where the files are now (the staging folder itself when
+    the file system refuses the rename, e.g. on a full disk)."""
+    with _signals_held():
+        try:
+            target = _claim_partial_name(folder)
+        except OSError:
+            target = staging
+        else:
+            try:
+                os.replace(staging, target)  # onto the empty folder just made: one rename
+            except OSError:
+                target.rmdir()
+                target = staging
+        try:
+            _write_owned(target, kind, [n for n in _files_below(target) if n != OWNED])
+        except OSError:
+            pass  # still ours by its name; a later reproduce cannot reuse from it
+    SET_ASIDE.append(target)
+    return target

@@ -14,6 +14,15 @@ The output directory gets ``reproduction.json`` (one object per claim: ``id``,
 comparable L``, then both tables, the papers' sections and figures) and one
 sub-directory per scenario with its run files.
 
+Safety: the reproduction is staged and published as a whole
+(:class:`cosim.outdir.OutputFolder` with ``whole=True``). When it does not finish (a run
+faults, Ctrl-C or SIGTERM, a figure or file cannot be written, a user's file is in the
+way) nothing of the previous reproduction in the folder is replaced; what was computed
+(the runs finished or stopped so far, the figures drawn) is set aside whole in
+``partial-<UTC time>/`` beside it, and :class:`ReproductionStopped` (or, for an
+interruption, :class:`ReproductionInterrupted`) says where on one line. A later
+reproduction reuses the finished runs of those folders too.
+
 Speed: every run, a row's or a ``REPORT_SCENARIOS`` one, whose inputs have not changed
 since the previous reproduction in the same folder is not run again but reused
 (:mod:`cosim.reuse`); the others run in ``workers`` processes (longest first), and each
@@ -31,6 +40,7 @@ from types import SimpleNamespace
 from .claims import count_line
 from .errors import CosimError, OptionError
 from .locations import scenario_root
+from .outdir import describe_os_error, read_owned
 from .papers._sections import fmt as _fmt
 from .results import clean_json, write_json
 from .reuse import run_files
@@ -91,6 +101,48 @@ def _check_workers(workers):
         raise OptionError(f"--workers: expected a positive integer, got {workers!r}")
 
 
+class ReproductionStopped(CosimError, RuntimeError):
+    """A reproduction that did not finish: nothing of the previous one was replaced.
+
+    Attributes
+    ----------
+    cause : Exception
+        What stopped it (a :class:`~cosim.errors.RunFault`, an ``OSError``, ...).
+    partial : pathlib.Path
+        The folder holding what was computed (``OUT/partial-<UTC time>``).
+    exit_code : int
+        The cause's (1 for a fault or a file-system error, 2 for a user's file in the way).
+    """
+
+    def __init__(self, cause, partial, where):
+        self.cause = cause
+        self.partial = partial
+        self.exit_code = getattr(cause, "exit_code", 1)
+        job = getattr(cause, "reproduce_job", None)
+        text = str(cause) if isinstance(cause, CosimError) else describe_os_error(cause)
+        super().__init__(f"{job}: {text}; {where}" if job else f"{text}; {where}")
+
+
+class ReproductionInterrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM stopped a reproduction; ``str()`` says where the results so far are
+    and that the previous reproduction is unchanged. Attribute ``partial``: that folder."""
+
+    def __init__(self, partial, where):
+        super().__init__(f"interrupted; {where}")
+        self.partial = partial
+
+
+def _where_line(partial, out_dir, had_finished):
+    kept = (f"the finished reproduction in {out_dir} is unchanged" if had_finished
+            else f"{out_dir} holds no finished reproduction")
+    return f"the results so far are in {partial}; {kept}"
+
+
+def _has_finished_reproduction(out_dir):
+    kind, owned = read_owned(out_dir)
+    return kind == "reproduce" and "report.md" in owned
+
+
 def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False, workers=2):
     """Run the scenarios of the selected papers and write the reproduction files.
 
@@ -104,6 +156,14 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     -------
     list of dict
         The rows of ``reproduction.json``.
+
+    Raises
+    ------
+    ReproductionStopped
+        A run faulted or a file could not be written; the previous reproduction in
+        ``out_dir`` is unchanged, what was computed is in its ``partial`` folder.
+    ReproductionInterrupted
+        The same for SIGINT (or the CLI's SIGTERM).
     """
     from .outdir import OutputFolder
     from .scenario import load_scenario
@@ -117,20 +177,34 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     measured_rows = [m for p in papers for m in measured_for(p)]
     keys = _scenario_keys(papers)
     loaded = {k: load_scenario(SCENARIO_ROOT / f"{k}.toml", fmu_dir=fmu_dir) for k in keys}
-    # the runs, figures and report are staged and published together (cosim.outdir); the
-    # sweeps go straight to OUT/sweeps/<name>, where a rerun skips their finished runs
+    # the runs, figures and report are staged and published together, or set aside whole
+    # (cosim.outdir); the sweeps go straight to OUT/sweeps/<name>, where a rerun skips
+    # their finished runs
     expected = ["reproduction.json", "measured.json", "report.md"] + [
         f"{k}/{name}" for k, scn in loaded.items() for name in run_files(scn)]
-    with OutputFolder(out_dir, expected=expected, kind="reproduce") as folder:
-        stage = folder.staging
-        results, sections = _run_papers(papers, loaded, stage, workers, progress and workers == 1, out_dir)
-        metrics = {k: r.metrics for k, r in results.items()}
-        rows = claim_rows(claims, metrics)
-        measured = measured_rows_of(measured_rows, metrics)
-        write_json(stage / "reproduction.json", rows)
-        write_json(stage / "measured.json", measured)
-        extra = _sweep_sections(folder.path, papers, fmu_dir, workers, progress) if sweeps else []
-        _write_report(stage, rows, measured, [sections[p] for p in papers], extra)
+    had_finished = _has_finished_reproduction(out_dir)
+    folder = OutputFolder(out_dir, expected=expected, kind="reproduce", whole=True)
+    try:
+        with folder:
+            stage = folder.staging
+            results, sections = _run_papers(papers, loaded, stage, workers, progress and workers == 1, out_dir)
+            metrics = {k: r.metrics for k, r in results.items()}
+            rows = claim_rows(claims, metrics)
+            measured = measured_rows_of(measured_rows, metrics)
+            write_json(stage / "reproduction.json", rows)
+            write_json(stage / "measured.json", measured)
+            extra = _sweep_sections(folder.path, papers, fmu_dir, workers, progress) if sweeps else []
+            _write_report(stage, rows, measured, [sections[p] for p in papers], extra)
+    except KeyboardInterrupt:
+        if folder.set_aside is None:
+            raise
+        raise ReproductionInterrupted(folder.set_aside, _where_line(folder.set_aside, out_dir, had_finished)) \
+            from None
+    except (CosimError, OSError) as exc:
+        if folder.set_aside is None:
+            raise
+        raise ReproductionStopped(exc, folder.set_aside, _where_line(folder.set_aside, out_dir, had_finished)) \
+            from exc
     return rows
 
 
@@ -172,46 +246,181 @@ def _paper_of(key):
     return key.split("/", 1)[0]
 
 
+class _Failed:
+    """An error of one job (a run or a report section), as the parent re-raises it.
+
+    Sent from a worker as its class, ``args`` and attributes: an exception's own pickling
+    calls its ``__init__`` with ``args`` only, which fails for
+    :class:`~cosim.errors.RunFault` and loses the pool (``BrokenProcessPool``). The partial
+    :class:`~cosim.results.RunResult` of a fault is not sent: its files are in the stage.
+    """
+
+    def __init__(self, exc, job):
+        self.cls, self.args, self.job = type(exc), exc.args, job
+        self.state = {k: v for k, v in vars(exc).items() if k != "result"}
+
+    def exception(self):
+        exc = self.cls.__new__(self.cls)
+        exc.args = self.args
+        exc.__dict__.update(self.state)
+        exc.reproduce_job = self.job
+        return exc
+
+
+def _job_name(fn, name):
+    return f"scenarios/{name}.toml" if fn is _run_one else f"the report section of paper {name}"
+
+
+def _job(fn, name, *args):
+    """``fn(name, *args)``: its ``(name, value)``, or a :class:`_Failed` for an error a user
+    can meet (a fault, a file-system error, an interruption)."""
+    try:
+        return fn(name, *args)
+    except (CosimError, OSError, KeyboardInterrupt) as exc:
+        return _Failed(exc, _job_name(fn, name))
+
+
+def _value(outcome):
+    """A job's ``(name, value)``; its error raised in this process."""
+    if isinstance(outcome, _Failed):
+        raise outcome.exception()
+    return outcome
+
+
+def _worker_signals():
+    """Signals in a pool worker (its initializer): SIGINT and SIGTERM stop the run it is
+    stepping between two steps (:func:`cosim.master.request_stop`; the run keeps its rows
+    and raises ``KeyboardInterrupt``); otherwise SIGINT is left to the parent, which stops
+    the reproduction, and SIGTERM ends the worker (the pool's own way to stop a worker)."""
+    import os
+    import signal
+
+    from .master import request_stop, stepping
+
+    def on_signal(signum, frame):
+        if stepping():
+            request_stop(signum)
+        elif signum == signal.SIGTERM:
+            os._exit(128 + signum)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+
+#: seconds the parent waits for the jobs in flight after a failure before ending the workers
+DRAIN_TIMEOUT = 30.0
+
+
+class _SignalsIgnored:
+    """SIGINT and SIGTERM ignored in this process for a short while (main thread only: a
+    mask would not do, Python runs its handlers in the main thread whichever thread the
+    signal reached)."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.old = {}
+        if threading.current_thread() is threading.main_thread():
+            self.old = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        for s, handler in self.old.items():
+            signal.signal(s, handler)
+        return False
+
+
+def _drain(pool, running, interrupted):
+    """After a failure: let the jobs in flight end (told to stop first on an interruption;
+    their files are then whole in the stage), at most :data:`DRAIN_TIMEOUT` seconds, more
+    Ctrl-C ignored meanwhile; then kill the workers still busy (ours: the pool's)."""
+    import os
+    import signal
+
+    workers = list((getattr(pool, "_processes", None) or {}).values())  # CPython's: no public list
+    with _SignalsIgnored():
+        if interrupted:
+            for proc in workers:
+                try:
+                    os.kill(proc.pid, signal.SIGINT)
+                except (ProcessLookupError, TypeError):
+                    pass
+        _, late = wait(running, timeout=DRAIN_TIMEOUT)
+        for proc in workers if late else ():
+            proc.kill()
+
+
+def _outcome(fut):
+    """A finished future's outcome; a worker that died (killed, out of memory, a crash in
+    an FMU) is a :class:`_Failed` like any other error."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        return fut.result()
+    except BrokenProcessPool:
+        return _Failed(CosimError("a worker process ended abruptly (killed, out of memory, or a crash "
+                                  "inside an FMU)"), "cosim reproduce")
+
+
 def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     """Run every scenario and draw every paper's section; ``(results, {paper: lines})``.
 
     At most ``workers`` jobs are in flight; the runs go longest first, and a paper's section
     (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
-    remaining runs as soon as that paper's runs are done.
+    remaining runs as soon as that paper's runs are done. The first error stops the
+    reproduction: no new job starts, the jobs in flight end, the error is raised.
     """
-    from .reuse import digest, reuse
+    from .outdir import partial_folders
+    from .reuse import digest, reuse_first
 
     digests = {k: digest(s) for k, s in loaded.items()}
-    results = {k: r for k, r in ((k, reuse(s, k, digests[k], out_dir, Path(stage) / k))
+    sources = [out_dir, *partial_folders(out_dir)]
+    results = {k: r for k, r in ((k, reuse_first(s, k, digests[k], sources, Path(stage) / k))
                                  for k, s in loaded.items()) if r is not None}
     todo = {k: s for k, s in loaded.items() if k not in results}
     if workers == 1:
-        results.update(_run_one(k, s, stage, digests[k], progress) for k, s in todo.items())
-        return {k: results[k] for k in loaded}, dict(_section(p, stage, _of_paper(results, p)) for p in papers)
+        results.update(_value(_job(_run_one, k, s, stage, digests[k], progress)) for k, s in todo.items())
+        sections = dict(_value(_job(_section, p, stage, _of_paper(results, p))) for p in papers)
+        return {k: results[k] for k in loaded}, sections
     pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
     queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
     queue += [(_run_one, k, s, stage, digests[k])
               for k, s in sorted(todo.items(), key=lambda kv: -_cost(kv[0], kv[1], out_dir))]
+    sections = _run_queue(queue, pending, results, loaded, stage, workers)
+    return {k: results[k] for k in loaded}, sections
+
+
+def _run_queue(queue, pending, results, loaded, stage, workers):
+    """Run the jobs of ``queue`` in a pool of ``workers`` (see :func:`_run_papers`); the
+    runs' results go into ``results``; returns the sections."""
     sections, running = {}, set()
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork")) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_worker_signals)
+    try:
         while queue or running:
             while queue and len(running) < workers:
-                fn, *args = queue.pop(0)
-                running.add(pool.submit(fn, *args))
+                running.add(pool.submit(_job, *queue.pop(0)))
             done, running = wait(running, return_when=FIRST_COMPLETED)
             for fut in done:
-                name, value = fut.result()
-                if name in loaded:
-                    results[name] = value
-                    left = pending.get(_paper_of(name), set())
-                    left.discard(name)
-                    if not left and _paper_of(name) in pending:
-                        p = _paper_of(name)
-                        del pending[p]
-                        queue.insert(0, (_section, p, stage, _of_paper(results, p)))
-                else:
+                name, value = _value(_outcome(fut))
+                if name not in loaded:
                     sections[name] = value
-    return {k: results[k] for k in loaded}, sections
+                    continue
+                results[name] = value
+                left = pending.get(_paper_of(name), set())
+                left.discard(name)
+                if not left and _paper_of(name) in pending:
+                    p = _paper_of(name)
+                    del pending[p]
+                    queue.insert(0, (_section, p, stage, _of_paper(results, p)))
+    except BaseException as exc:
+        _drain(pool, running, isinstance(exc, KeyboardInterrupt))
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return sections
 
 
 def _of_paper(results, paper):

@@ -10,7 +10,9 @@ it is listed in the folder's ``.cosim-owned.json`` (cosim wrote it, see
 :mod:`cosim.outdir`), :func:`reuse` links (or copies) those files into the new staging
 folder and rebuilds the :class:`~cosim.results.RunResult` from them instead of running
 again. Nothing of the previous run is changed: publishing then replaces it with the
-identical files, as for any rerun.
+identical files, as for any rerun. :func:`reuse_first` also looks in the ``partial-*``
+folders that reproductions which did not finish set aside (:mod:`cosim.outdir`), so the
+runs that finished before a fault or Ctrl-C are not run again.
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .build import _sha256 as file_sha256
-from .outdir import read_owned
+from .outdir import OWNED, read_owned
 from .results import RESULT_FILES, RunResult
 
 #: the files a reusable run adds to its folder
@@ -70,12 +72,15 @@ def save(res, folder, key_digest):
 def reuse(scenario, key, key_digest, previous_root, stage_dir):
     """The previous run of ``key`` as a :class:`RunResult`, its files placed in
     ``stage_dir``; ``None`` when it cannot be reused (absent, other inputs, incomplete, not
-    written by cosim, unreadable)."""
+    written by cosim, unreadable), and then nothing is left in ``stage_dir``."""
     prev = Path(previous_root) / key
     names = run_files(scenario)
     kind, owned = read_owned(previous_root)
     if kind != "reproduce" or not all(f"{key}/{n}" in owned for n in names):
         return None
+    if f"{key}/{OWNED}" in owned:  # the run's own list: the rerun's folder is the fresh one's
+        names.append(OWNED)
+    placed = []
     try:
         inputs = json.loads((prev / "inputs.json").read_text())
         run = json.loads((prev / "run.json").read_text())
@@ -85,16 +90,35 @@ def reuse(scenario, key, key_digest, previous_root, stage_dir):
         signals = np.load(prev / "signals.npy", allow_pickle=False)
         Path(stage_dir).mkdir(parents=True, exist_ok=True)
         for n in names:
-            _link_or_copy(prev / n, Path(stage_dir) / n)
+            placed.append(_link_or_copy(prev / n, Path(stage_dir) / n))
+        return RunResult(scenario=scenario, coupling=inputs["coupling"], signals=signals, units=inputs["units"],
+                         completed=True, steps_done=int(run["steps_done"]), wall_time=float(run["wall_time_s"]),
+                         metrics=metrics, out_dir=Path(stage_dir))
     except (OSError, ValueError, KeyError, TypeError):
+        for dst in placed:
+            dst.unlink(missing_ok=True)
         return None
-    return RunResult(scenario=scenario, coupling=inputs["coupling"], signals=signals, units=inputs["units"],
-                     completed=True, steps_done=int(run["steps_done"]), wall_time=float(run["wall_time_s"]),
-                     metrics=metrics, out_dir=Path(stage_dir))
+
+
+def reuse_first(scenario, key, key_digest, roots, stage_dir):
+    """:func:`reuse` from the first of ``roots`` (folders of earlier reproductions) that
+    holds a reusable run of ``key``; ``None`` when none does."""
+    for root in roots:
+        res = reuse(scenario, key, key_digest, root, stage_dir)
+        if res is not None:
+            return res
+    return None
 
 
 def _link_or_copy(src, dst):
+    """Hard-link ``src`` to the new path ``dst`` (a copy across file systems); never
+    writes into an existing ``dst`` (it could be a link to a finished run's file)."""
     try:
         os.link(src, dst)
+    except FileExistsError:
+        raise
     except OSError:
-        shutil.copy2(src, dst)
+        with open(src, "rb") as fin, open(dst, "xb") as fout:
+            shutil.copyfileobj(fin, fout)
+        shutil.copystat(src, dst)
+    return dst
