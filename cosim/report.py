@@ -251,11 +251,17 @@ class _Failed:
 
     Sent from a worker as its class, ``args`` and attributes: an exception's own pickling
     calls its ``__init__`` with ``args`` only, which fails for
-    :class:`~cosim.errors.RunFault` and loses the pool (``BrokenProcessPool``). The partial
+    :class:`~cosim.errors.RunFault` and loses the pool (``BrokenProcessPool``); a plain
+    ``OSError`` (its path is not in ``args``) becomes the one-line
+    :class:`~cosim.outdir.OutputError`. The partial
     :class:`~cosim.results.RunResult` of a fault is not sent: its files are in the stage.
     """
 
     def __init__(self, exc, job):
+        if isinstance(exc, OSError) and not isinstance(exc, CosimError):  # errno, path: not in args
+            from .outdir import OutputError
+
+            exc = OutputError(describe_os_error(exc))
         self.cls, self.args, self.job = type(exc), exc.args, job
         self.state = {k: v for k, v in vars(exc).items() if k != "result"}
 
