@@ -55,6 +55,26 @@ def preload_in_background():
         _PRELOAD.append(thread)
 
 
+#: how every figure is saved: 110 dpi; PNG with zlib level 1 (the same pixels as the
+#: default level 6, a third less encoding time, files about 12 % larger)
+SAVE_OPTIONS = {"dpi": 110, "pil_kwargs": {"compress_level": 1}}
+
+
+def _tight_layout(fig):
+    """``fig.tight_layout()``, with the legends left out of the computation: a legend
+    placed inside its axes (every legend here) lies within the axes' box and cannot change
+    the layout, and leaving it out skips matplotlib's search for the "best" legend place
+    (over every plotted point) that the layout would do once more before the drawing."""
+    legends = [leg for leg in (ax.get_legend() for ax in fig.axes) if leg is not None and leg.get_in_layout()]
+    for leg in legends:
+        leg.set_in_layout(False)
+    try:
+        fig.tight_layout()
+    finally:
+        for leg in legends:
+            leg.set_in_layout(True)
+
+
 def _expand(signal, fields):
     if signal in fields:
         return [signal]
@@ -150,8 +170,8 @@ def _plot_figure(plt, data, spec, path):
     axes[-1, 0].set_xlabel(spec.get("xlabel", "time [s]"))
     if "title" in spec:
         fig.suptitle(spec["title"], fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _tight_layout(fig)
+    fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return Path(path)
 
@@ -181,7 +201,7 @@ def _overlay(plt, series, path, *, title, ylabel, marks, xlabel):
     ax.set_ylabel(ylabel)
     ax.grid(True, linewidth=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _tight_layout(fig)
+    fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return Path(path)
