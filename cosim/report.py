@@ -399,7 +399,7 @@ def _run_papers(papers, loaded, stage, pool_workers, progress, out_dir):
     """Run every scenario and draw every paper's section; ``(results, {paper: lines})``.
 
     ``pool_workers`` is ``(pool, workers)`` (``(None, 1)``: all in this process). At most
-    ``workers`` jobs are in flight; the runs go longest first, and a paper's section
+    ``workers`` jobs are in flight; the runs go in :func:`_run_order`, and a paper's section
     (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
     remaining runs as soon as that paper's runs are done. The first error stops the
     reproduction: no new job starts, the jobs in flight end, the error is raised.
@@ -419,10 +419,24 @@ def _run_papers(papers, loaded, stage, pool_workers, progress, out_dir):
         return {k: results[k] for k in loaded}, sections
     pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
     queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
-    queue += [(_run_one, k, s, stage, digests[k])
-              for k, s in sorted(todo.items(), key=lambda kv: -_cost(kv[0], kv[1], out_dir))]
+    queue += [(_run_one, k, todo[k], stage, digests[k]) for k in _run_order(todo, papers, out_dir)]
     sections = _run_queue(queue, pending, results, loaded, stage, pool, workers)
     return {k: results[k] for k in loaded}, sections
+
+
+def _run_order(todo, papers, out_dir):
+    """The keys of the runs to do, paper by paper, the papers with the most runs first and
+    each paper's runs longest first (:func:`_cost`).
+
+    A paper's section is drawn when its last run is done; in this order it overlaps the
+    next paper's runs, and what is left at the very end is the few short runs and the
+    section of the paper with the fewest runs (a global longest-first order left the
+    runs of paper A, short by their step count, and its 0.7 s section for last, one
+    worker idle meanwhile).
+    """
+    by_paper = {p: sorted((k for k in todo if _paper_of(k) == p), key=lambda k: -_cost(k, todo[k], out_dir))
+                for p in papers}
+    return [k for p in sorted(papers, key=lambda p: -len(by_paper[p])) for k in by_paper[p]]
 
 
 def _start_pool(workers):
