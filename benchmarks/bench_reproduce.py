@@ -6,13 +6,16 @@ Usage::
 
 ``--base SRC`` also times another source tree (e.g. ``git archive main | tar -x -C SRC``)
 on the same machine, run with ``PYTHONPATH=SRC`` and its own FMU folder, and prints the
-ratios. CPU is the user + system time of the process and its children. The machine is
+ratios, and checks that both trees wrote the same ``reproduction.json`` and
+``measured.json`` (a speed change must not change a status or a value; exit code 1 if
+they differ). CPU is the user + system time of the process and its children. The machine is
 shared: the load average is printed with each line, and the figure to trust is the
 smallest wall time of the repeats.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import subprocess
@@ -58,6 +61,16 @@ def bench(src, label, workers, repeat, tmp):
     return best
 
 
+def check_same_rows(base_out, this_out):
+    """Exit 1 unless the two reproductions have the same claim rows and measured rows."""
+    for name in ("reproduction.json", "measured.json"):
+        a, b = (json.loads((d / name).read_text()) for d in (base_out, this_out))
+        if a != b:
+            differ = [x.get("id") for x, y in zip(a, b) if x != y] or ["(row count)"]
+            raise SystemExit(f"{name}: base and this differ in {', '.join(map(str, differ))}")
+    print("reproduction.json and measured.json: identical in both trees")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", type=Path, default=None, help="another source tree to compare with")
@@ -68,6 +81,8 @@ def main(argv=None):
         if args.base is not None:
             base = bench(args.base.resolve(), "base", None, args.repeat, tmp)
         new = bench(ROOT, "this", args.workers, args.repeat, tmp)
+        if args.base is not None:
+            check_same_rows(Path(tmp) / "out-base-0", Path(tmp) / "out-this-0")
         for case, wall in new.items():
             line = f"best {case}: {wall:.2f} s wall"
             if args.base is not None:
