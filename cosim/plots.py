@@ -55,24 +55,9 @@ def preload_in_background():
         _PRELOAD.append(thread)
 
 
-#: how every figure is saved: 110 dpi; PNG with zlib level 1 (the same pixels as the
-#: default level 6, a third less encoding time, files about 12 % larger)
+#: how every figure is saved: 110 dpi; PNG with zlib level 1 (lossless like the default
+#: level 6, so the same pixels; a third less encoding time, files about 12 % larger)
 SAVE_OPTIONS = {"dpi": 110, "pil_kwargs": {"compress_level": 1}}
-
-
-def _tight_layout(fig):
-    """``fig.tight_layout()``, with the legends left out of the computation: a legend
-    placed inside its axes (every legend here) lies within the axes' box and cannot change
-    the layout, and leaving it out skips matplotlib's search for the "best" legend place
-    (over every plotted point) that the layout would do once more before the drawing."""
-    legends = [leg for leg in (ax.get_legend() for ax in fig.axes) if leg is not None and leg.get_in_layout()]
-    for leg in legends:
-        leg.set_in_layout(False)
-    try:
-        fig.tight_layout()
-    finally:
-        for leg in legends:
-            leg.set_in_layout(True)
 
 
 def _expand(signal, fields):
@@ -170,7 +155,7 @@ def _plot_figure(plt, data, spec, path):
     axes[-1, 0].set_xlabel(spec.get("xlabel", "time [s]"))
     if "title" in spec:
         fig.suptitle(spec["title"], fontsize=10)
-    _tight_layout(fig)
+    fig.tight_layout()
     fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return Path(path)
@@ -201,7 +186,7 @@ def _overlay(plt, series, path, *, title, ylabel, marks, xlabel):
     ax.set_ylabel(ylabel)
     ax.grid(True, linewidth=0.3)
     ax.legend(fontsize=8)
-    _tight_layout(fig)
+    fig.tight_layout()
     fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return Path(path)

@@ -326,9 +326,8 @@ def test_a_killed_reproductions_staging_folder_is_set_aside_not_removed(previous
 # 5. the speed changes change no figure ------------------------------------------------
 
 def test_the_figures_have_the_pixels_of_matplotlibs_plain_drawing(finished, fmu_dir, tmp_path, monkeypatch):
-    """plots draws with PNG level 1 and lays out without the legends' best-place search:
-    the pixels must be those of the plain ``tight_layout()`` + ``savefig(dpi=110)``."""
-    import matplotlib.figure
+    """plots saves PNG at zlib level 1 (faster): the pixels must be those of matplotlib's
+    plain ``savefig(dpi=110)``."""
     import numpy as np
     from PIL import Image
 
@@ -338,7 +337,6 @@ def test_the_figures_have_the_pixels_of_matplotlibs_plain_drawing(finished, fmu_
     scenario = load_scenario(SCENARIOS / "auv/tracking.toml", fmu_dir=fmu_dir)
     data = np.load(finished / "auv/tracking/signals.npy")
     fast = [plots.plot_figure(data, spec, tmp_path / f"fast-{spec['name']}.png") for spec in scenario.figures]
-    monkeypatch.setattr(plots, "_tight_layout", matplotlib.figure.Figure.tight_layout)
     monkeypatch.setattr(plots, "SAVE_OPTIONS", {"dpi": 110})
     plain = [plots.plot_figure(data, spec, tmp_path / f"plain-{spec['name']}.png") for spec in scenario.figures]
     assert len(fast) == 3
