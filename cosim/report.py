@@ -165,6 +165,9 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     ReproductionInterrupted
         The same for SIGINT (or the CLI's SIGTERM).
     """
+    from .outdir import OutputFolder
+    from .scenario import load_scenario
+
     out_dir = Path(out_dir)
     papers = list(dict.fromkeys(only or PAPERS))  # --only auv --only auv: once
     _check_workers(workers)
@@ -172,19 +175,6 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
     if not claims:
         raise CosimError(f"--only: no claims are implemented yet for {', '.join(papers)}")
     measured_rows = [m for p in papers for m in measured_for(p)]
-    pool = _start_pool(workers)  # its workers import what they need while this process loads
-    try:
-        return _reproduce(out_dir, papers, claims, measured_rows, fmu_dir, progress, sweeps, workers, pool)
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _reproduce(out_dir, papers, claims, measured_rows, fmu_dir, progress, sweeps, workers, pool):
-    """:func:`reproduce` once its arguments are checked and its ``pool`` is started."""
-    from .outdir import OutputFolder
-    from .scenario import load_scenario
-
     keys = _scenario_keys(papers)
     loaded = {k: load_scenario(SCENARIO_ROOT / f"{k}.toml", fmu_dir=fmu_dir) for k in keys}
     # the runs, figures and report are staged and published together, or set aside whole
@@ -197,7 +187,7 @@ def _reproduce(out_dir, papers, claims, measured_rows, fmu_dir, progress, sweeps
     try:
         with folder:
             stage = folder.staging
-            results, sections = _run_papers(papers, loaded, stage, (pool, workers), progress, out_dir)
+            results, sections = _run_papers(papers, loaded, stage, workers, progress, out_dir)
             metrics = {k: r.metrics for k, r in results.items()}
             rows = claim_rows(claims, metrics)
             measured = measured_rows_of(measured_rows, metrics)
@@ -303,22 +293,8 @@ def _value(outcome):
     return outcome
 
 
-def _worker_start():
-    """A pool worker's initializer: its signals (:func:`_worker_signals`), then the imports
-    every job needs (the master and fmpy, matplotlib), done while the parent still loads
-    the scenarios instead of inside each worker's first run and first figure."""
-    _worker_signals()
-    try:
-        from . import master  # noqa: F401
-        from .plots import _mpl
-
-        _mpl()
-    except ImportError:  # the job that needs it says so
-        pass
-
-
 def _worker_signals():
-    """Signals in a pool worker: SIGINT and SIGTERM stop the run it is
+    """Signals in a pool worker (its initializer): SIGINT and SIGTERM stop the run it is
     stepping between two steps (:func:`cosim.master.request_stop`; the run keeps its rows
     and raises ``KeyboardInterrupt``); otherwise SIGINT is left to the parent, which stops
     the reproduction, and SIGTERM ends the worker (the pool's own way to stop a worker)."""
@@ -395,11 +371,10 @@ def _outcome(fut):
                                   "inside an FMU)"), "cosim reproduce")
 
 
-def _run_papers(papers, loaded, stage, pool_workers, progress, out_dir):
+def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     """Run every scenario and draw every paper's section; ``(results, {paper: lines})``.
 
-    ``pool_workers`` is ``(pool, workers)`` (``(None, 1)``: all in this process). At most
-    ``workers`` jobs are in flight; the runs go in :func:`_run_order`, and a paper's section
+    ``workers`` processes (1: all in this process), at most ``workers`` jobs in flight; the runs go in :func:`_run_order`, and a paper's section
     (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
     remaining runs as soon as that paper's runs are done. The first error stops the
     reproduction: no new job starts, the jobs in flight end, the error is raised.
@@ -412,15 +387,14 @@ def _run_papers(papers, loaded, stage, pool_workers, progress, out_dir):
     results = {k: r for k, r in ((k, reuse_first(s, k, digests[k], sources, Path(stage) / k))
                                  for k, s in loaded.items()) if r is not None}
     todo = {k: s for k, s in loaded.items() if k not in results}
-    pool, workers = pool_workers
-    if pool is None:
+    if workers == 1:
         results.update(_value(_job(_run_one, k, s, stage, digests[k], progress)) for k, s in todo.items())
         sections = dict(_value(_job(_section, p, stage, _of_paper(results, p))) for p in papers)
         return {k: results[k] for k in loaded}, sections
     pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
     queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
     queue += [(_run_one, k, todo[k], stage, digests[k]) for k in _run_order(todo, papers, out_dir)]
-    sections = _run_queue(queue, pending, results, loaded, stage, pool, workers)
+    sections = _run_queue(queue, pending, results, loaded, stage, workers)
     return {k: results[k] for k in loaded}, sections
 
 
@@ -439,19 +413,11 @@ def _run_order(todo, papers, out_dir):
     return [k for p in sorted(papers, key=lambda p: -len(by_paper[p])) for k in by_paper[p]]
 
 
-def _start_pool(workers):
-    """The worker processes (forked now, :func:`_worker_start`), or ``None`` for one worker."""
-    if workers == 1:
-        return None
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_worker_start)
-    pool.submit(int)  # the first job forks every worker
-    return pool
-
-
-def _run_queue(queue, pending, results, loaded, stage, pool, workers):
-    """Run the jobs of ``queue`` in ``pool`` (see :func:`_run_papers`), ``workers`` at a
-    time; the runs' results go into ``results``; returns the sections."""
+def _run_queue(queue, pending, results, loaded, stage, workers):
+    """Run the jobs of ``queue`` in a pool of ``workers`` processes (see
+    :func:`_run_papers`); the runs' results go into ``results``; returns the sections."""
     sections, running = {}, set()
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_worker_signals)
     try:
         while queue or running:
             while queue and len(running) < workers:

@@ -47,6 +47,13 @@ def snapshot(out):
             if p.is_file() and not p.relative_to(out).parts[0].startswith(PARTIAL_PREFIX)}
 
 
+def assert_unchanged(out, before):
+    """The finished reproduction in ``out`` is byte for byte ``before``; names what differs."""
+    after = snapshot(out)
+    changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
+    assert not changed, f"changed, added or removed: {changed}"
+
+
 def partials(out):
     return sorted(p for p in out.iterdir() if p.name.startswith(PARTIAL_PREFIX))
 
@@ -131,7 +138,7 @@ def test_a_fault_keeps_the_finished_reproduction_and_sets_the_partial_aside(
     assert msg == (f"cosim: error: scenarios/auv/tracking.toml: run stopped at t = 0.51 s (step 50): "
                    f"probe.y: non-finite value nan; the results so far are in {partial}; "
                    f"the finished reproduction in {out} is unchanged")
-    assert snapshot(out) == before                         # byte for byte, report.md and figures too
+    assert_unchanged(out, before)                          # byte for byte, report.md and figures too
     assert not list(out.glob(STAGING_PREFIX + "*"))
     assert completed(partial / "auv/tracking") is False   # the faulted run's rows are kept
     assert (partial / "auv/tracking/signals.csv").stat().st_size > 0
@@ -192,7 +199,7 @@ def test_a_full_disk_keeps_the_finished_reproduction(name, previous, scenarios, 
     assert code == 1
     (partial,) = partials(out)
     assert "No space left on device" in msg and name.rsplit("/", 1)[-1] in msg and str(partial) in msg
-    assert snapshot(out) == before
+    assert_unchanged(out, before)
 
 
 # 3. Ctrl-C and SIGTERM ------------------------------------------------------------------
@@ -241,7 +248,7 @@ def test_an_interruption_keeps_the_finished_reproduction(how, previous, scenario
     assert stderr.strip().splitlines() == [f"cosim: interrupted; the results so far are in {partial}; "
                                            f"the finished reproduction in {out} is unchanged"]
     assert elapsed < 15, elapsed
-    assert snapshot(out) == before
+    assert_unchanged(out, before)
     assert completed(partial / "auv/tracking") is False
     assert any(completed(partial / k) for k in RUNS if (partial / k / "run.json").exists())
 
@@ -320,7 +327,7 @@ def test_a_killed_reproductions_staging_folder_is_set_aside_not_removed(previous
     (partial,) = partials(out)
     assert (partial / "auv/hover/signals.csv").read_text() == "time\n0.0\n"
     assert not list(out.glob(STAGING_PREFIX + "*"))
-    assert snapshot(out) == before                         # every run reused: the same files
+    assert_unchanged(out, before)                          # every run reused: the same files
 
 
 # 5. the speed changes change no figure ------------------------------------------------
