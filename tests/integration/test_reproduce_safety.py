@@ -336,7 +336,7 @@ def test_the_figures_have_the_pixels_of_matplotlibs_plain_drawing(finished, fmu_
     """plots saves PNG at zlib level 1 (faster): the pixels must be those of matplotlib's
     plain ``savefig(dpi=110)``."""
     import numpy as np
-    from PIL import Image
+    from matplotlib.image import imread
 
     from cosim import plots
     from cosim.scenario import load_scenario
@@ -349,4 +349,4 @@ def test_the_figures_have_the_pixels_of_matplotlibs_plain_drawing(finished, fmu_
     assert len(fast) == 3
     for a, b in zip(fast, plain):
         assert a.read_bytes() != b.read_bytes()            # other compression ...
-        assert (np.asarray(Image.open(a)) == np.asarray(Image.open(b))).all()   # ... the same pixels
+        assert (imread(a) == imread(b)).all()              # ... the same pixels
