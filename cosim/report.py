@@ -374,10 +374,11 @@ def _outcome(fut):
 def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     """Run every scenario and draw every paper's section; ``(results, {paper: lines})``.
 
-    ``workers`` processes (1: all in this process), at most ``workers`` jobs in flight; the runs go in :func:`_run_order`, and a paper's section
-    (it gets the results of the scenarios under ``scenarios/<paper>/``) goes ahead of the
-    remaining runs as soon as that paper's runs are done. The first error stops the
-    reproduction: no new job starts, the jobs in flight end, the error is raised.
+    In ``workers`` processes (1: all in this process), at most ``workers`` jobs in flight;
+    the runs go in :func:`_run_order`, and a paper's section (it gets the results of the
+    scenarios under ``scenarios/<paper>/``) goes ahead of the remaining runs as soon as
+    that paper's runs are done. The first error stops the reproduction: no new job
+    starts, the jobs in flight end, the error is raised.
     """
     from .outdir import partial_folders
     from .reuse import digest, reuse_first

@@ -181,7 +181,8 @@ def test_a_full_disk_keeps_the_finished_reproduction(name, previous, scenarios, 
 
     def full(path):
         text, folder, base = Path(path).as_posix(), *os.path.split(name)
-        if text.endswith(("/" + base, f"/{base}.tmp")) and STAGING_PREFIX in text and f"/{folder}/".replace("//", "/") in text:
+        in_folder = f"/{folder}/".replace("//", "/") in text
+        if text.endswith(("/" + base, f"/{base}.tmp")) and STAGING_PREFIX in text and in_folder:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
     def savefig(self, path, *args, **kwargs):
