@@ -1,12 +1,17 @@
-"""Per-call cost of fmi2DoStep and fmi2GetReal (3 values) through ctypes: pythonfmu's stock
-export layer, adrc-cosim's layer (cosim/fmi2_export), and a bare ctypes call, in one run.
+"""Per-call cost of doStep, get (3 Float64/Real values) and set (3 values) through ctypes: the
+FMI 2.0 calls of pythonfmu's stock export layer and of adrc-cosim's layer
+(cosim/fmi2_export), the FMI 3.0 calls of adrc-cosim's FMI 3.0 layer (cosim/fmi3_export), and
+a bare ctypes call of each signature, in one run.
 
-The trivial slave (three Real outputs, ``do_step`` returns True) carries the guard of
-:mod:`cosim.fmu_guard` as every built FMU does, and is built once by pythonfmu; the two FMUs
-differ only in ``binaries/linux64/Trivial.so``. The bare call is a C function of the same
-signature that returns fmi2OK, called the same way (``ctypes.CDLL``, argument types set,
-ready ctypes arguments, as fmpy calls an FMU). Each cost is the best of ``--repeat`` rounds of
-``--calls`` calls, the implementations interleaved in each round. Prints the costs and ours minus bare (target <= 0.25 us).
+The trivial slave (three Real outputs, three Real inputs, ``do_step`` returns True) is written
+once for pythonfmu (with the guard of :mod:`cosim.fmu_guard`, as every built FMU has) and
+once for pythonfmu3 (the same variables as Float64 with the same value references, plus the
+independent ``time``), each built by its builder; the two FMI 2.0 FMUs differ only in
+``binaries/linux64/Trivial.so``, the FMI 3.0 one has our FMI 3.0 layer. The bare calls are C
+functions of the same signatures that return OK, called the same way (``ctypes.CDLL``,
+argument types set, ready ctypes arguments, as fmpy calls an FMU). Each cost is the best of
+``--repeat`` rounds of ``--calls`` calls, the implementations interleaved in each round.
+Prints the costs, ours minus bare (target <= 0.25 us) and FMI 3.0 over FMI 2.0 per call.
 
 Run: ``python benchmarks/bench_fmi_calls.py [--calls N] [--repeat N]``. Not a test.
 """
@@ -29,13 +34,39 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Real
 
 
 class Trivial(Fmi2Slave):
-    """Three outputs that never change (benchmark slave)."""
+    """Three outputs that never change, three inputs (benchmark slave)."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.y1 = self.y2 = self.y3 = 1.0
+        self.u1 = self.u2 = self.u3 = 0.0
         for name in ("y1", "y2", "y3"):
             self.register_variable(Real(name, causality=Fmi2Causality.output, description="output [1]"))
+        for name in ("u1", "u2", "u3"):
+            self.register_variable(Real(name, causality=Fmi2Causality.input, start=0.0, description="input [1]"))
+
+    def do_step(self, current_time, step_size):
+        return True
+'''
+
+SLAVE3 = '''
+from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64
+
+
+class Trivial3(Fmi3Slave):
+    """Three outputs that never change, three inputs (benchmark slave, FMI 3.0)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.y1 = self.y2 = self.y3 = 1.0
+        self.u1 = self.u2 = self.u3 = 0.0
+        self.time = 0.0
+        for name in ("y1", "y2", "y3"):
+            self.register_variable(Float64(name, causality=Fmi3Causality.output, description="output"))
+        for name in ("u1", "u2", "u3"):
+            self.register_variable(Float64(name, causality=Fmi3Causality.input, start=0.0, description="input"))
+        self.register_variable(Float64("time", causality=Fmi3Causality.independent,
+                                       variability=Fmi3Variability.continuous, description="time"))
 
     def do_step(self, current_time, step_size):
         return True
@@ -46,12 +77,21 @@ typedef struct { int dummy; } C;
 int doStep(void *c, double t, double h, int flag) { (void)c; (void)t; (void)h; (void)flag; return 0; }
 int getReal(void *c, const unsigned *vr, unsigned long n, double *v) {
     (void)c; for (unsigned long i = 0; i < n; i++) v[i] = (double)vr[i]; return 0; }
+int setReal(void *c, const unsigned *vr, unsigned long n, const double *v) {
+    (void)c; (void)vr; (void)n; (void)v; return 0; }
+int doStep3(void *c, double t, double h, _Bool flag, _Bool *a, _Bool *b, _Bool *d, double *last) {
+    (void)c; (void)flag; *a = *b = *d = 0; *last = t + h; return 0; }
+int getFloat64(void *c, const unsigned *vr, unsigned long n, double *v, unsigned long nv) {
+    (void)c; (void)nv; for (unsigned long i = 0; i < n; i++) v[i] = (double)vr[i]; return 0; }
+int setFloat64(void *c, const unsigned *vr, unsigned long n, const double *v, unsigned long nv) {
+    (void)c; (void)vr; (void)n; (void)v; (void)nv; return 0; }
 '''
 
 
 def _build(tmp):
-    """``(stock FMU, layer FMU)`` of the trivial slave."""
+    """``(stock FMU, layer FMU, FMI 3.0 layer FMU)`` of the trivial slave."""
     from pythonfmu.builder import FmuBuilder
+    from pythonfmu3.builder import FmuBuilder as FmuBuilder3
 
     from cosim import export_layer
     from cosim.fmu_guard import guard_source
@@ -59,31 +99,47 @@ def _build(tmp):
     script = tmp / "trivial_slave.py"
     script.write_text(SLAVE + guard_source("Trivial"))
     stock = Path(FmuBuilder.build_FMU(script, dest=tmp / "stock"))
-    layer = export_layer.compiled_layer(print)
-    if layer is None:
+    layer, layer3 = export_layer.compiled_layer(print), export_layer.compiled_layer(print, fmi="3.0")
+    if layer is None or layer3 is None:
         sys.exit("no compiled export layer (no C compiler?)")
     ours = export_layer.rewrite_fmu(stock, tmp / "Trivial_layer.fmu", layer)
-    return stock, ours
+    script3 = tmp / "trivial3_slave.py"
+    script3.write_text(SLAVE3)
+    stock3 = Path(FmuBuilder3.build_FMU(script3, dest=tmp / "stock3"))
+    ours3 = export_layer.rewrite_fmu(stock3, tmp / "Trivial3_layer.fmu", layer3)
+    return stock, ours, ours3
 
 
 def _bare(tmp):
+    """The bare functions: ``(FMI 2.0-shaped, FMI 3.0-shaped)`` doStep/get/set triples."""
     cc = shutil.which("cc") or shutil.which("gcc")
     (tmp / "bare.c").write_text(BARE)
     subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(tmp / "bare.so"), str(tmp / "bare.c")], check=True)
     lib = ctypes.CDLL(str(tmp / "bare.so"))
-    return _typed(lib.doStep, lib.getReal), None
+    return _typed(lib.doStep, lib.getReal, lib.setReal), _typed3(lib.doStep3, lib.getFloat64, lib.setFloat64)
 
 
-def _typed(do_step, get_real):
+def _typed(do_step, get_real, set_real):
     do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
-    do_step.restype = ctypes.c_int
-    get_real.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
-    get_real.restype = ctypes.c_int
-    return do_step, get_real
+    for f in (get_real, set_real):
+        f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+    for f in (do_step, get_real, set_real):
+        f.restype = ctypes.c_int
+    return do_step, get_real, set_real
+
+
+def _typed3(do_step, get_float64, set_float64):
+    p = ctypes.c_void_p
+    do_step.argtypes = [p, ctypes.c_double, ctypes.c_double, ctypes.c_bool, p, p, p, p]
+    for f in (get_float64, set_float64):
+        f.argtypes = [p, p, ctypes.c_size_t, p, ctypes.c_size_t]
+    for f in (do_step, get_float64, set_float64):
+        f.restype = ctypes.c_int
+    return do_step, get_float64, set_float64
 
 
 def _fmu(path, tmp, label):
-    """The doStep/getReal functions and an initialised instance of ``path`` (fmpy FMU2Slave)."""
+    """The doStep/getReal/setReal functions and an initialised instance of ``path`` (fmpy FMU2Slave)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -95,15 +151,40 @@ def _fmu(path, tmp, label):
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
-    return _typed(fmu.dll.fmi2DoStep, fmu.dll.fmi2GetReal), fmu
+    return _typed(fmu.dll.fmi2DoStep, fmu.dll.fmi2GetReal, fmu.dll.fmi2SetReal), fmu
 
 
-def _calls(fns, c):
-    """The two calls of one implementation, with ready ctypes arguments, checked once."""
-    do_step, get_real = fns
-    t, h, flag = ctypes.c_double(0.0), ctypes.c_double(0.01), ctypes.c_int(1)
-    vrs, vals, n = (ctypes.c_uint * 3)(0, 1, 2), (ctypes.c_double * 3)(), ctypes.c_size_t(3)
-    calls = {"doStep": lambda: do_step(c, t, h, flag), "getReal": lambda: get_real(c, vrs, n, vals)}
+def _fmu3(path, tmp, label):
+    """The same of an FMI 3.0 FMU (fmpy FMU3Slave): fmi3DoStep/GetFloat64/SetFloat64."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(path))
+    d = extract(str(path), unzipdir=str(tmp / label))
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=label)
+    fmu.instantiate()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    return _typed3(fmu.dll.fmi3DoStep, fmu.dll.fmi3GetFloat64, fmu.dll.fmi3SetFloat64), fmu
+
+
+def _calls(fns, c, fmi3=False):
+    """The three calls of one implementation, with ready ctypes arguments, checked once
+    (outputs are value references 0-2, inputs 3-5)."""
+    do_step, get, put = fns
+    t, h = ctypes.c_double(0.0), ctypes.c_double(0.01)
+    outs, ins, n = (ctypes.c_uint * 3)(0, 1, 2), (ctypes.c_uint * 3)(3, 4, 5), ctypes.c_size_t(3)
+    vals, new = (ctypes.c_double * 3)(), (ctypes.c_double * 3)(0.5, 1.5, 2.5)
+    if fmi3:
+        flag, flags, last = ctypes.c_bool(True), [ctypes.c_bool() for _ in range(3)], ctypes.c_double()
+        a, b, d, e = (ctypes.byref(x) for x in (*flags, last))
+        calls = {"doStep": lambda: do_step(c, t, h, flag, a, b, d, e),
+                 "get": lambda: get(c, outs, n, vals, n), "set": lambda: put(c, ins, n, new, n)}
+    else:
+        flag = ctypes.c_int(1)
+        calls = {"doStep": lambda: do_step(c, t, h, flag), "get": lambda: get(c, outs, n, vals),
+                 "set": lambda: put(c, ins, n, new)}
     for name, call in calls.items():
         assert call() == 0, name
     assert list(vals) == ([1.0, 1.0, 1.0] if c.value else [0.0, 1.0, 2.0]), list(vals)
@@ -125,6 +206,24 @@ def _best(impls, calls, repeat):
     return best
 
 
+_COLUMNS = (("doStep", "doStep"), ("get", "get(3)"), ("set", "set(3)"))
+
+
+def _print(impls, best, args):
+    print(f"per call (us), best of {args.repeat} interleaved rounds of {args.calls} calls "
+          f"(FMI 2.0: fmi2DoStep, fmi2GetReal, fmi2SetReal; FMI 3.0: fmi3DoStep, fmi3GetFloat64, fmi3SetFloat64)")
+    print(f"{'':36s}" + "".join(f"{title:>10s}" for _, title in _COLUMNS))
+    for label in impls:
+        print(f"{label:36s}" + "".join(f"{best[label, k]:10.3f}" for k, _ in _COLUMNS))
+    for label, bare in (("pythonfmu stock layer", "bare ctypes call, FMI 2.0"),
+                        ("adrc-cosim layer, FMI 2.0", "bare ctypes call, FMI 2.0"),
+                        ("adrc-cosim layer, FMI 3.0", "bare ctypes call, FMI 3.0")):
+        print(f"{label + ' - bare':36s}" + "".join(f"{best[label, k] - best[bare, k]:10.3f}" for k, _ in _COLUMNS)
+              + "   (target for ours: <= 0.25)")
+    ratio = [best["adrc-cosim layer, FMI 3.0", k] / best["adrc-cosim layer, FMI 2.0", k] for k, _ in _COLUMNS]
+    print(f"{'ours FMI 3.0 / ours FMI 2.0':36s}" + "".join(f"{r:10.2f}" for r in ratio))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=20_000)
@@ -132,24 +231,22 @@ def main(argv=None):
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="bench_fmi_calls_") as tmp:
         tmp = Path(tmp)
-        stock_fmu, layer_fmu = _build(tmp)
-        bare, _ = _bare(tmp)
+        stock_fmu, layer_fmu, layer3_fmu = _build(tmp)
+        bare, bare3 = _bare(tmp)
         stock_fns, stock = _fmu(stock_fmu, tmp, "stock")
         ours_fns, ours = _fmu(layer_fmu, tmp, "ours")
-        impls = {"bare ctypes call": _calls(bare, ctypes.c_void_p(0)),
+        ours3_fns, ours3 = _fmu3(layer3_fmu, tmp, "ours3")
+        impls = {"bare ctypes call, FMI 2.0": _calls(bare, ctypes.c_void_p(0)),
+                 "bare ctypes call, FMI 3.0": _calls(bare3, ctypes.c_void_p(0), fmi3=True),
                  "pythonfmu stock layer": _calls(stock_fns, ctypes.c_void_p(stock.component)),
-                 "adrc-cosim layer": _calls(ours_fns, ctypes.c_void_p(ours.component))}
+                 "adrc-cosim layer, FMI 2.0": _calls(ours_fns, ctypes.c_void_p(ours.component)),
+                 "adrc-cosim layer, FMI 3.0": _calls(ours3_fns, ctypes.c_void_p(ours3.component), fmi3=True)}
         best = _best(impls, args.calls, args.repeat)
-        print(f"per call (us), best of {args.repeat} interleaved rounds of {args.calls} calls")
-        print(f"{'':30s} {'fmi2DoStep':>11s} {'fmi2GetReal(3)':>15s}")
-        for label in impls:
-            print(f"{label:30s} {best[label, 'doStep']:11.3f} {best[label, 'getReal']:15.3f}")
-        for label in ("pythonfmu stock layer", "adrc-cosim layer"):
-            d = [best[label, k] - best["bare ctypes call", k] for k in ("doStep", "getReal")]
-            print(f"{label + ' - bare':30s} {d[0]:11.3f} {d[1]:15.3f}   (target for ours: <= 0.25)")
+        _print(impls, best, args)
         sys.stdout.flush()
-        ours.terminate()
-        ours.freeInstance()
+        for fmu in (ours, ours3):
+            fmu.terminate()
+            fmu.freeInstance()
 
 
 if __name__ == "__main__":
