@@ -138,35 +138,28 @@ def _typed3(do_step, get_float64, set_float64):
     return do_step, get_float64, set_float64
 
 
-def _fmu(path, tmp, label):
-    """The doStep/getReal/setReal functions and an initialised instance of ``path`` (fmpy FMU2Slave)."""
+def _fmu(path, tmp, label, fmi3=False):
+    """The doStep/get/set functions (FMI 2.0: fmi2DoStep/GetReal/SetReal, fmi3: fmi3DoStep/
+    GetFloat64/SetFloat64) and an initialised instance of ``path`` (fmpy FMU2Slave, FMU3Slave)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(path))
-    d = extract(str(path), unzipdir=str(tmp / label))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName=label)
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    return _typed(fmu.dll.fmi2DoStep, fmu.dll.fmi2GetReal, fmu.dll.fmi2SetReal), fmu
-
-
-def _fmu3(path, tmp, label):
-    """The same of an FMI 3.0 FMU (fmpy FMU3Slave): fmi3DoStep/GetFloat64/SetFloat64."""
-    from fmpy import extract, read_model_description
     from fmpy.fmi3 import FMU3Slave
 
     md = read_model_description(str(path))
     d = extract(str(path), unzipdir=str(tmp / label))
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName=label)
+    fmu = (FMU3Slave if fmi3 else FMU2Slave)(guid=md.guid, unzipDirectory=d, instanceName=label,
+                                             modelIdentifier=md.coSimulation.modelIdentifier)
     fmu.instantiate()
-    fmu.enterInitializationMode(startTime=0.0)
+    if fmi3:
+        fmu.enterInitializationMode(startTime=0.0)
+    else:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
     fmu.exitInitializationMode()
-    return _typed3(fmu.dll.fmi3DoStep, fmu.dll.fmi3GetFloat64, fmu.dll.fmi3SetFloat64), fmu
+    dll = fmu.dll
+    if fmi3:
+        return _typed3(dll.fmi3DoStep, dll.fmi3GetFloat64, dll.fmi3SetFloat64), fmu
+    return _typed(dll.fmi2DoStep, dll.fmi2GetReal, dll.fmi2SetReal), fmu
 
 
 def _calls(fns, c, fmi3=False):
@@ -235,7 +228,7 @@ def main(argv=None):
         bare, bare3 = _bare(tmp)
         stock_fns, stock = _fmu(stock_fmu, tmp, "stock")
         ours_fns, ours = _fmu(layer_fmu, tmp, "ours")
-        ours3_fns, ours3 = _fmu3(layer3_fmu, tmp, "ours3")
+        ours3_fns, ours3 = _fmu(layer3_fmu, tmp, "ours3", fmi3=True)
         impls = {"bare ctypes call, FMI 2.0": _calls(bare, ctypes.c_void_p(0)),
                  "bare ctypes call, FMI 3.0": _calls(bare3, ctypes.c_void_p(0), fmi3=True),
                  "pythonfmu stock layer": _calls(stock_fns, ctypes.c_void_p(stock.component)),

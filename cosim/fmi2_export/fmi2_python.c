@@ -47,23 +47,6 @@ enum { SET_NEVER = 0, SET_ALWAYS = 1, SET_BEFORE_INIT_END = 2 };
 enum { M_SETUP, M_ENTER, M_EXIT, M_STEP, M_TERMINATE, M_GET_REAL, M_GET_INTEGER, M_GET_BOOLEAN,
        M_GET_STRING, M_SET_REAL, M_SET_INTEGER, M_SET_BOOLEAN, M_SET_STRING, M_GET_STATE,
        M_SET_STATE, M_STATE_TO_BYTES, M_STATE_FROM_BYTES, N_METHODS };
-#define N_CACHE 4
-
-enum { A_ATTR = 0, A_ITEM = 1, A_CALL = 2 };
-
-typedef struct {           /* how to reach one variable: getattr(obj, key), obj[key] or obj() */
-    int kind;
-    PyObject *obj, *key;   /* borrowed from Exchange.plan */
-} Access;
-
-typedef struct {           /* one set of value references a host exchanges */
-    size_t n;
-    fmi2ValueReference *vrs;
-    PyObject *vr_list;     /* [vr, ...] for the slave's generic get/set */
-    PyObject *plan;        /* the guard's tuple of (kind, obj, key) per variable, or NULL */
-    Access *access;        /* the plan, unpacked (NULL: the generic path) */
-} Exchange;
-
 typedef struct {
     int state;
     int logging_on;
@@ -73,8 +56,7 @@ typedef struct {
     PyObject *cls, *resources, *slave, *methods[N_METHODS], *table_obj, *names, *log_queue, *exchange;
     const unsigned char *table; /* per value reference: type * 4 + SET_*, 0xFF unknown */
     Py_ssize_t n_table;
-    Exchange get_cache[N_CACHE], set_cache[N_CACHE];
-    int get_next, set_next;
+    ExchangeCache gets, sets;  /* the planned sets of fmi2GetReal and fmi2SetReal */
     fmi2Real last_time;
     PyObject *h_obj;       /* the last step size as a Python float (a host's step rarely changes) */
     fmi2Real h_val;
@@ -169,19 +151,9 @@ static const char *start_loader(void) {
 }
 
 /* ------------------------------------------------------------------ binding a slave */
-static void clear_cache(Exchange *cache) {
-    for (int i = 0; i < N_CACHE; i++) {
-        free(cache[i].vrs);
-        free(cache[i].access);
-        py.Py_DecRef(cache[i].vr_list);
-        py.Py_DecRef(cache[i].plan);
-        memset(&cache[i], 0, sizeof cache[i]);
-    }
-}
-
 static void unbind(Instance *c) {
-    clear_cache(c->get_cache);
-    clear_cache(c->set_cache);
+    py_clear_exchanges(&c->gets);
+    py_clear_exchanges(&c->sets);
     for (int i = 0; i < N_METHODS; i++) { py.Py_DecRef(c->methods[i]); c->methods[i] = NULL; }
     py.Py_DecRef(c->slave); py.Py_DecRef(c->table_obj); py.Py_DecRef(c->names);
     py.Py_DecRef(c->log_queue); py.Py_DecRef(c->exchange);
@@ -387,75 +359,6 @@ static fmi2Status check_vrs(Instance *c, const char *fmi_name, const fmi2ValueRe
     return fmi2OK;
 }
 
-/* the guard's access plan of a set of value references, unpacked; NULL for the generic path (GIL held) */
-static Access *unpack_plan(PyObject *plan, size_t n) {
-    if (!plan || plan == py.none || py.PyTuple_Size(plan) != (Py_ssize_t)n) return NULL;
-    Access *a = calloc(n ? n : 1, sizeof *a);
-    for (size_t i = 0; a && i < n; i++) {
-        PyObject *item = py.PyTuple_GetItem(plan, (Py_ssize_t)i);
-        a[i].kind = item ? (int)py.PyLong_AsLong(py.PyTuple_GetItem(item, 0)) : -1;
-        a[i].obj = item ? py.PyTuple_GetItem(item, 1) : NULL;
-        a[i].key = item ? py.PyTuple_GetItem(item, 2) : NULL;
-        if (a[i].kind < A_ATTR || a[i].kind > A_CALL || !a[i].obj || !a[i].key) { free(a); a = NULL; }
-    }
-    py.PyErr_Clear();
-    return a;
-}
-
-/* the cached exchange of this set of value references, made on first use (GIL held); NULL on error */
-static Exchange *exchange_of(Instance *c, Exchange *cache, int *next, const fmi2ValueReference vr[], size_t n, int setting) {
-    for (int i = 0; i < N_CACHE; i++)
-        if (cache[i].n == n && cache[i].vrs && memcmp(cache[i].vrs, vr, n * sizeof *vr) == 0) return &cache[i];
-    Exchange *e = &cache[*next];
-    *next = (*next + 1) % N_CACHE;
-    free(e->vrs); free(e->access); py.Py_DecRef(e->vr_list); py.Py_DecRef(e->plan);
-    memset(e, 0, sizeof *e);
-    PyObject *list = py.PyList_New((Py_ssize_t)n);
-    fmi2ValueReference *copy = malloc(n * sizeof *vr);
-    if (!list || !copy) { py.Py_DecRef(list); free(copy); return NULL; }
-    for (size_t i = 0; i < n; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
-    memcpy(copy, vr, n * sizeof *vr);
-    PyObject *plan = NULL;
-    if (c->exchange) {
-        PyObject *flag = py.PyBool_FromLong(setting);
-        plan = py.PyObject_CallFunctionObjArgs(c->exchange, list, flag, NULL);
-        py.Py_DecRef(flag);
-        if (!plan) py.PyErr_Clear(); /* the generic path then says what is wrong */
-    }
-    e->n = n; e->vrs = copy; e->vr_list = list;
-    e->access = unpack_plan(plan, n);
-    if (e->access) e->plan = plan; else py.Py_DecRef(plan);
-    return e;
-}
-
-/* one variable's value by its access (a new reference, NULL on a Python error) */
-static PyObject *read_access(const Access *a) {
-    return a->kind == A_ATTR ? py.PyObject_GetAttr(a->obj, a->key)
-         : a->kind == A_ITEM ? py.PyObject_GetItem(a->obj, a->key) : py.PyObject_CallNoArgs(a->obj);
-}
-
-/* set one variable by its access; 0 on success */
-static int write_access(const Access *a, PyObject *v) {
-    if (a->kind == A_ATTR) return py.PyObject_SetAttr(a->obj, a->key, v);
-    if (a->kind == A_ITEM) return py.PyObject_SetItem(a->obj, a->key, v);
-    PyObject *args[2] = {NULL, v};
-    PyObject *r = py.PyObject_Vectorcall(a->obj, args + 1, 1 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
-    py.Py_DecRef(r);
-    return r ? 0 : -1;
-}
-
-/* the planned read of every variable into value[]; 0 on success (GIL held) */
-static int read_planned(const Exchange *e, fmi2Real value[]) {
-    for (size_t i = 0; i < e->n; i++) {
-        PyObject *v = read_access(&e->access[i]);
-        if (!v) return -1;
-        value[i] = py.PyFloat_AsDouble(v);
-        py.Py_DecRef(v);
-        if (value[i] == -1.0 && py.PyErr_Occurred()) return -1;
-    }
-    return 0;
-}
-
 /* the slave's generic get_real(vrs) into value[]; 0 on success, 1 on a wrong result (GIL held) */
 static int read_generic(Instance *c, const Exchange *e, fmi2Real value[]) {
     PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[M_GET_REAL], e->vr_list, NULL);
@@ -481,8 +384,8 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
         return fmi2Error;
     }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    Exchange *e = exchange_of(c, c->get_cache, &c->get_next, vr, n, 0);
-    int got = !e ? -1 : e->access ? read_planned(e, value) : read_generic(c, e, value);
+    Exchange *e = py_exchange_of(c->exchange, &c->gets, vr, n, 0);
+    int got = !e ? -1 : e->access ? py_read_planned(e, value) : read_generic(c, e, value);
     fmi2Status status = fmi2OK;
     if (got < 0) status = py_failed(c, "fmi2GetReal");
     else if (got > 0) status = refuse(c, "fmi2GetReal: the slave returned not a list of %zu values", n);
@@ -505,14 +408,10 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             return s;
         }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    Exchange *e = exchange_of(c, c->set_cache, &c->set_next, vr, n, 1);
+    Exchange *e = py_exchange_of(c->exchange, &c->sets, vr, n, 1);
     int done = e != NULL;
     if (e && e->access) {
-        for (size_t i = 0; done && i < n; i++) {
-            PyObject *v = py.PyFloat_FromDouble(value[i]);
-            done = v && write_access(&e->access[i], v) == 0;
-            py.Py_DecRef(v);
-        }
+        done = py_write_planned(e, value) == 0;
     } else if (e) {
         PyObject *values = py.PyList_New((Py_ssize_t)n), *r = NULL;
         for (size_t i = 0; values && i < n; i++) py.PyList_SetItem(values, (Py_ssize_t)i, py.PyFloat_FromDouble(value[i]));
@@ -653,13 +552,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (!(h > 0.0) || !isfinite(h) || !isfinite(t))
         return refuse(c, "fmi2DoStep: expected a finite time and a positive finite step, got t = %g, h = %g", t, h);
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    if (!c->h_obj || h != c->h_val) {
-        py.Py_DecRef(c->h_obj);
-        c->h_obj = py.PyFloat_FromDouble(h);
-        c->h_val = h;
-    }
-    PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), c->h_obj};
-    PyObject *r = args[1] && c->h_obj
+    PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), py_float_kept(&c->h_obj, &c->h_val, h)};
+    PyObject *r = args[1] && args[2]
         ? py.PyObject_Vectorcall(c->methods[M_STEP], args + 1, 2 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL) : NULL;
     py.Py_DecRef(args[1]);
     fmi2Status status;

@@ -11,9 +11,10 @@
  *  - the slave loader (Python text compiled into the library) run once in a namespace of its
  *    own, under one lock (ensure_ready);
  *  - the text of a Python exception, by the loader's describe() (py_error_text);
- *  - the value-reference list, a variable's name, the forwarding of the slave's log queue and
- *    the FMU-state box (StateBox), which hold no FMI type (python_slave.h: what needs the
- *    layer's types).
+ *  - the value-reference list, a variable's name, the forwarding of the slave's log queue,
+ *    the planned exchange of Float64/Real values (Exchange: one set of value references read
+ *    or written in C by the slave's plan) and the FMU-state box (StateBox), which hold no FMI
+ *    type (python_slave.h: what needs the layer's types).
  * A layer defines its own instances, state machine and logging (the FMI 2.0 and FMI 3.0
  * logger callbacks differ) on top.
  */
@@ -98,7 +99,7 @@ typedef int PyGILState_STATE;
     X(void, PyErr_Clear, (void))
 
 #define PY_DECLARE(ret, name, args) ret(*name) args;
-static struct { PY_API(PY_DECLARE) PyObject *none; } py;
+static struct { PY_API(PY_DECLARE) PyObject *none, *true_, *false_; } py;
 
 static pthread_mutex_t g_init_lock = PTHREAD_MUTEX_INITIALIZER;
 static int g_ready;           /* the API is resolved and Python runs */
@@ -115,6 +116,8 @@ static const char *resolve_api(void) {
     if (!(*(void **)&py.name = dlsym(lib, #name))) return "the Python C-API lacks " #name;
     PY_API(PY_RESOLVE)
     if (!(py.none = dlsym(lib, "_Py_NoneStruct"))) return "the Python C-API lacks _Py_NoneStruct";
+    if (!(py.true_ = dlsym(lib, "_Py_TrueStruct"))) return "the Python C-API lacks _Py_TrueStruct";
+    if (!(py.false_ = dlsym(lib, "_Py_FalseStruct"))) return "the Python C-API lacks _Py_FalseStruct";
     return NULL;
 }
 
@@ -221,6 +224,142 @@ static void py_forward_queue(PyObject *queue, PyObject *log_entry, int logging_o
     }
     py.PyList_SetSlice(queue, 0, n, NULL);
     py.PyErr_Clear();
+}
+
+/* ------------------------------------------------------------------ the planned exchange */
+/* A host exchanges the same few sets of value references every step. Each set is planned once
+ * (an "exchange": the value references, their Python list, and the slave's plan of it); with a
+ * plan, every value is read or written in C by the access the plan gives for its variable
+ * (getattr(obj, key), obj[key] or obj()), with no Python frame and no list. The plan comes from
+ * the layer's planner, `planner(vrs, setting)`: FMI 2.0 the guard's (cosim/fmu_guard.py), FMI 3.0
+ * the loader's (slave_loader3.py); None, or no planner, is the slave's generic get/set. Value
+ * references are unsigned int (fmi2ValueReference, and fmi3ValueReference's uint32_t). */
+enum { A_ATTR = 0, A_ITEM = 1, A_CALL = 2 };
+
+typedef struct {           /* how to reach one variable: getattr(obj, key), obj[key] or obj() */
+    int kind;
+    PyObject *obj, *key;   /* borrowed from Exchange.plan */
+} Access;
+
+typedef struct {           /* one set of value references a host exchanges */
+    size_t n;
+    unsigned int *vrs;
+    PyObject *vr_list;     /* [vr, ...] for the slave's generic get/set */
+    PyObject *plan;        /* the planner's tuple of (kind, obj, key) per variable, or NULL */
+    Access *access;        /* the plan, unpacked (NULL: the generic path) */
+} Exchange;
+
+#define N_CACHE 4
+typedef struct {           /* the last N_CACHE sets of one direction, replaced round-robin */
+    Exchange slot[N_CACHE];
+    int next;
+} ExchangeCache;
+
+static void py_clear_exchange(Exchange *e) {
+    free(e->vrs);
+    free(e->access);
+    py.Py_DecRef(e->vr_list);
+    py.Py_DecRef(e->plan);
+    memset(e, 0, sizeof *e);
+}
+
+/* forget every planned set (GIL held): the plans hold the slave's objects */
+static void py_clear_exchanges(ExchangeCache *cache) {
+    for (int i = 0; i < N_CACHE; i++) py_clear_exchange(&cache->slot[i]);
+    cache->next = 0;
+}
+
+/* the planner's plan of a set of n value references, unpacked; NULL for the generic path (GIL held) */
+static Access *py_unpack_plan(PyObject *plan, size_t n) {
+    if (!plan || plan == py.none || py.PyTuple_Size(plan) != (Py_ssize_t)n) return NULL;
+    Access *a = calloc(n ? n : 1, sizeof *a);
+    for (size_t i = 0; a && i < n; i++) {
+        PyObject *item = py.PyTuple_GetItem(plan, (Py_ssize_t)i);
+        a[i].kind = item ? (int)py.PyLong_AsLong(py.PyTuple_GetItem(item, 0)) : -1;
+        a[i].obj = item ? py.PyTuple_GetItem(item, 1) : NULL;
+        a[i].key = item ? py.PyTuple_GetItem(item, 2) : NULL;
+        if (a[i].kind < A_ATTR || a[i].kind > A_CALL || !a[i].obj || !a[i].key) { free(a); a = NULL; }
+    }
+    py.PyErr_Clear();
+    return a;
+}
+
+/* the cached exchange of this set of value references, planned on first use by `planner` (may be
+ * NULL) (GIL held); NULL without memory (a Python error pending) */
+static Exchange *py_exchange_of(PyObject *planner, ExchangeCache *cache, const unsigned int vr[], size_t n, int setting) {
+    for (int i = 0; i < N_CACHE; i++) {
+        Exchange *e = &cache->slot[i];
+        if (e->n == n && e->vrs && memcmp(e->vrs, vr, n * sizeof *vr) == 0) return e;
+    }
+    Exchange *e = &cache->slot[cache->next];
+    cache->next = (cache->next + 1) % N_CACHE;
+    py_clear_exchange(e);
+    PyObject *list = py_vr_list(vr, n);
+    unsigned int *copy = malloc(n * sizeof *vr);
+    if (!list || !copy) { py.Py_DecRef(list); free(copy); return NULL; }
+    memcpy(copy, vr, n * sizeof *vr);
+    PyObject *plan = NULL;
+    if (planner) {
+        PyObject *flag = py.PyBool_FromLong(setting);
+        plan = py.PyObject_CallFunctionObjArgs(planner, list, flag, NULL);
+        py.Py_DecRef(flag);
+        if (!plan) py.PyErr_Clear(); /* the generic path then says what is wrong */
+    }
+    e->n = n; e->vrs = copy; e->vr_list = list;
+    e->access = py_unpack_plan(plan, n);
+    if (e->access) e->plan = plan; else py.Py_DecRef(plan);
+    return e;
+}
+
+/* one variable's value by its access (a new reference, NULL on a Python error) */
+static PyObject *py_read_access(const Access *a) {
+    return a->kind == A_ATTR ? py.PyObject_GetAttr(a->obj, a->key)
+         : a->kind == A_ITEM ? py.PyObject_GetItem(a->obj, a->key) : py.PyObject_CallNoArgs(a->obj);
+}
+
+/* set one variable by its access; 0 on success */
+static int py_write_access(const Access *a, PyObject *v) {
+    if (a->kind == A_ATTR) return py.PyObject_SetAttr(a->obj, a->key, v);
+    if (a->kind == A_ITEM) return py.PyObject_SetItem(a->obj, a->key, v);
+    PyObject *args[2] = {NULL, v};
+    PyObject *r = py.PyObject_Vectorcall(a->obj, args + 1, 1 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
+    py.Py_DecRef(r);
+    return r ? 0 : -1;
+}
+
+/* the planned read of every variable into value[] (float(v) of each); 0, or -1 on a Python
+ * error (pending) (GIL held) */
+static int py_read_planned(const Exchange *e, double value[]) {
+    for (size_t i = 0; i < e->n; i++) {
+        PyObject *v = py_read_access(&e->access[i]);
+        if (!v) return -1;
+        value[i] = py.PyFloat_AsDouble(v);
+        py.Py_DecRef(v);
+        if (value[i] == -1.0 && py.PyErr_Occurred()) return -1;
+    }
+    return 0;
+}
+
+/* the planned write of value[] (as Python floats); 0, or -1 on a Python error (pending) (GIL held) */
+static int py_write_planned(const Exchange *e, const double value[]) {
+    for (size_t i = 0; i < e->n; i++) {
+        PyObject *v = py.PyFloat_FromDouble(value[i]);
+        int done = v && py_write_access(&e->access[i], v) == 0;
+        py.Py_DecRef(v);
+        if (!done) return -1;
+    }
+    return 0;
+}
+
+/* *obj: a Python float of x, made again only when x changed (a host's step size rarely does);
+ * NULL without memory (GIL held) */
+static PyObject *py_float_kept(PyObject **obj, double *kept, double x) {
+    if (!*obj || x != *kept) {
+        py.Py_DecRef(*obj);
+        *obj = py.PyFloat_FromDouble(x);
+        *kept = x;
+    }
+    return *obj;
 }
 
 /* an FMU state: the slave's state object, its bytes once serialised, and (FMI 3.0) the mode it

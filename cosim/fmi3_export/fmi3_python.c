@@ -22,6 +22,14 @@
  *    fmi3DoStep, with its terminateSimulation; earlyReturn and eventHandlingNeeded are false,
  *    lastSuccessfulTime is the end of the step (its start after a step that did not succeed);
  *    a status Fatal from the slave, or Python finalised by the host, is the fatal state;
+ *  - fmi3GetFloat64/fmi3SetFloat64 of a set of scalar Float64 value references seen before read
+ *    or write each variable by the plan the loader gave for that set (slave_loader3.plan3: the
+ *    slave kit's subscript, pythonfmu3's default attribute, or the variable's own accessor),
+ *    in C with no Python list and no frame of pythonfmu3's generic get/set (the planned
+ *    exchange of ../fmi2_export/python_runtime.h, which the FMI 2.0 layer uses with the
+ *    guard's plans); every check above comes first, on every call; a set with an array, or
+ *    a variable without a plan, takes the generic path; fmi3DoStep keeps its step size as a
+ *    Python float while it does not change and reads a bool result without attribute lookups;
  *  - fmi3EnterInitializationMode calls the slave's setup_experiment(startTime) first (the
  *    stock layer never calls it);
  *  - FMU state only where the model description allows it (canGetAndSetFMUState,
@@ -64,10 +72,14 @@ typedef struct {
     fmi3LogMessageCallback logger; /* may be NULL: then nothing is logged */
     int can_state, can_serialize;
     PyObject *cls, *resources, *slave, *methods[N_METHODS], *table_obj, *names, *log_queue;
+    PyObject *planner;             /* the loader's plan(vrs, setting) of this slave's Float64 sets */
     const unsigned char *table;    /* per value reference: type * 4 + SET_*, 0xFF unknown */
     size_t *sizes;                 /* per value reference: its number of values */
     Py_ssize_t n_table;
+    ExchangeCache gets, sets;      /* the planned sets of fmi3GetFloat64 and fmi3SetFloat64 */
     fmi3Float64 last_time;
+    PyObject *h_obj;               /* the last step size as a Python float (a host's step rarely changes) */
+    fmi3Float64 h_val;
     char **strings;                /* what the last fmi3GetString returned (kept until the next) */
     size_t n_strings;
 } Instance;
@@ -171,9 +183,12 @@ static const char *start_loader(void) {
 }
 
 static void unbind(Instance *c) {
+    py_clear_exchanges(&c->gets);
+    py_clear_exchanges(&c->sets);
     for (int i = 0; i < N_METHODS; i++) { py.Py_DecRef(c->methods[i]); c->methods[i] = NULL; }
     py.Py_DecRef(c->slave); py.Py_DecRef(c->table_obj); py.Py_DecRef(c->names); py.Py_DecRef(c->log_queue);
-    c->slave = c->table_obj = c->names = c->log_queue = NULL;
+    py.Py_DecRef(c->planner); py.Py_DecRef(c->h_obj);
+    c->slave = c->table_obj = c->names = c->log_queue = c->planner = c->h_obj = NULL;
     free(c->sizes);
     c->sizes = NULL;
     c->table = NULL;
@@ -205,13 +220,15 @@ static int bind(Instance *c, int visible) {
     c->table_obj = py.PyTuple_GetItem(got, 2);
     c->names = py.PyTuple_GetItem(got, 4);
     c->log_queue = py.PyTuple_GetItem(got, 5);
-    if (!methods || !sizes || !c->slave || !c->table_obj || !c->names || !c->log_queue ||
+    c->planner = py.PyTuple_GetItem(got, 6);
+    if (!methods || !sizes || !c->slave || !c->table_obj || !c->names || !c->log_queue || !c->planner ||
         py.PyTuple_Size(methods) != N_METHODS) {
-        c->slave = c->table_obj = c->names = c->log_queue = NULL;
+        c->slave = c->table_obj = c->names = c->log_queue = c->planner = NULL;
         py.Py_DecRef(got);
         return 0;
     }
     py.Py_IncRef(c->slave); py.Py_IncRef(c->table_obj); py.Py_IncRef(c->names); py.Py_IncRef(c->log_queue);
+    if (c->planner == py.none) c->planner = NULL; else py.Py_IncRef(c->planner);
     for (int i = 0; i < N_METHODS; i++) {
         PyObject *m = py.PyTuple_GetItem(methods, i);
         c->methods[i] = m && m != py.none ? m : NULL;
@@ -443,11 +460,10 @@ static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi3
     if (!vr || !values) return refuse(c, "%s: NULL value reference or value array", fmi_name);      \
     if (check_vrs(c, fmi_name, vr, nvr, nValues, vt, setting) != fmi3OK) return fmi3Error;
 
-/* get of a numeric type: `convert(item)` per value, then `bad` tells a conversion error */
-#define GET_NUMBERS(fn, T, vt, m, convert, bad)                                                        \
-    fmi3Status fn(fmi3Instance comp, const fmi3ValueReference vr[], size_t nvr, T values[], size_t nValues) { \
-        CHECK_ARGS(S_GET, #fn, vt, 0)                                                                \
-        PyGILState_STATE gil = py.PyGILState_Ensure();                                               \
+/* the slave's generic get_<type>(vrs) into values[] (GIL held): `convert(item)` per value, then
+ * `bad` tells a conversion error; the messages name the FMI function `fn` */
+#define GET_GENERIC(gen, fn, T, m, convert, bad)                                                       \
+    static fmi3Status gen(Instance *c, const fmi3ValueReference vr[], size_t nvr, T values[], size_t nValues) { \
         PyObject *r = get_values(c, m, #fn, vr, nvr, nValues);                                       \
         fmi3Status status = r ? fmi3OK : fmi3Error;                                                  \
         for (size_t i = 0; r && i < nValues; i++) {                                                  \
@@ -457,18 +473,55 @@ static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi3
                                 : refuse(c, "%s: value %zu is out of the type's range", #fn, i); break; } \
         }                                                                                            \
         py.Py_DecRef(r);                                                                             \
+        return status;                                                                               \
+    }
+
+/* get of a numeric type, always by the slave's generic get_<type> */
+#define GET_NUMBERS(fn, gen, T, vt, m, convert, bad)                                                   \
+    GET_GENERIC(gen, fn, T, m, convert, bad)                                                         \
+    fmi3Status fn(fmi3Instance comp, const fmi3ValueReference vr[], size_t nvr, T values[], size_t nValues) { \
+        CHECK_ARGS(S_GET, #fn, vt, 0)                                                                \
+        PyGILState_STATE gil = py.PyGILState_Ensure();                                               \
+        fmi3Status status = gen(c, vr, nvr, values, nValues);                                        \
         py.PyGILState_Release(gil);                                                                  \
         return status;                                                                               \
     }
 
 static int in_int32(long long v) { return v >= INT32_MIN && v <= INT32_MAX; }
 
-GET_NUMBERS(fmi3GetFloat64, fmi3Float64, VT_FLOAT64, M_GET_FLOAT64, py.PyFloat_AsDouble,
-            values[i] == -1.0 && py.PyErr_Occurred())
-GET_NUMBERS(fmi3GetInt64, fmi3Int64, VT_INT64, M_GET_INT64, py.PyLong_AsLongLong,
+GET_NUMBERS(fmi3GetInt64, get_int64_generic, fmi3Int64, VT_INT64, M_GET_INT64, py.PyLong_AsLongLong,
             values[i] == -1 && py.PyErr_Occurred())
-GET_NUMBERS(fmi3GetBoolean, fmi3Boolean, VT_BOOLEAN, M_GET_BOOLEAN, 1 == py.PyObject_IsTrue,
+GET_NUMBERS(fmi3GetBoolean, get_boolean_generic, fmi3Boolean, VT_BOOLEAN, M_GET_BOOLEAN, 1 == py.PyObject_IsTrue,
             py.PyErr_Occurred())
+GET_GENERIC(get_float64_generic, fmi3GetFloat64, fmi3Float64, M_GET_FLOAT64, py.PyFloat_AsDouble,
+            values[i] == -1.0 && py.PyErr_Occurred())
+
+/* the planned exchange of this Float64 set (python_runtime.h), or NULL for the slave's generic
+ * get/set: a set with an array variable (nValues != nvr) is never planned (GIL held) */
+static Exchange *planned(Instance *c, ExchangeCache *cache, const fmi3ValueReference vr[], size_t nvr, size_t nValues,
+                         int setting) {
+    if (!c->planner || nValues != nvr) return NULL;
+    Exchange *e = py_exchange_of(c->planner, cache, vr, nvr, setting);
+    if (!e) py.PyErr_Clear(); /* no memory for the plan: the generic path */
+    return e && e->access ? e : NULL;
+}
+
+/* the status of a planned read or write (`done` 0 or -1 with a Python error pending) (GIL held) */
+static fmi3Status planned_status(Instance *c, int done, const char *fmi_name) {
+    if (done != 0) return py_failed(c, fmi_name);
+    forward_logs(c);
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance comp, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[], size_t nValues) {
+    CHECK_ARGS(S_GET, "fmi3GetFloat64", VT_FLOAT64, 0)
+    PyGILState_STATE gil = py.PyGILState_Ensure();
+    Exchange *e = planned(c, &c->gets, vr, nvr, nValues, 0);
+    fmi3Status status = e ? planned_status(c, py_read_planned(e, values), "fmi3GetFloat64")
+                          : get_float64_generic(c, vr, nvr, values, nValues);
+    py.PyGILState_Release(gil);
+    return status;
+}
 
 fmi3Status fmi3GetInt32(fmi3Instance comp, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[], size_t nValues) {
     CHECK_ARGS(S_GET, "fmi3GetInt32", VT_INT32, 0)
@@ -548,9 +601,15 @@ fmi3Status fmi3SetFloat64(fmi3Instance comp, const fmi3ValueReference vr[], size
     for (size_t k = 0; k < nValues; k++)
         if (!isfinite(values[k])) return refuse_non_finite(c, vr, nvr, values, k);
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *list = py.PyList_New((Py_ssize_t)nValues);
-    for (size_t i = 0; list && i < nValues; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyFloat_FromDouble(values[i]));
-    fmi3Status status = set_values(c, M_SET_FLOAT64, "fmi3SetFloat64", vr, nvr, list);
+    Exchange *e = planned(c, &c->sets, vr, nvr, nValues, 1);
+    fmi3Status status;
+    if (e) {
+        status = planned_status(c, py_write_planned(e, values), "fmi3SetFloat64");
+    } else {
+        PyObject *list = py.PyList_New((Py_ssize_t)nValues);
+        for (size_t i = 0; list && i < nValues; i++) py.PyList_SetItem(list, (Py_ssize_t)i, py.PyFloat_FromDouble(values[i]));
+        status = set_values(c, M_SET_FLOAT64, "fmi3SetFloat64", vr, nvr, list);
+    }
     py.PyGILState_Release(gil);
     return status;
 }
@@ -606,6 +665,7 @@ fmi3Status fmi3SetBinary(fmi3Instance comp, const fmi3ValueReference vr[], size_
 /* the status of a slave's do_step result: Fmi3StepResult's status (terminateSimulation into
  * *terminate), or a bool (True OK, False Discard); -1 on a Python error (GIL held) */
 static int step_status(PyObject *r, fmi3Boolean *terminate) {
+    if (r == py.true_ || r == py.false_) return r == py.true_ ? fmi3OK : fmi3Discard; /* no attribute looked up */
     PyObject *status = py.PyObject_GetAttr(r, g_status_attr);
     if (!status) {
         py.PyErr_Clear();
@@ -640,11 +700,10 @@ fmi3Status fmi3DoStep(fmi3Instance comp, fmi3Float64 t, fmi3Float64 h, fmi3Boole
         return refuse(c, "fmi3DoStep: expected a finite time and a positive finite step, got t = %g, h = %g", t, h);
     if (!c->methods[M_STEP]) return refuse(c, "fmi3DoStep: the slave has no do_step");
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), py.PyFloat_FromDouble(h)};
+    PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), py_float_kept(&c->h_obj, &c->h_val, h)};
     PyObject *r = args[1] && args[2]
         ? py.PyObject_Vectorcall(c->methods[M_STEP], args + 1, 2 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL) : NULL;
     py.Py_DecRef(args[1]);
-    py.Py_DecRef(args[2]);
     fmi3Status status;
     int s = r ? step_status(r, terminateSimulation) : -1;
     py.Py_DecRef(r);

@@ -19,6 +19,14 @@ stock layer (``PySlaveInstance.cpp`` of pythonfmu3 0.3.4):
 
 The instantiation token is checked against ``resources/cosim_export_layer.txt``
 (``instantiationToken=``), else against ``../modelDescription.xml``.
+
+The layer's fast path of fmi3GetFloat64/fmi3SetFloat64 (``python_runtime.h``: a set of value
+references planned once, then read or written in C) asks :func:`plan3` how to reach each
+scalar Float64 of a set: a vector or table element of the slave kit (``cosim_item``), an
+attribute (pythonfmu3's default accessors), or the variable's own getter/setter. The plan
+does what pythonfmu3's ``get_float64``/``set_float64`` do for those variables (the value is
+``float(getter())``, the setter gets the Python float) without their per-call list and type
+checks; arrays take the generic path.
 """
 import os
 import xml.etree.ElementTree as ET
@@ -91,11 +99,65 @@ def _variable_table3(slave):
     return bytes(table), tuple(sizes)
 
 
+#: the layer's access kinds (A_* in python_runtime.h): getattr(obj, key), obj[key], obj()/obj(v)
+_ATTR, _ITEM, _CALL = 0, 1, 2
+
+
+def _default_accessor_codes(slave):
+    """``(getter code, setter code)`` of the lambdas pythonfmu3's ``register_variable`` gives a
+    scalar variable without its own accessors (``getattr(owner, var.local_name)`` and
+    ``setattr(owner, var.local_name, v)``), found among the constants of that method of the
+    slave's own ``Fmi3Slave`` (the copy bundled in the FMU); None where not found."""
+    base = next((k for k in type(slave).__mro__ if k.__name__ == "Fmi3Slave"), None)
+    code = getattr(getattr(base, "register_variable", None), "__code__", None)
+    consts = [k for k in (code.co_consts if code else ()) if isinstance(k, type(code))]
+    find = lambda names: next((k for k in consts if k.co_names == names), None)  # noqa: E731
+    return find(("getattr", "local_name")), find(("setattr", "local_name"))
+
+
+def _access3(var, setting, defaults):
+    """How the layer reaches one scalar Float64 variable: ``(kind, obj, key)``, or None (the
+    generic path). A variable that declares ``cosim_item = (container, key)`` (the slave kit's,
+    whose accessors are exactly that subscript) is ``container[key]``; one with pythonfmu3's
+    default accessor is the attribute of its owner; anything else its own getter or setter."""
+    if type(var).__name__ != "Float64" or getattr(var, "dimensions", None):
+        return None
+    fn = var.setter if setting else var.getter
+    if fn is None:
+        return None
+    item = getattr(var, "cosim_item", None)
+    if item is not None:
+        return (_ITEM, item[0], item[1])
+    code = getattr(fn, "__code__", None)
+    if code is not None and code is defaults[bool(setting)]:
+        cells = dict(zip(code.co_freevars, (cell.cell_contents for cell in fn.__closure__)))
+        if cells.get("var") is var:
+            return (_ATTR, cells["owner"], var.local_name)
+    return (_CALL, fn, None)
+
+
+def plan3(slave, vrs, setting, defaults):
+    """The layer's plan of one set of Float64 value references (``setting``: of a set, else of a
+    get): a tuple of :func:`_access3` per variable, or None when any takes the generic path.
+    The layer checks the types, causalities and values of every call itself (before the plan is
+    used), so a plan is only how to reach the values."""
+    out = []
+    for vr in vrs:
+        access = _access3(slave.vars[vr], setting, defaults) if vr in slave.vars else None
+        if access is None:
+            return None
+        out.append(access)
+    return tuple(out)
+
+
 def instantiate3(cls, instance_name, resources, visible):
     """A new slave and what the layer binds once: ``(slave, methods, table, sizes, names, log
-    queue)`` (``methods``: the bound methods of :data:`METHODS3`, None where missing)."""
+    queue, planner)`` (``methods``: the bound methods of :data:`METHODS3`, None where missing;
+    ``planner(vrs, setting)``: :func:`plan3` of this slave)."""
     slave = cls(instance_name=instance_name, resources=resources, logger=0, visible=int(bool(visible)))
     methods = tuple(getattr(slave, name, None) for name in METHODS3)
     table, sizes = _variable_table3(slave)
     names = tuple(slave.vars[vr].name if vr in slave.vars else "?" for vr in range(len(table)))
-    return slave, methods, table, sizes, names, slave._get_log_queue()
+    defaults = _default_accessor_codes(slave)
+    return (slave, methods, table, sizes, names, slave._get_log_queue(),
+            lambda vrs, setting: plan3(slave, vrs, setting, defaults))

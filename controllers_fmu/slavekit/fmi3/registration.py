@@ -6,6 +6,11 @@ initials, descriptions and start values, as FMI 3.0 types: Real -> ``Float64`` (
 unit that ends its description, ``"... [N.m]"`` -> ``unit="N.m"``), Integer -> ``Int32``,
 Boolean -> ``Boolean``. Causality, variability and initial are translated by member name,
 so a row may carry pythonfmu's FMI 2.0 enumerations or pythonfmu3's.
+
+A stored Float64 declares ``cosim_item = (container, key)``, the subscript its getter and
+setter are (``slave.<vector>[k]``, ``slave.par[name]``, ``slave.__dict__[name]``): adrc-cosim's
+FMI 3.0 export layer then reads and writes it in C (``cosim/fmi3_export/slave_loader3.py``),
+as the FMI 2.0 build's guard does for the vector elements.
 """
 from __future__ import annotations
 
@@ -37,16 +42,22 @@ def register(slave, var):
     cls, convert = _TYPES[var.fmi_type]
     kw = fmi3_kind(var.kind)
     store = slave.par if var.in_table else slave.__dict__
+    item = None
     if var.getter is not None:
         kw["getter"] = lambda: var.getter(slave)
     elif var.index is not None:
         values, i = store[var.attribute], var.index
+        item = (values, i)
         kw["getter"] = lambda: values[i]
         kw["setter"] = lambda v: values.__setitem__(i, convert(v))
     else:
         key = var.attribute
+        item = (store, key)
         kw["getter"] = lambda: store[key]
         kw["setter"] = lambda v: store.__setitem__(key, convert(v))
     if var.fmi_type == "Real":
         kw["unit"] = unit_of(var.description)
-    slave.register_variable(cls(var.name, description=var.description, **kw))
+    fmi_var = cls(var.name, description=var.description, **kw)
+    if item is not None and var.fmi_type == "Real":
+        fmi_var.cosim_item = item  # the layer's fast Float64 path reads/writes container[key] directly
+    slave.register_variable(fmi_var)
