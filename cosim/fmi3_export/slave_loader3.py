@@ -24,8 +24,9 @@ The layer's fast path of fmi3GetFloat64/fmi3SetFloat64 (``python_runtime.h``: a 
 references planned once, then read or written in C) asks :func:`plan3` how to reach each
 scalar Float64 of a set: a vector or table element of the slave kit (``cosim_item``), an
 attribute (pythonfmu3's default accessors), or the variable's own getter/setter. The plan
-does what pythonfmu3's ``get_float64``/``set_float64`` do for those variables (the value is
-``float(getter())``, the setter gets the Python float) without their per-call list and type
+does what pythonfmu3's ``get_float64``/``set_float64`` do for those variables (the setter
+gets the Python float; a value read is converted as ``PyFloat_AsDouble`` does, which takes
+any number, as ``float()`` does, but not a string) without their per-call list and type
 checks; arrays take the generic path.
 """
 import os
