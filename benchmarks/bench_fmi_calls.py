@@ -12,8 +12,10 @@ functions of the same signatures that return OK, called the same way (``ctypes.C
 argument types set, ready ctypes arguments, as fmpy calls an FMU). Each cost is the best of
 ``--repeat`` rounds of ``--calls`` calls, the implementations interleaved in each round.
 Prints the costs, ours minus bare (target <= 0.25 us) and FMI 3.0 over FMI 2.0 per call.
+With ``--kit CLASS`` also both editions of one of the project's slaves (built into
+``build/fmus`` as ``cosim build`` does), on its first three Real outputs and inputs.
 
-Run: ``python benchmarks/bench_fmi_calls.py [--calls N] [--repeat N]``. Not a test.
+Run: ``python benchmarks/bench_fmi_calls.py [--calls N] [--repeat N] [--kit CLASS]``. Not a test.
 """
 from __future__ import annotations
 
@@ -162,13 +164,15 @@ def _fmu(path, tmp, label, fmi3=False):
     return _typed(dll.fmi2DoStep, dll.fmi2GetReal, dll.fmi2SetReal), fmu
 
 
-def _calls(fns, c, fmi3=False):
-    """The three calls of one implementation, with ready ctypes arguments, checked once
-    (outputs are value references 0-2, inputs 3-5)."""
+def _calls(fns, c, fmi3=False, kit=None):
+    """The three calls of one implementation, with ready ctypes arguments, checked once: on
+    the trivial slave, outputs are value references 0-2 and inputs 3-5, h = 0.01 s; on a kit
+    slave, ``kit = (outputs, inputs, h)``."""
     do_step, get, put = fns
-    t, h = ctypes.c_double(0.0), ctypes.c_double(0.01)
-    outs, ins, n = (ctypes.c_uint * 3)(0, 1, 2), (ctypes.c_uint * 3)(3, 4, 5), ctypes.c_size_t(3)
-    vals, new = (ctypes.c_double * 3)(), (ctypes.c_double * 3)(0.5, 1.5, 2.5)
+    out_vrs, in_vrs, step = kit or ((0, 1, 2), (3, 4, 5), 0.01)
+    t, h = ctypes.c_double(0.0), ctypes.c_double(step)
+    outs, ins = (ctypes.c_uint * 3)(*out_vrs), (ctypes.c_uint * 3)(*in_vrs)
+    n, vals, new = ctypes.c_size_t(3), (ctypes.c_double * 3)(), (ctypes.c_double * 3)(0.5, 1.5, 2.5)
     if fmi3:
         flag, flags, last = ctypes.c_bool(True), [ctypes.c_bool() for _ in range(3)], ctypes.c_double()
         a, b, d, e = (ctypes.byref(x) for x in (*flags, last))
@@ -180,8 +184,32 @@ def _calls(fns, c, fmi3=False):
                  "set": lambda: put(c, ins, n, new)}
     for name, call in calls.items():
         assert call() == 0, name
-    assert list(vals) == ([1.0, 1.0, 1.0] if c.value else [0.0, 1.0, 2.0]), list(vals)
+    if kit is None:
+        assert list(vals) == ([1.0, 1.0, 1.0] if c.value else [0.0, 1.0, 2.0]), list(vals)
     return calls
+
+
+def _kit(name, tmp):
+    """``{label: calls}`` of the slave kit's ``name`` in both editions (built into build/fmus
+    as ``cosim build`` does), on its first three Real outputs and inputs, h its default step."""
+    from fmpy import read_model_description
+
+    from cosim.build import FMI3_FOLDER, build_all
+
+    fmu_dir = ROOT / "build" / "fmus"
+    build_all(fmu_dir, editions=("2.0", "3.0"))
+    out, kept = {}, []
+    for fmi3, path in ((False, fmu_dir / f"{name}.fmu"), (True, fmu_dir / FMI3_FOLDER / f"{name}.fmu")):
+        md = read_model_description(str(path))
+        real = [v for v in md.modelVariables if v.type in ("Real", "Float64") and not v.dimensions]
+        vrs = [[v.valueReference for v in real if v.causality == causality][:3] for causality in ("output", "input")]
+        if min(map(len, vrs)) < 3:
+            sys.exit(f"--kit {name}: expected at least 3 Real outputs and 3 Real inputs")
+        fns, fmu = _fmu(path, tmp, f"kit{int(fmi3)}", fmi3=fmi3)
+        label = f"{name} (kit), FMI {'3.0' if fmi3 else '2.0'}"
+        out[label] = _calls(fns, ctypes.c_void_p(fmu.component), fmi3, (*vrs, float(md.defaultExperiment.stepSize)))
+        kept.append(fmu)
+    return out, kept
 
 
 def _best(impls, calls, repeat):
@@ -202,25 +230,31 @@ def _best(impls, calls, repeat):
 _COLUMNS = (("doStep", "doStep"), ("get", "get(3)"), ("set", "set(3)"))
 
 
+def _row(label, values, fmt="10.3f", note=""):
+    print(f"{label:44s}" + "".join(f"{v:{fmt}}" for v in values) + note)
+
+
 def _print(impls, best, args):
     print(f"per call (us), best of {args.repeat} interleaved rounds of {args.calls} calls "
           f"(FMI 2.0: fmi2DoStep, fmi2GetReal, fmi2SetReal; FMI 3.0: fmi3DoStep, fmi3GetFloat64, fmi3SetFloat64)")
-    print(f"{'':36s}" + "".join(f"{title:>10s}" for _, title in _COLUMNS))
+    print(f"{'':44s}" + "".join(f"{title:>10s}" for _, title in _COLUMNS))
     for label in impls:
-        print(f"{label:36s}" + "".join(f"{best[label, k]:10.3f}" for k, _ in _COLUMNS))
-    for label, bare in (("pythonfmu stock layer", "bare ctypes call, FMI 2.0"),
-                        ("adrc-cosim layer, FMI 2.0", "bare ctypes call, FMI 2.0"),
-                        ("adrc-cosim layer, FMI 3.0", "bare ctypes call, FMI 3.0")):
-        print(f"{label + ' - bare':36s}" + "".join(f"{best[label, k] - best[bare, k]:10.3f}" for k, _ in _COLUMNS)
-              + "   (target for ours: <= 0.25)")
-    ratio = [best["adrc-cosim layer, FMI 3.0", k] / best["adrc-cosim layer, FMI 2.0", k] for k, _ in _COLUMNS]
-    print(f"{'ours FMI 3.0 / ours FMI 2.0':36s}" + "".join(f"{r:10.2f}" for r in ratio))
+        _row(label, [best[label, k] for k, _ in _COLUMNS])
+    for label in impls:
+        if not label.startswith("bare"):
+            bare = f"bare ctypes call, FMI {label[-3:]}" if "FMI" in label else "bare ctypes call, FMI 2.0"
+            _row(f"{label} - bare", [best[label, k] - best[bare, k] for k, _ in _COLUMNS],
+                 note="   (target for ours: <= 0.25)" if "adrc" in label else "")
+    for ours in (label for label in impls if label.endswith("FMI 3.0") and not label.startswith("bare")):
+        two = ours.replace("FMI 3.0", "FMI 2.0")
+        _row(f"{ours} / FMI 2.0", [best[ours, k] / best[two, k] for k, _ in _COLUMNS], "10.2f")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=20_000)
     ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--kit", metavar="CLASS", help="also a slave-kit FMU (e.g. AuvAttitudeController), both editions")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="bench_fmi_calls_") as tmp:
         tmp = Path(tmp)
@@ -234,10 +268,12 @@ def main(argv=None):
                  "pythonfmu stock layer": _calls(stock_fns, ctypes.c_void_p(stock.component)),
                  "adrc-cosim layer, FMI 2.0": _calls(ours_fns, ctypes.c_void_p(ours.component)),
                  "adrc-cosim layer, FMI 3.0": _calls(ours3_fns, ctypes.c_void_p(ours3.component), fmi3=True)}
+        kit, kept = _kit(args.kit, tmp) if args.kit else ({}, [])
+        impls.update(kit)
         best = _best(impls, args.calls, args.repeat)
         _print(impls, best, args)
         sys.stdout.flush()
-        for fmu in (ours, ours3):
+        for fmu in (ours, ours3, *kept):
             fmu.terminate()
             fmu.freeInstance()
 
