@@ -5,7 +5,7 @@ and ``fmi3_export/fmi3_python.c`` (FMI 3.0, pythonfmu3 slaves), compiled for the
 ``binaries/x86_64-linux/<id>.so``) in place of pythonfmu's (pythonfmu3's) stock binary (see
 :mod:`cosim.build`). What a layer does and why is in its C file's header; what both share
 (Python's start-up, the C-API lookup, the loader's start, logging and FMU-state helpers, the
-calls of a bound slave) is ``fmi2_export/python_runtime.h`` and ``python_slave.h``, which both
+planned exchange of Real/Float64 values, the calls of a bound slave) is ``fmi2_export/python_runtime.h`` and ``python_slave.h``, which both
 include. The Python a layer runs in the host to load a slave is
 ``fmi2_export/slave_loader.py`` (FMI 3.0: followed by ``fmi3_export/slave_loader3.py``),
 compiled into the library as a C string (an FMU never imports the installed project).
