@@ -6,10 +6,27 @@ one-line message and exits with :attr:`CosimError.exit_code`, never a traceback.
 from __future__ import annotations
 
 
+def _rebuilt(cls, args, state):
+    """An error of class ``cls`` with ``args`` and attributes ``state``, without its
+    ``__init__`` (:meth:`CosimError.__reduce__`)."""
+    exc = cls.__new__(cls)
+    exc.args = args
+    exc.__dict__.update(state)
+    return exc
+
+
 class CosimError(Exception):
-    """Base class of every error the orchestrator reports to a user."""
+    """Base class of every error the orchestrator reports to a user.
+
+    Every subclass pickles (for process pools) as its class, ``args`` and attributes: an
+    exception's own pickling calls ``__init__(*args)``, which fails for a class such as
+    :class:`RunFault` whose ``__init__`` takes other arguments than its message.
+    """
 
     exit_code = 1
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(vars(self)))
 
 
 class ScenarioError(CosimError, ValueError):
