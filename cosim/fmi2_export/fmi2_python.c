@@ -22,6 +22,10 @@
  *    instance is then in the error state, where only fmi2Terminate, fmi2Reset and
  *    fmi2FreeInstance are accepted.
  *
+ * What this layer and the FMI 3.0 one do alike is in python_runtime.h (Python, the loader, the
+ * planned exchange) and python_slave.h (instantiation, binding, the lifecycle calls, the FMU
+ * state); the FMI functions here check their arguments and state, then call it.
+ *
  * The Python C-API is resolved at run time with dlsym, not linked: the symbols are taken from
  * the host when it has them (a Python host, or a C host with libpython preloaded), else the
  * libpython this library was built against (COSIM_LIBPYTHON) is loaded with RTLD_GLOBAL.
@@ -53,7 +57,8 @@ typedef struct {
     char *name;
     fmi2CallbackFunctions cb;
     int can_state, can_serialize;
-    PyObject *cls, *resources, *slave, *methods[N_METHODS], *table_obj, *names, *log_queue, *exchange;
+    PyObject *cls, *resources, *slave, *methods[N_METHODS], *table_obj, *names, *log_queue;
+    PyObject *planner;          /* the guard's plan(vrs, setting) of this slave's Real sets (cosim/fmu_guard.py) */
     const unsigned char *table; /* per value reference: type * 4 + SET_*, 0xFF unknown */
     Py_ssize_t n_table;
     ExchangeCache gets, sets;  /* the planned sets of fmi2GetReal and fmi2SetReal */
@@ -65,6 +70,8 @@ typedef struct {
 } Instance;
 
 #define STATE_MAGIC 0xC05135u /* of this layer's StateBox (python_runtime.h) */
+static const size_t STATE_HEAD = 0; /* a serialised state is the slave's bytes alone */
+static const char CAN_GET_AND_SET[] = "canGetAndSetFMUstate", CAN_SERIALIZE[] = "canSerializeFMUstate";
 
 /* ------------------------------------------------------------------ logging */
 static void emit(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name,
@@ -117,7 +124,7 @@ static void forward_logs(Instance *c) {
 #define LAYER_STATUS fmi2Status
 #define LAYER_OK fmi2OK
 #define LAYER_ERROR fmi2Error
-#include "python_slave.h" /* py_failed, call, call_simple, load_slave, state_data */
+#include "python_slave.h" /* py_failed, call, the slave's lifecycle, set_values, the FMU state */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -152,61 +159,19 @@ static const char *start_loader(void) {
 
 /* ------------------------------------------------------------------ binding a slave */
 static void unbind(Instance *c) {
-    py_clear_exchanges(&c->gets);
-    py_clear_exchanges(&c->sets);
-    for (int i = 0; i < N_METHODS; i++) { py.Py_DecRef(c->methods[i]); c->methods[i] = NULL; }
-    py.Py_DecRef(c->slave); py.Py_DecRef(c->table_obj); py.Py_DecRef(c->names);
-    py.Py_DecRef(c->log_queue); py.Py_DecRef(c->exchange);
-    py.Py_DecRef(c->h_obj);
-    c->slave = c->table_obj = c->names = c->log_queue = c->exchange = c->h_obj = NULL;
-    c->table = NULL;
-    c->n_table = 0;
+    unbind_slave(c);
 }
 
 /* a new slave object of the class and its bound methods (GIL held); 0 on a Python error */
 static int bind(Instance *c, int visible) {
-    PyObject *name = py.PyUnicode_FromString(c->name);
-    PyObject *vis = py.PyBool_FromLong(visible);
-    PyObject *got = name && vis ? py.PyObject_CallFunctionObjArgs(g_instantiate, c->cls, name, c->resources, vis, NULL) : NULL;
-    py.Py_DecRef(name);
-    py.Py_DecRef(vis);
-    if (!got) return 0;
-    PyObject *methods = py.PyTuple_GetItem(got, 1);
-    c->slave = py.PyTuple_GetItem(got, 0);
-    c->table_obj = py.PyTuple_GetItem(got, 2);
-    c->names = py.PyTuple_GetItem(got, 3);
-    c->log_queue = py.PyTuple_GetItem(got, 4);
-    c->exchange = py.PyTuple_GetItem(got, 5);
-    if (!methods || !c->slave || !c->table_obj || !c->names || !c->log_queue || !c->exchange ||
-        py.PyTuple_Size(methods) != N_METHODS) {
-        c->slave = c->table_obj = c->names = c->log_queue = c->exchange = NULL;
-        py.Py_DecRef(got);
-        return 0;
-    }
-    py.Py_IncRef(c->slave); py.Py_IncRef(c->table_obj); py.Py_IncRef(c->names);
-    py.Py_IncRef(c->log_queue);
-    if (c->exchange == py.none) c->exchange = NULL; else py.Py_IncRef(c->exchange);
-    for (int i = 0; i < N_METHODS; i++) {
-        PyObject *m = py.PyTuple_GetItem(methods, i);
-        c->methods[i] = m && m != py.none ? m : NULL;
-        py.Py_IncRef(c->methods[i]);
-    }
+    PyObject *got = bind_slave(c, visible, 3); /* (slave, methods, table, names, log_queue, planner) */
+    int ok = got != NULL;
     py.Py_DecRef(got);
-    char *bytes;
-    if (py.PyBytes_AsStringAndSize(c->table_obj, &bytes, &c->n_table) != 0) return 0;
-    c->table = (const unsigned char *)bytes;
-    return 1;
+    return ok;
 }
 
 static void free_instance(Instance *c) {
-    /* after the host finalised Python (an instance freed at its exit) the objects are gone */
-    if ((c->slave || c->cls) && py.Py_IsInitialized && py.Py_IsInitialized()) {
-        PyGILState_STATE gil = py.PyGILState_Ensure();
-        unbind(c);
-        py.Py_DecRef(c->cls);
-        py.Py_DecRef(c->resources);
-        py.PyGILState_Release(gil);
-    }
+    release_slave(c);
     for (size_t i = 0; i < c->n_strings; i++) free(c->strings[i]);
     free(c->name);
     free(c);
@@ -233,30 +198,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!c || !(c->name = strdup(name))) { free(c); return NULL; }
     c->cb = *functions;
     c->logging_on = loggingOn != fmi2False;
-    if (!instanceName || !instanceName[0] || fmuType != fmi2CoSimulation || !guid || !resourceLocation) {
-        log_to(c, fmi2Error, "fmi2Instantiate: expected a non-empty instance name, fmi2CoSimulation, a GUID "
-                             "and a resource location (this FMU is for co-simulation only)");
-        free_instance(c);
-        return NULL;
-    }
-    const char *problem = ensure_ready(start_loader);
-    if (problem) {
-        log_to(c, fmi2Error, "fmi2Instantiate: %s", problem);
-        free_instance(c);
-        return NULL;
-    }
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    if (!load_slave(c, resourceLocation, guid, visible != fmi2False)) {
-        c->state = S_INSTANTIATED; /* for the message only */
-        py_failed(c, "fmi2Instantiate");
-        py.PyGILState_Release(gil);
-        free_instance(c);
-        return NULL;
-    }
-    forward_logs(c);
-    py.PyGILState_Release(gil);
-    c->state = S_INSTANTIATED;
-    return c;
+    int args_ok = instanceName && instanceName[0] && fmuType == fmi2CoSimulation && guid && resourceLocation;
+    return instantiate_slave(c, "fmi2Instantiate", args_ok ? NULL : "expected a non-empty instance name, fmi2CoSimulation, "
+                             "a GUID and a resource location (this FMU is for co-simulation only)",
+                             resourceLocation, guid, visible != fmi2False);
 }
 
 void fmi2FreeInstance(fmi2Component comp) {
@@ -271,10 +216,8 @@ void fmi2FreeInstance(fmi2Component comp) {
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     INSTANCE(comp, S_INSTANTIATED, "fmi2SetupExperiment")
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime && isfinite(stopTime))) ||
-        (toleranceDefined && !(tolerance > 0 && isfinite(tolerance))))
-        return refuse(c, "fmi2SetupExperiment: expected a finite start time, a stop time not before it "
-                         "and a positive tolerance, got start %g, stop %g, tolerance %g", startTime, stopTime, tolerance);
+    if (check_experiment(c, "fmi2SetupExperiment", toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime) != fmi2OK)
+        return fmi2Error;
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *t0 = py.PyFloat_FromDouble(startTime);
     PyObject *t1 = stopTimeDefined ? py.PyFloat_FromDouble(stopTime) : (py.Py_IncRef(py.none), py.none);
@@ -289,37 +232,22 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
     INSTANCE(comp, S_INSTANTIATED, "fmi2EnterInitializationMode")
-    fmi2Status s = call_simple(c, M_ENTER, "fmi2EnterInitializationMode");
-    if (s == fmi2OK) c->state = S_INIT;
-    return s;
+    return call_simple(c, M_ENTER, "fmi2EnterInitializationMode", S_INIT);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     INSTANCE(comp, S_INIT, "fmi2ExitInitializationMode")
-    fmi2Status s = call_simple(c, M_EXIT, "fmi2ExitInitializationMode");
-    if (s == fmi2OK) c->state = S_STEP_COMPLETE;
-    return s;
+    return call_simple(c, M_EXIT, "fmi2ExitInitializationMode", S_STEP_COMPLETE);
 }
 
 fmi2Status fmi2Terminate(fmi2Component comp) {
     INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_ERROR, "fmi2Terminate")
-    if (c->state == S_ERROR) return fmi2OK; /* accepted; the slave is not called again */
-    fmi2Status s = call_simple(c, M_TERMINATE, "fmi2Terminate");
-    if (s == fmi2OK) c->state = S_TERMINATED;
-    return s;
+    return terminate_slave(c, "fmi2Terminate");
 }
 
 fmi2Status fmi2Reset(fmi2Component comp) {
     INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR, "fmi2Reset")
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    unbind(c);
-    int ok = bind(c, 0);
-    if (ok) forward_logs(c);
-    else py_failed(c, "fmi2Reset");
-    py.PyGILState_Release(gil);
-    if (!ok) return fmi2Error;
-    c->state = S_INSTANTIATED;
-    return fmi2OK;
+    return reset_slave(c, "fmi2Reset");
 }
 
 /* ------------------------------------------------------------------ variables */
@@ -384,7 +312,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
         return fmi2Error;
     }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    Exchange *e = py_exchange_of(c->exchange, &c->gets, vr, n, 0);
+    Exchange *e = py_exchange_of(c->planner, &c->gets, vr, n, 0);
     int got = !e ? -1 : e->access ? py_read_planned(e, value) : read_generic(c, e, value);
     fmi2Status status = fmi2OK;
     if (got < 0) status = py_failed(c, "fmi2GetReal");
@@ -408,7 +336,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             return s;
         }
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    Exchange *e = py_exchange_of(c->exchange, &c->sets, vr, n, 1);
+    Exchange *e = py_exchange_of(c->planner, &c->sets, vr, n, 1);
     int done = e != NULL;
     if (e && e->access) {
         done = py_write_planned(e, value) == 0;
@@ -427,12 +355,8 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 }
 
 /* Integer, Boolean and String: the slave's generic get/set with lists (GIL held inside) */
-static PyObject *vr_list(const fmi2ValueReference vr[], size_t n) {
-    return py_vr_list(vr, n);
-}
-
 static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi2ValueReference vr[], size_t n) {
-    PyObject *list = vr_list(vr, n);
+    PyObject *list = py_vr_list(vr, n);
     PyObject *r = list ? call(c, m, fmi_name, list, NULL, NULL) : NULL;
     py.Py_DecRef(list);
     if (r && py.PyList_Size(r) != (Py_ssize_t)n) {
@@ -498,16 +422,6 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
     return status;
 }
 
-static fmi2Status set_values(Instance *c, int m, const char *fmi_name, const fmi2ValueReference vr[], size_t n, PyObject *values) {
-    PyObject *list = vr_list(vr, n);
-    PyObject *r = list && values ? call(c, m, fmi_name, list, values, NULL) : NULL;
-    fmi2Status status = r ? fmi2OK : c->state == S_ERROR ? fmi2Error : py_failed(c, fmi_name);
-    py.Py_DecRef(list);
-    py.Py_DecRef(values);
-    py.Py_DecRef(r);
-    return status;
-}
-
 static fmi2Status set_ints(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const int in[], int vt, int m, const char *fmi_name) {
     INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, fmi_name)
     if (n == 0) return fmi2OK;
@@ -549,13 +463,9 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     INSTANCE(comp, S_STEP_COMPLETE, "fmi2DoStep")
-    if (!(h > 0.0) || !isfinite(h) || !isfinite(t))
-        return refuse(c, "fmi2DoStep: expected a finite time and a positive finite step, got t = %g, h = %g", t, h);
+    if (check_step(c, "fmi2DoStep", t, h) != fmi2OK) return fmi2Error;
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), py_float_kept(&c->h_obj, &c->h_val, h)};
-    PyObject *r = args[1] && args[2]
-        ? py.PyObject_Vectorcall(c->methods[M_STEP], args + 1, 2 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL) : NULL;
-    py.Py_DecRef(args[1]);
+    PyObject *r = call_step(c, t, h);
     fmi2Status status;
     if (!r) {
         status = py_failed(c, "fmi2DoStep");
@@ -571,14 +481,25 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     return status;
 }
 
+#define STATUS_MASK (S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
+
 /* a status inquiry this layer has nothing for: fmi2Discard with a warning */
 #define STATUS_NOT_PROVIDED(fn, T, what)                                              \
     fmi2Status fn(fmi2Component comp, const fmi2StatusKind s, T *value) {             \
-        INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, #fn)            \
+        INSTANCE(comp, STATUS_MASK, #fn)                                               \
         (void)s; (void)value;                                                          \
         log_to(c, fmi2Warning, "%s: %s", #fn, what);                                   \
         return fmi2Discard;                                                            \
     }
+
+/* fmi2OK when the host asks for `kind`, the one this inquiry has, with somewhere to put it; else
+ * fmi2Discard with a warning */
+static fmi2Status status_kind(Instance *c, fmi2StatusKind s, const void *value, fmi2StatusKind kind, const char *fmi_name,
+                              const char *kind_name) {
+    if (s == kind && value) return fmi2OK;
+    log_to(c, fmi2Warning, "%s: only %s is provided", fmi_name, kind_name);
+    return fmi2Discard;
+}
 
 fmi2Status fmi2CancelStep(fmi2Component comp) {
     INSTANCE(comp, 0, "fmi2CancelStep (no step is ever in progress: fmi2DoStep is synchronous)")
@@ -588,25 +509,19 @@ fmi2Status fmi2CancelStep(fmi2Component comp) {
 STATUS_NOT_PROVIDED(fmi2GetStatus, fmi2Status, "no status kind is provided (fmi2DoStep is synchronous)")
 
 fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
-    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetRealStatus")
-    if (s != fmi2LastSuccessfulTime || !value) {
-        log_to(c, fmi2Warning, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is provided");
-        return fmi2Discard;
-    }
-    *value = c->last_time;
-    return fmi2OK;
+    INSTANCE(comp, STATUS_MASK, "fmi2GetRealStatus")
+    fmi2Status status = status_kind(c, s, value, fmi2LastSuccessfulTime, "fmi2GetRealStatus", "fmi2LastSuccessfulTime");
+    if (status == fmi2OK) *value = c->last_time;
+    return status;
 }
 
 STATUS_NOT_PROVIDED(fmi2GetIntegerStatus, fmi2Integer, "no integer status is provided")
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value) {
-    INSTANCE(comp, S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetBooleanStatus")
-    if (s != fmi2Terminated || !value) {
-        log_to(c, fmi2Warning, "fmi2GetBooleanStatus: only fmi2Terminated is provided");
-        return fmi2Discard;
-    }
-    *value = fmi2False; /* a slave never asks to end the simulation */
-    return fmi2OK;
+    INSTANCE(comp, STATUS_MASK, "fmi2GetBooleanStatus")
+    fmi2Status status = status_kind(c, s, value, fmi2Terminated, "fmi2GetBooleanStatus", "fmi2Terminated");
+    if (status == fmi2OK) *value = fmi2False; /* a slave never asks to end the simulation */
+    return status;
 }
 
 STATUS_NOT_PROVIDED(fmi2GetStringStatus, fmi2String, "no string status is provided")
@@ -633,99 +548,38 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
     return refuse(c, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder is 0)");
 }
 
-/* ------------------------------------------------------------------ FMU state */
+/* ------------------------------------------------------------------ FMU state (python_slave.h) */
 #define STATE_MASK (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
-
-static StateBox *box_of(Instance *c, fmi2FMUstate s, const char *fmi_name) {
-    StateBox *b = py_box_of(s, STATE_MAGIC);
-    if (!b) refuse(c, "%s: not an FMU state of this FMU", fmi_name);
-    return b;
-}
-
-/* put a new state (and its bytes, if known) into *s, replacing one already there as FMI 2.0
- * says; takes both references (GIL held) */
-static fmi2Status store_box(fmi2FMUstate *s, PyObject *state, PyObject *bytes) {
-    return py_store_box(s, STATE_MAGIC, 0, state, bytes) == 0 ? fmi2OK : fmi2Error;
-}
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     INSTANCE(comp, STATE_MASK, "fmi2GetFMUstate")
-    if (!c->can_state) return refuse(c, "fmi2GetFMUstate: not provided (canGetAndSetFMUstate is false)");
-    if (!s) return refuse(c, "fmi2GetFMUstate: NULL state pointer");
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *state = call(c, M_GET_STATE, "fmi2GetFMUstate", NULL, NULL, NULL);
-    fmi2Status status = state ? store_box(s, state, NULL) : fmi2Error;
-    py.PyGILState_Release(gil);
-    return status;
+    return get_state(c, s, "fmi2GetFMUstate");
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate s) {
     INSTANCE(comp, STATE_MASK, "fmi2SetFMUstate")
-    if (!c->can_state) return refuse(c, "fmi2SetFMUstate: not provided (canGetAndSetFMUstate is false)");
-    StateBox *b = box_of(c, s, "fmi2SetFMUstate");
-    if (!b) return fmi2Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *r = call(c, M_SET_STATE, "fmi2SetFMUstate", b->state, NULL, NULL);
-    py.Py_DecRef(r);
-    py.PyGILState_Release(gil);
-    if (!r) return fmi2Error;
+    if (!set_state(c, s, "fmi2SetFMUstate")) return fmi2Error;
     if (c->state == S_STEP_FAILED) c->state = S_STEP_COMPLETE; /* rolled back to a good step */
     return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     INSTANCE(comp, STATE_MASK | S_ERROR, "fmi2FreeFMUstate")
-    if (!s || !*s) return fmi2OK;
-    StateBox *b = box_of(c, *s, "fmi2FreeFMUstate");
-    if (!b) return fmi2Error;
-    if (py.Py_IsInitialized()) {
-        PyGILState_STATE gil = py.PyGILState_Ensure();
-        py_free_box(b);
-        py.PyGILState_Release(gil);
-    }
-    *s = NULL;
-    return fmi2OK;
+    return free_state(c, s, "fmi2FreeFMUstate");
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t *size) {
     INSTANCE(comp, STATE_MASK, "fmi2SerializedFMUstateSize")
-    if (!c->can_serialize) return refuse(c, "fmi2SerializedFMUstateSize: not provided (canSerializeFMUstate is false)");
-    StateBox *b = box_of(c, s, "fmi2SerializedFMUstateSize");
-    if (!b || !size) return b ? refuse(c, "fmi2SerializedFMUstateSize: NULL size pointer") : fmi2Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    char *data;
-    Py_ssize_t n = 0;
-    fmi2Status status = state_data(c, b, "fmi2SerializedFMUstateSize", &data, &n);
-    py.PyGILState_Release(gil);
-    if (status == fmi2OK) *size = (size_t)n;
-    return status;
+    return state_size(c, s, size, "fmi2SerializedFMUstateSize");
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate s, fmi2Byte out[], size_t size) {
     INSTANCE(comp, STATE_MASK, "fmi2SerializeFMUstate")
-    if (!c->can_serialize) return refuse(c, "fmi2SerializeFMUstate: not provided (canSerializeFMUstate is false)");
-    StateBox *b = box_of(c, s, "fmi2SerializeFMUstate");
-    if (!b) return fmi2Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    char *data;
-    Py_ssize_t n = 0;
-    fmi2Status status = state_data(c, b, "fmi2SerializeFMUstate", &data, &n);
-    status = status != fmi2OK ? status
-        : (!out || size < (size_t)n) ? refuse(c, "fmi2SerializeFMUstate: the buffer of %zu bytes is smaller than "
-                                                 "the %zd of the state (fmi2SerializedFMUstateSize)", size, n)
-        : (memcpy(out, data, (size_t)n), fmi2OK);
-    py.PyGILState_Release(gil);
-    return status;
+    return serialize_state(c, s, out, size, "fmi2SerializeFMUstate", "fmi2SerializedFMUstateSize");
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[], size_t size, fmi2FMUstate *s) {
     INSTANCE(comp, STATE_MASK, "fmi2DeSerializeFMUstate")
-    if (!c->can_serialize) return refuse(c, "fmi2DeSerializeFMUstate: not provided (canSerializeFMUstate is false)");
-    if (!s || (!in && size)) return refuse(c, "fmi2DeSerializeFMUstate: NULL bytes or state pointer");
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *bytes = py.PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
-    PyObject *state = bytes ? call(c, M_STATE_FROM_BYTES, "fmi2DeSerializeFMUstate", bytes, NULL, NULL) : NULL;
-    fmi2Status status = state ? store_box(s, state, bytes) : (py.Py_DecRef(bytes), fmi2Error);
-    py.PyGILState_Release(gil);
-    return status;
+    return deserialize_state(c, in, size, s, "fmi2DeSerializeFMUstate",
+                             !s || (!in && size) ? "NULL bytes or state pointer" : NULL);
 }

@@ -8,7 +8,9 @@
  *
  * Shared with the FMI 2.0 layer (../fmi2_export/python_runtime.h): the Python C-API resolved at
  * run time, Python started only if the host has not, never finalised, the GIL taken on every
- * call, the loader run once. What differs from pythonfmu3's stock layer:
+ * call, the loader run once; and (../fmi2_export/python_slave.h) instantiation, binding, the
+ * lifecycle calls and the FMU-state functions, which this file's FMI functions wrap. What
+ * differs from pythonfmu3's stock layer:
  *  - no worker thread and nothing at unload (linked with -z nodelete);
  *  - the FMI 3.0 co-simulation state machine is tracked per instance (Instantiated,
  *    InitializationMode, StepMode, Terminated, and the error and fatal states); a call not
@@ -85,6 +87,8 @@ typedef struct {
 } Instance;
 
 #define STATE_MAGIC 0xC05136u /* of this layer's StateBox (python_runtime.h) */
+static const size_t STATE_HEAD = 1; /* a serialised state is the mode it was taken in, then the slave's bytes */
+static const char CAN_GET_AND_SET[] = "canGetAndSetFMUState", CAN_SERIALIZE[] = "canSerializeFMUState";
 
 /* ------------------------------------------------------------------ logging */
 static const char *category_of(fmi3Status status) {
@@ -132,7 +136,7 @@ static void forward_logs(Instance *c) {
 #define LAYER_STATUS fmi3Status
 #define LAYER_OK fmi3OK
 #define LAYER_ERROR fmi3Error
-#include "python_slave.h" /* py_failed, call, call_simple, load_slave, state_data */
+#include "python_slave.h" /* py_failed, call, the slave's lifecycle, set_values, the FMU state */
 
 static const char *state_name(int state) {
     switch (state) {
@@ -183,16 +187,9 @@ static const char *start_loader(void) {
 }
 
 static void unbind(Instance *c) {
-    py_clear_exchanges(&c->gets);
-    py_clear_exchanges(&c->sets);
-    for (int i = 0; i < N_METHODS; i++) { py.Py_DecRef(c->methods[i]); c->methods[i] = NULL; }
-    py.Py_DecRef(c->slave); py.Py_DecRef(c->table_obj); py.Py_DecRef(c->names); py.Py_DecRef(c->log_queue);
-    py.Py_DecRef(c->planner); py.Py_DecRef(c->h_obj);
-    c->slave = c->table_obj = c->names = c->log_queue = c->planner = c->h_obj = NULL;
+    unbind_slave(c);
     free(c->sizes);
     c->sizes = NULL;
-    c->table = NULL;
-    c->n_table = 0;
 }
 
 /* the sizes tuple of instantiate3 into c->sizes (GIL held); 0 on a wrong tuple */
@@ -209,35 +206,8 @@ static int unpack_sizes(Instance *c, PyObject *sizes) {
 
 /* a new slave object of the class and its bound methods (GIL held); 0 on a Python error */
 static int bind(Instance *c, int visible) {
-    PyObject *name = py.PyUnicode_FromString(c->name);
-    PyObject *vis = py.PyBool_FromLong(visible);
-    PyObject *got = name && vis ? py.PyObject_CallFunctionObjArgs(g_instantiate, c->cls, name, c->resources, vis, NULL) : NULL;
-    py.Py_DecRef(name);
-    py.Py_DecRef(vis);
-    if (!got) return 0;
-    PyObject *methods = py.PyTuple_GetItem(got, 1), *sizes = py.PyTuple_GetItem(got, 3);
-    c->slave = py.PyTuple_GetItem(got, 0);
-    c->table_obj = py.PyTuple_GetItem(got, 2);
-    c->names = py.PyTuple_GetItem(got, 4);
-    c->log_queue = py.PyTuple_GetItem(got, 5);
-    c->planner = py.PyTuple_GetItem(got, 6);
-    if (!methods || !sizes || !c->slave || !c->table_obj || !c->names || !c->log_queue || !c->planner ||
-        py.PyTuple_Size(methods) != N_METHODS) {
-        c->slave = c->table_obj = c->names = c->log_queue = c->planner = NULL;
-        py.Py_DecRef(got);
-        return 0;
-    }
-    py.Py_IncRef(c->slave); py.Py_IncRef(c->table_obj); py.Py_IncRef(c->names); py.Py_IncRef(c->log_queue);
-    if (c->planner == py.none) c->planner = NULL; else py.Py_IncRef(c->planner);
-    for (int i = 0; i < N_METHODS; i++) {
-        PyObject *m = py.PyTuple_GetItem(methods, i);
-        c->methods[i] = m && m != py.none ? m : NULL;
-        py.Py_IncRef(c->methods[i]);
-    }
-    char *bytes;
-    int ok = py.PyBytes_AsStringAndSize(c->table_obj, &bytes, &c->n_table) == 0;
-    if (ok) c->table = (const unsigned char *)bytes;
-    ok = ok && unpack_sizes(c, sizes);
+    PyObject *got = bind_slave(c, visible, 4); /* (slave, methods, table, sizes, names, log_queue, planner) */
+    int ok = got && unpack_sizes(c, py.PyTuple_GetItem(got, 3));
     py.Py_DecRef(got);
     return ok;
 }
@@ -250,14 +220,7 @@ static void free_strings(Instance *c) {
 }
 
 static void free_instance(Instance *c) {
-    /* after the host finalised Python (an instance freed at its exit) the objects are gone */
-    if ((c->slave || c->cls) && py.Py_IsInitialized && py.Py_IsInitialized()) {
-        PyGILState_STATE gil = py.PyGILState_Ensure();
-        unbind(c);
-        py.Py_DecRef(c->cls);
-        py.Py_DecRef(c->resources);
-        py.PyGILState_Release(gil);
-    }
+    release_slave(c);
     free(c->sizes);
     free_strings(c);
     free(c->name);
@@ -288,30 +251,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     c->env = instanceEnvironment;
     c->logger = logMessage;
     c->logging_on = loggingOn;
-    if (!instanceName || !instanceName[0] || !instantiationToken || !resourcePath) {
-        log_to(c, fmi3Error, "fmi3InstantiateCoSimulation: expected a non-empty instance name, an instantiation "
-                             "token and a resource path");
-        free_instance(c);
-        return NULL;
-    }
-    const char *problem = ensure_ready(start_loader);
-    if (problem) {
-        log_to(c, fmi3Error, "fmi3InstantiateCoSimulation: %s", problem);
-        free_instance(c);
-        return NULL;
-    }
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    if (!load_slave(c, resourcePath, instantiationToken, visible)) {
-        c->state = S_INSTANTIATED; /* for the message only */
-        py_failed(c, "fmi3InstantiateCoSimulation");
-        py.PyGILState_Release(gil);
-        free_instance(c);
-        return NULL;
-    }
-    forward_logs(c);
-    py.PyGILState_Release(gil);
-    c->state = S_INSTANTIATED;
-    return c;
+    int args_ok = instanceName && instanceName[0] && instantiationToken && resourcePath;
+    return instantiate_slave(c, "fmi3InstantiateCoSimulation", args_ok ? NULL : "expected a non-empty instance name, "
+                             "an instantiation token and a resource path", resourcePath, instantiationToken, visible);
 }
 
 /* an interface this FMU does not have: NULL, with a message when there is a logger */
@@ -346,10 +288,9 @@ void fmi3FreeInstance(fmi3Instance comp) {
 fmi3Status fmi3EnterInitializationMode(fmi3Instance comp, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     INSTANCE(comp, S_INSTANTIATED, "fmi3EnterInitializationMode")
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime && isfinite(stopTime))) ||
-        (toleranceDefined && !(tolerance > 0 && isfinite(tolerance))))
-        return refuse(c, "fmi3EnterInitializationMode: expected a finite start time, a stop time not before it "
-                         "and a positive tolerance, got start %g, stop %g, tolerance %g", startTime, stopTime, tolerance);
+    if (check_experiment(c, "fmi3EnterInitializationMode", toleranceDefined, tolerance, startTime, stopTimeDefined,
+                         stopTime) != fmi3OK)
+        return fmi3Error;
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *t0 = py.PyFloat_FromDouble(startTime);
     PyObject *r = t0 ? call(c, M_SETUP, "fmi3EnterInitializationMode (setup_experiment)", t0, NULL, NULL) : NULL;
@@ -357,37 +298,24 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance comp, fmi3Boolean toleranceD
     py.Py_DecRef(r);
     py.PyGILState_Release(gil);
     if (!r) return fmi3Error;
-    fmi3Status s = call_simple(c, M_ENTER, "fmi3EnterInitializationMode");
-    if (s == fmi3OK) { c->state = S_INIT; c->last_time = startTime; }
+    fmi3Status s = call_simple(c, M_ENTER, "fmi3EnterInitializationMode", S_INIT);
+    if (s == fmi3OK) c->last_time = startTime;
     return s;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance comp) {
     INSTANCE(comp, S_INIT, "fmi3ExitInitializationMode")
-    fmi3Status s = call_simple(c, M_EXIT, "fmi3ExitInitializationMode");
-    if (s == fmi3OK) c->state = S_STEP; /* no event mode: straight into Step Mode */
-    return s;
+    return call_simple(c, M_EXIT, "fmi3ExitInitializationMode", S_STEP); /* no event mode: straight into Step Mode */
 }
 
 fmi3Status fmi3Terminate(fmi3Instance comp) {
     INSTANCE(comp, S_STEP | S_ERROR, "fmi3Terminate")
-    if (c->state == S_ERROR) return fmi3OK; /* accepted; the slave is not called again */
-    fmi3Status s = call_simple(c, M_TERMINATE, "fmi3Terminate");
-    if (s == fmi3OK) c->state = S_TERMINATED;
-    return s;
+    return terminate_slave(c, "fmi3Terminate");
 }
 
 fmi3Status fmi3Reset(fmi3Instance comp) {
     INSTANCE(comp, S_LIVE | S_ERROR, "fmi3Reset")
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    unbind(c);
-    int ok = bind(c, 0);
-    if (ok) forward_logs(c);
-    else py_failed(c, "fmi3Reset");
-    py.PyGILState_Release(gil);
-    if (!ok) return fmi3Error;
-    c->state = S_INSTANTIATED;
-    return fmi3OK;
+    return reset_slave(c, "fmi3Reset");
 }
 
 /* ------------------------------------------------------------------ variables */
@@ -557,17 +485,6 @@ fmi3Status fmi3GetString(fmi3Instance comp, const fmi3ValueReference vr[], size_
     return status;
 }
 
-/* the slave's set_<type>(vrs, values); takes `values` (GIL held) */
-static fmi3Status set_values(Instance *c, int m, const char *fmi_name, const fmi3ValueReference vr[], size_t nvr, PyObject *values) {
-    PyObject *list = py_vr_list(vr, nvr);
-    PyObject *r = list && values ? call(c, m, fmi_name, list, values, NULL) : NULL;
-    fmi3Status status = r ? fmi3OK : c->state == S_ERROR ? fmi3Error : py_failed(c, fmi_name);
-    py.Py_DecRef(list);
-    py.Py_DecRef(values);
-    py.Py_DecRef(r);
-    return status;
-}
-
 /* set of a numeric type: each value made a Python object by `make` */
 #define SET_NUMBERS(fn, T, vt, m, make)                                                                \
     fmi3Status fn(fmi3Instance comp, const fmi3ValueReference vr[], size_t nvr, const T values[], size_t nValues) { \
@@ -696,14 +613,10 @@ fmi3Status fmi3DoStep(fmi3Instance comp, fmi3Float64 t, fmi3Float64 h, fmi3Boole
         return refuse(c, "fmi3DoStep: NULL output argument");
     *eventHandlingNeeded = *terminateSimulation = *earlyReturn = fmi3False;
     *lastSuccessfulTime = c->last_time;
-    if (!(h > 0.0) || !isfinite(h) || !isfinite(t))
-        return refuse(c, "fmi3DoStep: expected a finite time and a positive finite step, got t = %g, h = %g", t, h);
+    if (check_step(c, "fmi3DoStep", t, h) != fmi3OK) return fmi3Error;
     if (!c->methods[M_STEP]) return refuse(c, "fmi3DoStep: the slave has no do_step");
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *args[3] = {NULL, py.PyFloat_FromDouble(t), py_float_kept(&c->h_obj, &c->h_val, h)};
-    PyObject *r = args[1] && args[2]
-        ? py.PyObject_Vectorcall(c->methods[M_STEP], args + 1, 2 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL) : NULL;
-    py.Py_DecRef(args[1]);
+    PyObject *r = call_step(c, t, h);
     fmi3Status status;
     int s = r ? step_status(r, terminateSimulation) : -1;
     py.Py_DecRef(r);
@@ -782,99 +695,41 @@ REFUSED(fmi3GetNominalsOfContinuousStates, S_LIVE, CS_ONLY, fmi3Float64 x[], siz
 REFUSED(fmi3GetNumberOfEventIndicators, S_LIVE, CS_ONLY, size_t *n)
 REFUSED(fmi3GetNumberOfContinuousStates, S_LIVE, CS_ONLY, size_t *n)
 
-/* ------------------------------------------------------------------ FMU state */
+/* ------------------------------------------------------------------ FMU state (python_slave.h) */
 #define STATE_MASK (S_LIVE | S_ERROR)
-
-static StateBox *box_of(Instance *c, fmi3FMUState s, const char *fmi_name) {
-    StateBox *b = py_box_of(s, STATE_MAGIC);
-    if (!b) refuse(c, "%s: not an FMU state of this FMU", fmi_name);
-    return b;
-}
-
-/* put a new state (and its bytes, if known) into *s, replacing one already there as FMI 3.0
- * says; takes both references (GIL held) */
-static fmi3Status store_box(fmi3FMUState *s, int mode, PyObject *state, PyObject *bytes) {
-    return py_store_box(s, STATE_MAGIC, mode, state, bytes) == 0 ? fmi3OK : fmi3Error;
-}
 
 fmi3Status fmi3GetFMUState(fmi3Instance comp, fmi3FMUState *s) {
     INSTANCE(comp, STATE_MASK, "fmi3GetFMUState")
-    if (!c->can_state) return refuse(c, "fmi3GetFMUState: not provided (canGetAndSetFMUState is false)");
-    if (!s) return refuse(c, "fmi3GetFMUState: NULL state pointer");
-    int mode = c->state;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *state = call(c, M_GET_STATE, "fmi3GetFMUState", NULL, NULL, NULL);
-    fmi3Status status = state ? store_box(s, mode, state, NULL) : fmi3Error;
-    py.PyGILState_Release(gil);
-    return status;
+    return get_state(c, s, "fmi3GetFMUState");
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance comp, fmi3FMUState s) {
     INSTANCE(comp, STATE_MASK, "fmi3SetFMUState")
-    if (!c->can_state) return refuse(c, "fmi3SetFMUState: not provided (canGetAndSetFMUState is false)");
-    StateBox *b = box_of(c, s, "fmi3SetFMUState");
+    StateBox *b = set_state(c, s, "fmi3SetFMUState");
     if (!b) return fmi3Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *r = call(c, M_SET_STATE, "fmi3SetFMUState", b->state, NULL, NULL);
-    py.Py_DecRef(r);
-    py.PyGILState_Release(gil);
-    if (!r) return fmi3Error;
     c->state = b->mode; /* the mode the state was taken in (an error state is left this way) */
     return fmi3OK;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance comp, fmi3FMUState *s) {
     INSTANCE(comp, STATE_MASK, "fmi3FreeFMUState")
-    if (!s || !*s) return fmi3OK;
-    StateBox *b = box_of(c, *s, "fmi3FreeFMUState");
-    if (!b) return fmi3Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    py_free_box(b);
-    py.PyGILState_Release(gil);
-    *s = NULL;
-    return fmi3OK;
+    return free_state(c, s, "fmi3FreeFMUState");
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance comp, fmi3FMUState s, size_t *size) {
     INSTANCE(comp, STATE_MASK, "fmi3SerializedFMUStateSize")
-    if (!c->can_serialize) return refuse(c, "fmi3SerializedFMUStateSize: not provided (canSerializeFMUState is false)");
-    StateBox *b = box_of(c, s, "fmi3SerializedFMUStateSize");
-    if (!b || !size) return b ? refuse(c, "fmi3SerializedFMUStateSize: NULL size pointer") : fmi3Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    char *data;
-    Py_ssize_t n = 0;
-    fmi3Status status = state_data(c, b, "fmi3SerializedFMUStateSize", &data, &n);
-    py.PyGILState_Release(gil);
-    if (status == fmi3OK) *size = (size_t)n + 1; /* one byte more: the mode */
-    return status;
+    return state_size(c, s, size, "fmi3SerializedFMUStateSize");
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance comp, fmi3FMUState s, fmi3Byte out[], size_t size) {
     INSTANCE(comp, STATE_MASK, "fmi3SerializeFMUState")
-    if (!c->can_serialize) return refuse(c, "fmi3SerializeFMUState: not provided (canSerializeFMUState is false)");
-    StateBox *b = box_of(c, s, "fmi3SerializeFMUState");
-    if (!b) return fmi3Error;
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    char *data;
-    Py_ssize_t n = 0;
-    fmi3Status status = state_data(c, b, "fmi3SerializeFMUState", &data, &n);
-    status = status != fmi3OK ? status
-        : (!out || size < (size_t)n + 1) ? refuse(c, "fmi3SerializeFMUState: the buffer of %zu bytes is smaller than "
-                                                     "the %zd of the state (fmi3SerializedFMUStateSize)", size, n + 1)
-        : (out[0] = (fmi3Byte)b->mode, memcpy(out + 1, data, (size_t)n), fmi3OK);
-    py.PyGILState_Release(gil);
-    return status;
+    return serialize_state(c, s, out, size, "fmi3SerializeFMUState", "fmi3SerializedFMUStateSize");
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance comp, const fmi3Byte in[], size_t size, fmi3FMUState *s) {
     INSTANCE(comp, STATE_MASK, "fmi3DeserializeFMUState")
-    if (!c->can_serialize) return refuse(c, "fmi3DeserializeFMUState: not provided (canSerializeFMUState is false)");
-    if (!s || !in || size < 1 || !(in[0] & S_LIVE) || (in[0] & (in[0] - 1)))
-        return refuse(c, "fmi3DeserializeFMUState: expected the bytes of fmi3SerializeFMUState and a state pointer");
-    PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *bytes = py.PyBytes_FromStringAndSize((const char *)in + 1, (Py_ssize_t)(size - 1));
-    PyObject *state = bytes ? call(c, M_STATE_FROM_BYTES, "fmi3DeserializeFMUState", bytes, NULL, NULL) : NULL;
-    fmi3Status status = state ? store_box(s, in[0], state, bytes) : (py.Py_DecRef(bytes), fmi3Error);
-    py.PyGILState_Release(gil);
-    return status;
+    /* the first byte: one of the live states, the mode the state was taken in */
+    int good = s && in && size >= 1 && (in[0] & S_LIVE) && !(in[0] & (in[0] - 1));
+    return deserialize_state(c, in, size, s, "fmi3DeserializeFMUState",
+                             good ? NULL : "expected the bytes of fmi3SerializeFMUState and a state pointer");
 }
