@@ -287,6 +287,16 @@ static fmi2Status check_vrs(Instance *c, const char *fmi_name, const fmi2ValueRe
     return fmi2OK;
 }
 
+#define S_GET (S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
+#define S_SET (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE)
+
+/* the state and argument checks a get or set of `value` starts with (as FMI 3.0's CHECK_ARGS) */
+#define CHECK_ARGS(mask, fmi_name, value, vt, setting)                                           \
+    INSTANCE(comp, mask, fmi_name)                                                              \
+    if (n == 0) return fmi2OK;                                                                  \
+    if (!vr || !value) return refuse(c, "%s: NULL value reference or value array", fmi_name);  \
+    if (check_vrs(c, fmi_name, vr, n, vt, setting) != fmi2OK) return fmi2Error;
+
 /* the slave's generic get_real(vrs) into value[]; 0 on success, 1 on a wrong result (GIL held) */
 static int read_generic(Instance *c, const Exchange *e, fmi2Real value[]) {
     PyObject *r = py.PyObject_CallFunctionObjArgs(c->methods[M_GET_REAL], e->vr_list, NULL);
@@ -304,7 +314,7 @@ static int read_generic(Instance *c, const Exchange *e, fmi2Real value[]) {
 }
 
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetReal")
+    INSTANCE(comp, S_GET, "fmi2GetReal")
     if (n == 0) return fmi2OK;
     if (!vr || !value) return refuse(c, "fmi2GetReal: NULL value reference or value array");
     if (check_vrs(c, "fmi2GetReal", vr, n, VT_REAL, 0) != fmi2OK) {
@@ -323,10 +333,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, "fmi2SetReal")
-    if (n == 0) return fmi2OK;
-    if (!vr || !value) return refuse(c, "fmi2SetReal: NULL value reference or value array");
-    if (check_vrs(c, "fmi2SetReal", vr, n, VT_REAL, 1) != fmi2OK) return fmi2Error;
+    CHECK_ARGS(S_SET, "fmi2SetReal", value, VT_REAL, 1)
     for (size_t i = 0; i < n; i++)
         if (!isfinite(value[i])) {
             PyGILState_STATE gil = py.PyGILState_Ensure();
@@ -374,10 +381,7 @@ static PyObject *get_values(Instance *c, int m, const char *fmi_name, const fmi2
 }
 
 static fmi2Status get_ints(fmi2Component comp, const fmi2ValueReference vr[], size_t n, int out[], int vt, int m, const char *fmi_name) {
-    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi_name)
-    if (n == 0) return fmi2OK;
-    if (!vr || !out) return refuse(c, "%s: NULL value reference or value array", fmi_name);
-    if (check_vrs(c, fmi_name, vr, n, vt, 0) != fmi2OK) return fmi2Error;
+    CHECK_ARGS(S_GET, fmi_name, out, vt, 0)
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *r = get_values(c, m, fmi_name, vr, n);
     fmi2Status status = r ? fmi2OK : fmi2Error;
@@ -400,7 +404,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
-    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetString")
+    INSTANCE(comp, S_GET, "fmi2GetString")
     if (n == 0) return fmi2OK;
     if (!vr || !value) return refuse(c, "fmi2GetString: NULL value reference or value array");
     if (n > sizeof c->strings / sizeof c->strings[0])
@@ -423,10 +427,7 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 
 static fmi2Status set_ints(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const int in[], int vt, int m, const char *fmi_name) {
-    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, fmi_name)
-    if (n == 0) return fmi2OK;
-    if (!vr || !in) return refuse(c, "%s: NULL value reference or value array", fmi_name);
-    if (check_vrs(c, fmi_name, vr, n, vt, 1) != fmi2OK) return fmi2Error;
+    CHECK_ARGS(S_SET, fmi_name, in, vt, 1)
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *values = py.PyList_New((Py_ssize_t)n);
     for (size_t i = 0; values && i < n; i++)
@@ -445,10 +446,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, "fmi2SetString")
-    if (n == 0) return fmi2OK;
-    if (!vr || !value) return refuse(c, "fmi2SetString: NULL value reference or value array");
-    if (check_vrs(c, "fmi2SetString", vr, n, VT_STRING, 1) != fmi2OK) return fmi2Error;
+    CHECK_ARGS(S_SET, "fmi2SetString", value, VT_STRING, 1)
     for (size_t i = 0; i < n; i++)
         if (!value[i]) return refuse(c, "fmi2SetString: NULL string for value reference %u", vr[i]);
     PyGILState_STATE gil = py.PyGILState_Ensure();
@@ -530,14 +528,14 @@ STATUS_NOT_PROVIDED(fmi2GetStringStatus, fmi2String, "no string status is provid
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {
     (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    INSTANCE(comp, S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, "fmi2GetDirectionalDerivative")
+    INSTANCE(comp, S_GET, "fmi2GetDirectionalDerivative")
     return refuse(c, "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative is false)");
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {
     (void)vr; (void)n; (void)order; (void)value;
-    INSTANCE(comp, S_INSTANTIATED | S_INIT | S_STEP_COMPLETE, "fmi2SetRealInputDerivatives")
+    INSTANCE(comp, S_SET, "fmi2SetRealInputDerivatives")
     return refuse(c, "fmi2SetRealInputDerivatives: not provided (canInterpolateInputs is false)");
 }
 
