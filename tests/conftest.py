@@ -85,6 +85,25 @@ def write_scenario(tmp_path):
     return _write
 
 
+@pytest.fixture
+def unwritable_folder(tmp_path, monkeypatch):
+    """An empty folder ``tmp_path/ro`` in which creating a folder raises PermissionError
+    (simulated: the tests may run as root, who may write anywhere)."""
+    import errno
+
+    out = tmp_path / "ro"
+    out.mkdir()
+    real_mkdir = Path.mkdir
+
+    def refuse(self, *args, **kwargs):
+        if self.parent == out:
+            raise PermissionError(errno.EACCES, "Permission denied", str(self))
+        return real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", refuse)
+    return out
+
+
 @pytest.fixture(params=["native", "python"])
 def stepping(request, monkeypatch):
     """Run the test with the master's compiled per-step helper and with its Python loop."""

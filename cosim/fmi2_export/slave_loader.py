@@ -63,16 +63,19 @@ def marker_keys(resources):
         return dict(line.strip().split("=", 1) for line in f if "=" in line)
 
 
-def model_description(resources):
-    """``(guid, canGetAndSetFMUstate, canSerializeFMUstate)`` of the FMU.
+def model_description(resources, names=("guid", "canGetAndSetFMUstate", "canSerializeFMUstate")):
+    """``(guid, canGetAndSetFMUstate, canSerializeFMUstate)`` of the FMU (``names``: the three
+    attributes' names, FMI 3.0's ``instantiationToken``, ``canGetAndSetFMUState``,
+    ``canSerializeFMUState`` for the FMI 3.0 layer).
 
     Read from ``resources/cosim_export_layer.txt`` (written by adrc-cosim's build: a host may
-    extract only ``binaries/`` and ``resources/``), else from ``../modelDescription.xml``.
+    extract only ``binaries/`` and ``resources/``) if it names the token, else from
+    ``../modelDescription.xml``.
     """
+    token, get_set, serialize = names
     keys = marker_keys(resources)
-    if keys is not None:
-        return (keys.get("guid"), keys.get("canGetAndSetFMUstate") == "true",
-                keys.get("canSerializeFMUstate") == "true")
+    if keys is not None and token in keys:
+        return keys[token], keys.get(get_set) == "true", keys.get(serialize) == "true"
     path = os.path.join(os.path.dirname(resources), "modelDescription.xml")
     try:
         root = ET.parse(path).getroot()
@@ -81,8 +84,7 @@ def model_description(resources):
     cs = root.find("CoSimulation")
     if cs is None:
         raise LoadError(f"{path}: no <CoSimulation> element")
-    return (root.get("guid"), cs.get("canGetAndSetFMUstate") == "true",
-            cs.get("canSerializeFMUstate") == "true")
+    return root.get(token), cs.get(get_set) == "true", cs.get(serialize) == "true"
 
 
 def slave_class(resources, base="Fmi2Slave"):

@@ -2,8 +2,8 @@
 
 Compiled into the layer's binary after the FMI 2.0 loader (``../fmi2_export/slave_loader.py``)
 and executed in the same namespace, so it reuses that loader's ``resources_folder``,
-``marker_keys``, ``slave_class``, ``describe``, ``log_entry`` and ``LoadError`` (it must not
-start with ``from __future__``). It loads a pythonfmu3 slave by the contract of pythonfmu3's
+``marker_keys``, ``model_description``, ``slave_class``, ``describe``, ``log_entry`` and
+``LoadError`` (it must not start with ``from __future__``). It loads a pythonfmu3 slave by the contract of pythonfmu3's
 stock layer (``PySlaveInstance.cpp`` of pythonfmu3 0.3.4):
 
 1. ``resourcePath`` is the resources folder: FMI 3.0 passes a native path; a ``file:`` URI
@@ -30,7 +30,6 @@ any number, as ``float()`` does, but not a string) without their per-call list a
 checks; arrays take the generic path.
 """
 import os
-import xml.etree.ElementTree as ET
 
 #: variable type codes of the C layer (VT_* in fmi3_python.c), by pythonfmu3 class name
 TYPES3 = {"Float64": 1, "Int32": 2, "Boolean": 3, "String": 4, "Int64": 5, "Enumeration": 5, "UInt64": 6}
@@ -52,21 +51,9 @@ def resources_path3(location):
 
 def model_description3(resources):
     """``(instantiationToken, canGetAndSetFMUState, canSerializeFMUState)`` of the FMU, from the
-    marker written by adrc-cosim's build, else from ``../modelDescription.xml``."""
-    keys = marker_keys(resources)
-    if keys is not None and "instantiationToken" in keys:
-        return (keys["instantiationToken"], keys.get("canGetAndSetFMUState") == "true",
-                keys.get("canSerializeFMUState") == "true")
-    path = os.path.join(os.path.dirname(resources), "modelDescription.xml")
-    try:
-        root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError) as exc:
-        raise LoadError(f"{path}: cannot read the model description ({exc})") from None
-    cs = root.find("CoSimulation")
-    if cs is None:
-        raise LoadError(f"{path}: no <CoSimulation> element")
-    return (root.get("instantiationToken"), cs.get("canGetAndSetFMUState") == "true",
-            cs.get("canSerializeFMUState") == "true")
+    marker written by adrc-cosim's build, else from ``../modelDescription.xml``
+    (:func:`model_description` with FMI 3.0's attribute names)."""
+    return model_description(resources, ("instantiationToken", "canGetAndSetFMUState", "canSerializeFMUState"))
 
 
 def load3(location, token):

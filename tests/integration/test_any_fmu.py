@@ -40,6 +40,7 @@ import numpy as np
 import pytest
 
 import cosim
+from toml_text import toml_value
 from c_fmus import c_fmus  # noqa: F401  (the session fixture)
 from cosim.cli import main
 from cosim.errors import RunFault, ScenarioError
@@ -47,34 +48,24 @@ from cosim.errors import RunFault, ScenarioError
 # ---- helpers --------------------------------------------------------------------------
 
 
-def _toml(value):
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in value.items()) + " }"
-    return "[" + ", ".join(_toml(v) for v in value) + "]"
 
 
 def scenario(tmp_path, components, connections=(), record=(), *, start=0.0, stop=1.0, base=0.1,
              coupling=None, events=(), name="any_fmu", file="scenario.toml"):
     """Write a scenario file: ``components`` {name: (fmu path, step, {key: table})},
     ``connections`` ("a.y", "b.u") pairs, ``events`` (time, {"c.v": value}) pairs."""
-    lines = ["[experiment]", f"name = {_toml(name)}", f"start = {start!r}", f"stop = {stop!r}",
+    lines = ["[experiment]", f"name = {toml_value(name)}", f"start = {start!r}", f"stop = {stop!r}",
              f"base_step = {base!r}"]
     if coupling:
-        lines.append(f"coupling = {_toml(coupling)}")
+        lines.append(f"coupling = {toml_value(coupling)}")
     for cname, (fmu, step, tables) in components.items():
-        lines += [f"[components.{cname}]", f"fmu = {_toml(str(fmu))}", f"step = {step!r}"]
-        lines += [f"{k} = {_toml(v)}" for k, v in (tables or {}).items()]
+        lines += [f"[components.{cname}]", f"fmu = {toml_value(str(fmu))}", f"step = {step!r}"]
+        lines += [f"{k} = {toml_value(v)}" for k, v in (tables or {}).items()]
     for src, dst in connections:
-        lines += ["[[connections]]", f"from = {_toml(src)}", f"to = {_toml(dst)}"]
+        lines += ["[[connections]]", f"from = {toml_value(src)}", f"to = {toml_value(dst)}"]
     for at, sets in events:
-        lines += ["[[events]]", f"at = {at!r}", f"set = {_toml(sets)}"]
-    lines += ["[recording]", f"signals = {_toml(list(record))}"]
+        lines += ["[[events]]", f"at = {at!r}", f"set = {toml_value(sets)}"]
+    lines += ["[recording]", f"signals = {toml_value(list(record))}"]
     path = tmp_path / file
     path.write_text("\n".join(lines) + "\n")
     return path

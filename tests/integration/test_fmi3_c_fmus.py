@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 import cosim
+from toml_text import toml_value
 from c_fmus3 import NAMES, c_fmus3  # noqa: F401  (c_fmus3: the session fixture)
 from cosim.errors import ScenarioError
 
@@ -87,16 +88,6 @@ def reference_chain(first, second, wiring, coupling, ratio=1):
     return rows
 
 
-def _toml(value):
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in value.items()) + " }"
-    return "[" + ", ".join(_toml(v) for v in value) + "]"
 
 
 def scenario_text(components, connections=(), events=(), signals=(), stop=STOP):
@@ -104,11 +95,11 @@ def scenario_text(components, connections=(), events=(), signals=(), stop=STOP):
     ``connections`` ``[(from, to)]``, ``events`` ``[(at, {ref: value})]``."""
     parts = [f'[experiment]\nname = "c3"\nstop = {stop!r}\nbase_step = {STEP!r}\n']
     for name, table in components.items():
-        body = "".join(f"{k} = {_toml(str(v) if k == 'fmu' else v)}\n" for k, v in table.items())
+        body = "".join(f"{k} = {toml_value(str(v) if k == 'fmu' else v)}\n" for k, v in table.items())
         parts.append(f'[components.{name}]\nfmi = "3.0"\n{body}')
     parts += [f"[[connections]]\nfrom = {json.dumps(s)}\nto = {json.dumps(d)}\n" for s, d in connections]
-    parts += [f"[[events]]\nat = {at!r}\nset = {_toml(values)}\n" for at, values in events]
-    parts.append(f"[recording]\nsignals = {_toml(list(signals))}\n")
+    parts += [f"[[events]]\nat = {at!r}\nset = {toml_value(values)}\n" for at, values in events]
+    parts.append(f"[recording]\nsignals = {toml_value(list(signals))}\n")
     return "\n".join(parts)
 
 

@@ -300,18 +300,9 @@ def test_out_is_an_existing_file(fmu_dir, tmp_path, capsys):
     assert out.read_text() == "x"
 
 
-def test_a_folder_cosim_may_not_write_into(fmu_dir, tmp_path, capsys, monkeypatch):
+def test_a_folder_cosim_may_not_write_into(fmu_dir, unwritable_folder, capsys):
     """Simulated (the tests may run as root, who may write anywhere)."""
-    out = tmp_path / "ro"
-    out.mkdir()
-    real_mkdir = Path.mkdir
-
-    def refuse(self, *args, **kwargs):
-        if self.parent == out:
-            raise PermissionError(errno.EACCES, "Permission denied", str(self))
-        return real_mkdir(self, *args, **kwargs)
-
-    monkeypatch.setattr(Path, "mkdir", refuse)
+    out = unwritable_folder
     assert main(["reproduce", "--only", "auv", "--out", str(out), "--fmu-dir", str(fmu_dir)]) == 1
     assert re.search(r"Permission denied", one_line_error(capsys))
     assert list(out.iterdir()) == []

@@ -7,7 +7,6 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -161,18 +160,9 @@ def test_out_below_a_file(scenario, fmu_dir, tmp_path, capsys):
     assert "a_file" in _one_line_error(capsys)
 
 
-def test_read_only_out_folder(scenario, fmu_dir, tmp_path, capsys, monkeypatch):
+def test_read_only_out_folder(scenario, fmu_dir, unwritable_folder, capsys):
     """A folder the user may not write into (simulated: the tests may run as root, who may)."""
-    out = tmp_path / "ro"
-    out.mkdir()
-    real_mkdir = Path.mkdir
-
-    def refuse(self, *args, **kwargs):
-        if self.parent == out:
-            raise PermissionError(errno.EACCES, "Permission denied", str(self))
-        return real_mkdir(self, *args, **kwargs)
-
-    monkeypatch.setattr(Path, "mkdir", refuse)
+    out = unwritable_folder
     assert _run(scenario(), out, fmu_dir) == 1
     assert "Permission denied" in _one_line_error(capsys)
     assert list(out.iterdir()) == []

@@ -105,35 +105,15 @@ static void stop(const Api *a, const Fmu *f, fmi2Component c) {
     a->free_instance(c);
 }
 
+typedef fmi2Component Instance;
+#include "host_rounds.h"
+
 int main(int argc, char **argv) {
     if (argc < 4) FAIL("usage: reload_host ROUNDS STEPS FMU...");
-    long rounds = atol(argv[1]), steps = atol(argv[2]), n = argc - 3, instances = 0;
+    long rounds = atol(argv[1]), steps = atol(argv[2]), n = argc - 3;
     Fmu *fmus = calloc((size_t)n, sizeof *fmus);
     for (long i = 0; i < n; i++) parse(argv[3 + i], &fmus[i]);
-    for (long r = 0; r < rounds; r++) {
-        for (long i = 0; i < n; i++) {
-            const Fmu *fa = &fmus[i], *fb = &fmus[(i + 1) % n];
-            Api a = load(fa), b = load(fb);
-            fmi2Component a1 = start(&a, fa, "first"), a2 = start(&a, fa, "second"), b1 = start(&b, fb, "other");
-            run(&a, fa, a1, steps);
-            run(&b, fb, b1, steps);
-            run(&a, fa, a2, steps);
-            stop(&a, fa, a2);
-            stop(&b, fb, b1);
-            stop(&a, fa, a1);
-            instances += 3;
-            if (dlclose(b.lib) || dlclose(a.lib)) FAIL("dlclose: %s", dlerror());
-        }
-    }
-    /* then every FMU once more, its library left loaded until exit, as a host that never unloads */
-    for (long i = 0; i < n; i++) {
-        Api a = load(&fmus[i]);
-        const Fmu *f = &fmus[i];
-        fmi2Component c = start(&a, f, "last");
-        run(&a, f, c, steps);
-        stop(&a, f, c);
-        instances++;
-    }
+    long instances = run_rounds(rounds, steps, fmus, n);
     free(fmus);
     printf("ok %ld\n", instances);
     return 0;
