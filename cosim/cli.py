@@ -225,12 +225,13 @@ def _main(args):
         from .locations import default_results_dir
 
         real_time = _real_time(args)
+        _check_shipped_path(args.scenario)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
         if real_time is not None and real_time.priority is not None:
             from .realtime import use_fifo
 
             use_fifo(real_time.priority)  # after the build: only the run is real-time
-        out = args.out or default_results_dir() / scenario.name
+        out = args.out or _default_run_folder(default_results_dir(), scenario)
         result = run(scenario, out_dir=out, coupling=args.coupling, progress=not real_time,
                      figures=not args.no_figures, keep_signals=False,
                      size_check=not args.no_size_check, real_time=real_time)
@@ -245,6 +246,7 @@ def _main(args):
         from .scenario import load_scenario
         from .ssp import export_ssp
 
+        _check_shipped_path(args.scenario)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
         print(export_ssp(scenario, args.out, fmu_dir=args.fmu_dir))
         return 0
@@ -287,6 +289,42 @@ def _main(args):
               f"-> {out / 'report.md'}")
         return 0
     raise AssertionError(args.verb)  # pragma: no cover
+
+
+def _check_shipped_path(given):
+    """A scenario path that does not exist but names a shipped scenario (the manual's
+    ``scenarios/auv/hover.toml`` typed outside a checkout) is refused with the place where
+    the shipped scenarios are."""
+    from .locations import scenario_root
+
+    path = Path(given)
+    if path.exists() or path.is_absolute() or not path.parts or path.parts[0] != "scenarios":
+        return
+    shipped = scenario_root().joinpath(*path.parts[1:])
+    if shipped.is_file():
+        raise OptionError(f"{given}: no such file here; the shipped scenarios are in "
+                          f"{scenario_root()}: give {shipped}")
+
+
+def _default_run_folder(results, scenario):
+    """``results/<experiment.name>``, refused when it holds the run of another scenario file
+    with the same ``experiment.name`` (its results would be replaced silently)."""
+    import json
+
+    from .errors import ScenarioError
+
+    folder = Path(results) / scenario.name
+    try:
+        earlier = json.loads((folder / "run.json").read_text(encoding="utf-8")).get("scenario")
+    except (OSError, ValueError, AttributeError):
+        return folder
+    mine = str(Path(scenario.path).resolve())
+    if isinstance(earlier, str) and earlier != mine:
+        raise ScenarioError(scenario.path, "experiment.name",
+                            f"a name no other scenario's results use: {folder} holds the results "
+                            f"of {earlier}, whose experiment is also '{scenario.name}' (give --out "
+                            f"DIR, or rename one of the experiments)")
+    return folder
 
 
 def _sigterm_as_interrupt():
@@ -333,6 +371,8 @@ class _GuardedStdout:
         self._stream = stream
 
     def _call(self, name, *args):
+        if self._stream is None:  # started with standard output closed (`>&-`): as print() does
+            return len(args[0]) if name == "write" else None
         try:
             return getattr(self._stream, name)(*args)
         except OSError as exc:
@@ -368,13 +408,21 @@ def _interrupted_message(verb, exc=None):
 
 
 def _check_path_arguments(args):
-    """Path arguments with a NUL byte are bad input (exit code 2), refused before any work."""
+    """Path arguments with a NUL byte are bad input (exit code 2), refused before any work.
+
+    A leading ``~`` is the home folder, also where the shell did not expand it
+    (``--out=~/runs``: a shell expands ``~`` only at the start of a word).
+    """
+    import os
+
     from .outdir import check_path
 
     for name in ("scenario", "sweep", "out", "fmu_dir"):
         value = getattr(args, name, None)
         if value is not None:
             check_path(value, "--" + name.replace("_", "-") if name in ("out", "fmu_dir") else name.upper())
+            if str(value).startswith("~"):
+                setattr(args, name, type(value)(os.path.expanduser(str(value))))
 
 
 def main(argv=None):
@@ -415,6 +463,10 @@ def _main_guarded(args):
     except OSError as exc:  # a file system error no layer below named more precisely
         print(f"cosim: error: {describe_os_error(exc)}", file=sys.stderr)
         return 1
+    except MemoryError:
+        print("cosim: error: out of memory (the process's memory or address-space limit is too "
+              "small for this work: see 'ulimit -v')", file=sys.stderr)
+        return 1
     except KeyboardInterrupt as exc:
         print(_interrupted_message(args.verb, exc), file=sys.stderr)
         return 130
@@ -427,6 +479,13 @@ def console():  # pragma: no cover - the process exits here
     nothing to tear down at exit). A second Ctrl-C while a component is stuck in one step
     ends the process at once (:data:`cosim.master.FORCE_STOP_ON_SECOND_SIGNAL`).
     """
+    import os
+
+    # one BLAS thread per process, set before numpy loads: the FMUs' matrices are at most
+    # 10 x 10, and a sweep's parallelism is its processes. Under an address-space limit
+    # (`ulimit -v`) OpenBLAS's thread pool cannot be allocated and the second copy of it
+    # (scipy's) spun at import, ignoring SIGTERM; with one thread it loads.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         import cosim.master
 
@@ -440,7 +499,8 @@ def console():  # pragma: no cover - the process exits here
     for sig in (signal.SIGINT, signal.SIGTERM):  # leaving: one more Ctrl-C changes nothing
         signal.signal(sig, signal.SIG_IGN)
     try:
-        sys.stdout.flush()
+        if sys.stdout is not None:  # None: started with standard output closed
+            sys.stdout.flush()
     except OSError as exc:
         if code == 0:
             print(f"cosim: error: cannot write to standard output ({exc.strerror or exc}); "

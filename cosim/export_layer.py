@@ -160,9 +160,10 @@ def layer_of_fmu(path):
 
 
 def compiler():
-    """The C compiler (``$CC``, ``cc``, ``gcc``) or None."""
-    cc = os.environ.get("CC")
-    return shutil.which(cc) if cc else (shutil.which("cc") or shutil.which("gcc"))
+    """The C compiler's command (``$CC`` split as a shell would, ``cc``, ``gcc``) or None."""
+    from .toolchain import c_compiler
+
+    return c_compiler()
 
 
 def libpython():
@@ -224,7 +225,9 @@ def compiled_layer(log=None, fmi="2.0"):
         return None
     cc = compiler()
     if cc is None:
-        log(f"building with the {stock} binary: no C compiler (cc/gcc, or $CC)")
+        given = os.environ.get("CC", "").strip()
+        why = f"$CC is {given!r}, whose program is not on PATH" if given else "no cc or gcc on PATH"
+        log(f"building with the {stock} binary: no C compiler ({why})")
         return None
     try:
         target = _cache_dir() / f"{ed.stem}-{_cache_key(cc, ed)}-{sys.implementation.cache_tag}.so"
@@ -246,7 +249,7 @@ def _compile(cc, target, ed):
         for loader, include in ed.loaders:
             (Path(tmp) / include).write_text(loader_include(loader.read_text()))
         out = Path(tmp) / "layer.so"
-        cmd = [cc, *FLAGS, *(f"-I{d}" for d in ed.include_dirs), f"-I{tmp}",
+        cmd = [*cc, *FLAGS, *(f"-I{d}" for d in ed.include_dirs), f"-I{tmp}",
                *(f"-D{k}={v}" for k, v in _defines(ed).items()), "-o", str(out), str(ed.source), "-ldl", "-lpthread"]
         try:
             done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)

@@ -82,6 +82,9 @@ def xdg_dir(variable, fallback):
     value = os.environ.get(variable)
     if value and os.path.isabs(value):
         return Path(value)
+    if os.environ.get("HOME") == "":  # Path.home() would say "/": the files would go under /
+        raise LocationError(f"HOME: expected an absolute path, got '' (or set {variable} to an "
+                            f"absolute path)")
     try:
         home = Path.home()
     except (RuntimeError, KeyError, OSError):

@@ -846,7 +846,8 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         _initialise(instances, scenario, init_order, logger)
         run_info["native_step"] = isinstance(stepper, _NativeStepper)
         events = _EventQueue(scenario.events, instances, logger)
-        pacer = None if real_time is None else WallClockPacer(real_time, scenario.start)
+        pacer = None if real_time is None else WallClockPacer(real_time, scenario.start,
+                                                              stop_requested=lambda: bool(_STOP))
         _step_loop(clock, events, multirate, recorder, stepper if pacer is None else _Paced(stepper, pacer, recorder),
                    _Progress(scenario.n_steps, progress))
     except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j

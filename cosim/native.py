@@ -30,7 +30,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -108,7 +107,9 @@ def library_path():
 
 
 def _compile(target):
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    from .toolchain import c_compiler
+
+    cc = c_compiler()
     if not cc:
         return False
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -116,7 +117,7 @@ def _compile(target):
     os.close(fd)
     try:
         # no -ffast-math: the finite checks must see NaN and infinity
-        done = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", tmp, str(_SOURCE)],
+        done = subprocess.run([*cc, "-O2", "-shared", "-fPIC", "-o", tmp, str(_SOURCE)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
         if done.returncode != 0:
             return False

@@ -294,7 +294,7 @@ class OutputFolder:
         except OutputConflict:
             raise
         except OSError as exc:
-            raise OutputError(describe_os_error(exc, path)) from None
+            raise OutputError(describe_os_error(exc, path) + _kept_note(staging, path, self.kind)) from None
         finally:
             self.staging = None
         if kept_conflicts:
@@ -332,11 +332,35 @@ class OutputFolder:
             parent = parent.parent
 
 
+def _kept_note(staging, folder, kind):
+    """After a failed publish: set the staged files aside (a rename, which a full disk
+    allows) and say where they are; where even that fails (memory exhausted), name the
+    staging folder itself."""
+    try:
+        if not (staging.is_dir() and _files_below(staging)):
+            return ""
+        where = _set_aside(staging, folder, kind)
+    except OSError:
+        where = staging
+    return f"; what was computed is kept in {where}"
+
+
 def _write_owned(folder, kind, names):
     """Write ``folder/.cosim-owned.json`` (through a temporary name)."""
-    tmp = Path(folder) / (OWNED + ".tmp")
-    tmp.write_text(json.dumps({"kind": kind, "files": sorted(names)}, indent=0) + "\n")
-    os.replace(tmp, Path(folder) / OWNED)
+    atomic_write_text(Path(folder) / OWNED, json.dumps({"kind": kind, "files": sorted(names)}, indent=0) + "\n")
+
+
+def atomic_write_text(path, text):
+    """Write ``path`` through ``path.tmp`` and a rename: the file is whole or not there, and
+    a failed write (a full disk) leaves no ``.tmp`` behind."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _in_the_way(root, name):

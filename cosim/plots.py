@@ -16,6 +16,7 @@ A scenario's ``[[figures]]`` table::
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import threading
 import warnings
@@ -25,6 +26,19 @@ import numpy as np
 
 
 def _mpl():
+    """pyplot on the Agg backend (figures are only written to PNG files).
+
+    ``$MPLBACKEND`` is hidden while matplotlib is imported: matplotlib validates it at
+    import, so a value it does not know would fail the figures after the run had finished,
+    although Agg is used whatever it says.
+    """
+    if "matplotlib" not in sys.modules:
+        saved = os.environ.pop("MPLBACKEND", None)
+        try:
+            import matplotlib
+        finally:
+            if saved is not None:
+                os.environ["MPLBACKEND"] = saved
     import matplotlib
 
     matplotlib.use("Agg")

@@ -70,6 +70,9 @@ SPIN_S = 0.0005
 #: idle work starts only while more than this remains before the deadline (s): several times
 #: one piece of it (:data:`SLACK_ROWS` rows of ``signals.csv``, ~0.3 ms) plus :data:`SPIN_S`
 IDLE_S = 0.002
+#: the longest single sleep (s): a wait for a far deadline (a low ``speed``) is cut into
+#: sleeps this long, so a requested stop (Ctrl-C, SIGTERM) is seen within it
+SLEEP_SLICE_S = 0.05
 
 #: rows of ``signals.csv`` one piece of idle work writes (:class:`SlackWriter`)
 SLACK_ROWS = 32
@@ -147,10 +150,15 @@ class WallClockPacer:
     clock, sleep, switches : callable, optional
         The wall clock (``time.perf_counter``), the sleep (``time.sleep``) and the count of
         involuntary context switches (``getrusage``), replaceable for tests.
+    stop_requested : callable, optional
+        True when the run was asked to stop: a wait then ends early (within
+        :data:`SLEEP_SLICE_S`), and the master stops before the next step.
     """
 
-    def __init__(self, settings, t0, *, clock=time.perf_counter, sleep=time.sleep, switches=_involuntary_switches):
+    def __init__(self, settings, t0, *, clock=time.perf_counter, sleep=time.sleep, switches=_involuntary_switches,
+                 stop_requested=None):
         self.settings = settings
+        self._stop_requested = stop_requested or (lambda: False)
         self._t0 = float(t0)
         self._clock, self._sleep, self._switches = clock, sleep, switches
         self._w0 = None
@@ -183,6 +191,8 @@ class WallClockPacer:
             self._overrun(t, now - deadline, now - w_prev < deadline - d_prev, self._n - n)
             return
         now = self._wait(deadline, now, idle)
+        if now < deadline:  # the wait ended early for a requested stop: not a paced step
+            return
         self._prev = (deadline, now)
         self._errors.append(now - deadline)
 
@@ -207,7 +217,12 @@ class WallClockPacer:
             now = self._clock()
             self._late_idle += now > deadline
         if deadline - now > SPIN_S:
-            self._sleep(deadline - now - SPIN_S)
+            while deadline - now > SPIN_S + SLEEP_SLICE_S:
+                self._sleep(SLEEP_SLICE_S)
+                now = self._clock()
+                if self._stop_requested():
+                    return now
+            self._sleep(max(0.0, deadline - now - SPIN_S))
             now = self._clock()
             self._late_wakeups += now > deadline
         while now < deadline:

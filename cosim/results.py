@@ -248,10 +248,9 @@ def versions():
 
 def write_json(path, obj):
     """Write JSON atomically (temporary file + rename)."""
-    path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    from .outdir import atomic_write_text
+
+    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
 
 
 def clean_json(value):

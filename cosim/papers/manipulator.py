@@ -282,12 +282,9 @@ _FIGS = {"e1": ("6", "7", "8", "9", "10"), "e2": ("11", "12", "13", "14", "15")}
 
 
 def _mpl():
-    import matplotlib
+    from .. import plots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return plots._mpl()  # Agg, whatever $MPLBACKEND says
 
 
 def _series(res):
