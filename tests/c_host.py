@@ -58,3 +58,49 @@ def run_host(host, fmu_args, *, rounds=3, steps=5, preload=False, wrapper=(), ti
     env.update(extra_env or {})
     return subprocess.run([*wrapper, str(host), str(rounds), str(steps), *fmu_args], capture_output=True,
                           text=True, env=env, timeout=timeout)
+
+
+# --- the FMU-state hosts (c_host/state_host2.c, state_host3.c; see c_host/state_host.h) ---------
+
+STATE_SOURCES = {"2.0": SOURCE.parent / "state_host2.c", "3.0": SOURCE.parent / "state_host3.c"}
+
+
+def compile_state_host(fmi, dest, cc=None):
+    """Compile the FMU-state host of FMI version ``fmi`` ("2.0" or "3.0") into ``dest``, against
+    the FMI headers vendored with its export layer; returns it."""
+    from cosim import export_layer
+
+    cc = cc or shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("no C compiler (cc/gcc) on this machine")
+    headers = (export_layer.SOURCE if fmi == "2.0" else export_layer.SOURCE3).parent
+    subprocess.run([cc, "-O1", "-g", "-Wall", "-o", str(dest), str(STATE_SOURCES[fmi]), f"-I{headers}", "-ldl", "-lm"],
+                   check=True)
+    return Path(dest)
+
+
+def state_arguments(fmu, unzip_dir, t0, steps_before, steps_after):
+    """Extract ``fmu`` into ``unzip_dir``; the state host's arguments after its mode: every Real
+    (Float64) input set by the host, every Real (Float64) output and the FMI 3.0 ``time``
+    printed, from ``t0`` at the default step."""
+    from fmpy import extract, read_model_description
+
+    md = read_model_description(str(fmu), validate=False)
+    d = extract(str(fmu), unzipdir=str(unzip_dir))
+    real = ("Real", "Float64")
+    ins = [v.valueReference for v in md.modelVariables if v.causality == "input" and v.type in real]
+    outs = [v.valueReference for v in md.modelVariables
+            if v.causality in ("output", "independent") and v.type in real]
+    h = md.defaultExperiment.stepSize if md.defaultExperiment and md.defaultExperiment.stepSize else 0.01
+    return [d, md.coSimulation.modelIdentifier, md.guid, repr(float(t0)), repr(float(h)),
+            ",".join(map(str, ins)) or "-", ",".join(map(str, outs)), str(steps_before), str(steps_after)]
+
+
+def run_state_host(host, mode, arguments, *, state_file=None, wrapper=(), timeout=300):
+    """Run the state host in ``mode`` (continue, restore, save, load) as a plain C program
+    (``run_host``'s environment); returns the ``CompletedProcess``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME")}
+    env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages())
+    extra = [str(state_file)] if state_file is not None else []
+    return subprocess.run([*wrapper, str(host), mode, *map(str, arguments), *extra], capture_output=True, text=True,
+                          env=env, timeout=timeout)

@@ -14,7 +14,11 @@ on pythonfmu3's ``Fmi3Slave``); the one slave declaration (``VARIABLES``, ``make
   ``Ts`` by more than 1e-9 Ts; an exception of :attr:`ModelLifecycle.STEP_ERRORS` in
   ``advance`` is logged (:meth:`ModelLifecycle.step_error`) and the step fails;
 * ``_get_fmu_state``/``_set_fmu_state`` save every registered variable plus the model's
-  own ``get_state()`` (JSON-able copies, so serialisation is exact).
+  own ``get_state()`` (JSON-able copies, so serialisation is exact) and the lifecycle's own
+  attributes (:attr:`ModelLifecycle.LIFECYCLE_ATTRIBUTES`: the start time, FMI 3.0's time, a
+  bad parameter's message). A state with a model set into a slave without one (a fresh
+  instance, as fmusim restores) makes the model from the restored parameters first; a state
+  without a model (taken before initialisation ended) leaves the slave without one.
 """
 from __future__ import annotations
 
@@ -37,6 +41,9 @@ class ModelLifecycle:
 
     #: the communication step must equal the parameter ``Ts``
     STEP_IS_TS = False
+
+    #: the slave attributes of the lifecycle an FMU state carries (set when present)
+    LIFECYCLE_ATTRIBUTES = ("_t0", "_time", "_error")
 
     def _init_storage(self):
         """The model slot, the start time and every stored variable's storage."""
@@ -85,9 +92,22 @@ class ModelLifecycle:
 
     def _get_fmu_state(self):
         model = self.model
-        return {"vars": super()._get_fmu_state(), "model": None if model is None else model.get_state()}
+        lifecycle = {name: getattr(self, name) for name in self.LIFECYCLE_ATTRIBUTES if hasattr(self, name)}
+        return {"vars": super()._get_fmu_state(), "model": None if model is None else model.get_state(),
+                "lifecycle": lifecycle}
 
     def _set_fmu_state(self, state):
         super()._set_fmu_state(state["vars"])
-        if state["model"] is not None and self.model is not None:
-            self.model.set_state(state["model"])
+        lifecycle = state.get("lifecycle")
+        for name in self.LIFECYCLE_ATTRIBUTES if lifecycle is not None else ():
+            if name in lifecycle:
+                setattr(self, name, lifecycle[name])
+            elif name == "_error" and hasattr(self, name):
+                del self._error
+        if state["model"] is None:
+            self.model = None
+            return
+        if self.model is None:
+            self.model = self.make_model()  # from the restored parameters, then the state's own outputs
+            super()._set_fmu_state(state["vars"])
+        self.model.set_state(state["model"])

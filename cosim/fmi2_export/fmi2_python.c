@@ -21,6 +21,9 @@
  *    Python, returns fmi2Error with a message through the host's fmi2CallbackLogger; the
  *    instance is then in the error state, where only fmi2Terminate, fmi2Reset and
  *    fmi2FreeInstance are accepted.
+ *  - An FMU state (fmi2GetFMUstate, and serialised) carries the instance's lifecycle state and
+ *    last successful time with the slave's state: set into a fresh instance, of this process or
+ *    another, it continues as the saved one would have (python_slave.h).
  *
  * What this layer and the FMI 3.0 one do alike is in python_runtime.h (Python, the loader, the
  * planned exchange) and python_slave.h (instantiation, binding, the lifecycle calls, the FMU
@@ -70,7 +73,8 @@ typedef struct {
 } Instance;
 
 #define STATE_MAGIC 0xC05135u /* of this layer's StateBox (python_runtime.h) */
-static const size_t STATE_HEAD = 0; /* a serialised state is the slave's bytes alone */
+/* the lifecycle states an FMU state may be taken in (fmi2GetFMUstate's mask below) */
+#define STATE_MODES (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
 static const char CAN_GET_AND_SET[] = "canGetAndSetFMUstate", CAN_SERIALIZE[] = "canSerializeFMUstate";
 
 /* ------------------------------------------------------------------ logging */
@@ -546,8 +550,16 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
     return refuse(c, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder is 0)");
 }
 
-/* ------------------------------------------------------------------ FMU state (python_slave.h) */
-#define STATE_MASK (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
+/* ------------------------------------------------------------------ FMU state (python_slave.h)
+ * FMI 2.0's co-simulation state table allows fmi2GetFMUstate and fmi2SetFMUstate in every state
+ * from instantiated to terminated (never in stepInProgress, which this layer never is in); this
+ * layer also refuses them in the error state, as it always has (only fmi2Terminate, fmi2Reset,
+ * fmi2FreeInstance and fmi2FreeFMUstate are accepted there). In an allowed state, the instance
+ * takes the lifecycle state the FMU state was taken in, whatever its own: a state of step complete
+ * set into a fresh instance (instantiated) is stepped at once; a state of instantiated set into a
+ * terminated instance makes it instantiated, to be initialised again; one taken after a step
+ * that failed (stepFailed) is in stepFailed again. */
+#define STATE_MASK STATE_MODES
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
     INSTANCE(comp, STATE_MASK, "fmi2GetFMUstate")
@@ -556,9 +568,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate s) {
     INSTANCE(comp, STATE_MASK, "fmi2SetFMUstate")
-    if (!set_state(c, s, "fmi2SetFMUstate")) return fmi2Error;
-    if (c->state == S_STEP_FAILED) c->state = S_STEP_COMPLETE; /* rolled back to a good step */
-    return fmi2OK;
+    return set_state(c, s, "fmi2SetFMUstate");
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
@@ -578,6 +588,5 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate s, fmi2Byte ou
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[], size_t size, fmi2FMUstate *s) {
     INSTANCE(comp, STATE_MASK, "fmi2DeSerializeFMUstate")
-    return deserialize_state(c, in, size, s, "fmi2DeSerializeFMUstate",
-                             !s || (!in && size) ? "NULL bytes or state pointer" : NULL);
+    return deserialize_state(c, in, size, s, "fmi2DeSerializeFMUstate", "fmi2SerializeFMUstate");
 }

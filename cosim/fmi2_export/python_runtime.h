@@ -362,9 +362,10 @@ static PyObject *py_float_kept(PyObject **obj, double *kept, double x) {
     return *obj;
 }
 
-/* an FMU state: the slave's state object, its bytes once serialised, and (FMI 3.0) the mode it
- * was taken in; `magic` tells a state of this layer from anything else */
-typedef struct { unsigned magic; int mode; PyObject *state; PyObject *bytes; } StateBox;
+/* an FMU state: the slave's state object, its bytes once serialised, and the instance's part of
+ * it: the lifecycle state (mode) it was taken in and the end of the last successful step (time);
+ * `magic` tells a state of this layer from anything else */
+typedef struct { unsigned magic; int mode; double time; PyObject *state; PyObject *bytes; } StateBox;
 
 static StateBox *py_box_of(void *s, unsigned magic) {
     StateBox *b = s;
@@ -378,9 +379,10 @@ static void py_free_box(StateBox *b) {
     free(b);
 }
 
-/* put a new state (and its bytes, if known) into *s, replacing one already there (FMI 2.0 and
- * 3.0 say so); takes both references (GIL held); 0, or -1 without a state or memory */
-static int py_store_box(void **s, unsigned magic, int mode, PyObject *state, PyObject *bytes) {
+/* put a new state (and its bytes, if known) taken in `mode` at `time` into *s, replacing one
+ * already there (FMI 2.0 and 3.0 say so); takes both references (GIL held); 0, or -1 without a
+ * state or memory */
+static int py_store_box(void **s, unsigned magic, int mode, double time, PyObject *state, PyObject *bytes) {
     StateBox *b = state ? calloc(1, sizeof *b) : NULL;
     if (!b) {
         py.Py_DecRef(state);
@@ -390,6 +392,7 @@ static int py_store_box(void **s, unsigned magic, int mode, PyObject *state, PyO
     if (py_box_of(*s, magic)) py_free_box(*s);
     b->magic = magic;
     b->mode = mode;
+    b->time = time;
     b->state = state;
     b->bytes = bytes;
     *s = b;

@@ -5,15 +5,15 @@
  *  - LAYER_STATUS, LAYER_OK, LAYER_ERROR: their FMI status type and its OK and Error values;
  *  - Instance, with `PyObject *methods[]` (the bound slave methods, NULL where missing), the
  *    fields resources, cls, can_state and can_serialize (set by load_slave), slave, table_obj,
- *    names, log_queue, planner, h_obj, table, n_table, gets and sets (set by bind_slave), state
- *    and name;
+ *    names, log_queue, planner, h_obj, table, n_table, gets and sets (set by bind_slave), state,
+ *    last_time (the end of the last successful step) and name;
  *  - the states S_INSTANTIATED, S_TERMINATED and S_ERROR;
  *  - the method indices M_STEP, M_TERMINATE, M_GET_STATE, M_SET_STATE, M_STATE_TO_BYTES,
  *    M_STATE_FROM_BYTES and N_METHODS, and g_describe, g_load and g_instantiate (the loader's
  *    describe(), load() and instantiate());
- *  - the FMU state's STATE_MAGIC, STATE_HEAD (how many bytes the layer writes before the slave's
- *    in a serialised state: FMI 3.0 one, the mode) and the names of the model description's
- *    capabilities CAN_GET_AND_SET and CAN_SERIALIZE (their spelling differs);
+ *  - the FMU state's STATE_MAGIC, STATE_MODES (the states a serialised FMU state may have been
+ *    taken in) and the names of the model description's capabilities CAN_GET_AND_SET and
+ *    CAN_SERIALIZE (their spelling differs);
  *  - log_to(Instance *, status, fmt, ...), refuse(Instance *, fmt, ...) (log an error, enter the
  *    error state) and forward_logs();
  *  and define bind(Instance *, int visible) (a new slave object and its bound methods, by
@@ -230,7 +230,24 @@ static LAYER_STATUS set_values(Instance *c, int m, const char *fmi_name, const u
     return status;
 }
 
-/* ------------------------------------------------------------------ FMU state */
+/* ------------------------------------------------------------------ FMU state
+ * An FMU state is the whole continuation of an instance, as in the Modelica Reference FMUs: the
+ * slave's state (its variables, its model, its start time: controllers_fmu/slavekit/lifecycle.py)
+ * and the instance's own part, its lifecycle state (Instantiated, Initialization Mode, Step
+ * Mode/step complete, ...) and the end of its last successful step (lastSuccessfulTime). So a
+ * state set into a fresh instance, even of another process, continues as the saved one would
+ * have: fmi2SetFMUstate/fmi3SetFMUState put the instance into the lifecycle state the FMU state
+ * was taken in. The rest of an instance is not carried: the planned sets of value references and
+ * the step size's Python float are caches rebuilt on demand, the logging switch and the
+ * callbacks belong to the host, the strings of the last fmi2GetString/fmi3GetString to that call.
+ * Where the set is allowed is each layer's mask (python_slave.h does not check it): a set refused
+ * there is refused as any call not allowed (fmi2Error/fmi3Error, error state) and the FMU state
+ * is not applied.
+ *
+ * Serialised: STATE_HEAD bytes, then the slave's (its JSON): the lifecycle state (one byte,
+ * one of STATE_MODES), then the last successful time (8 bytes, the IEEE 754 double in the
+ * byte order of the machine; a serialised state is for the same binary, as FMI says). */
+#define STATE_HEAD ((size_t)9)
 /* the box behind a state the host passed, or NULL (refused: not a state of this FMU) */
 static StateBox *box_of(Instance *c, void *s, const char *fmi_name) {
     StateBox *b = py_box_of(s, STATE_MAGIC);
@@ -244,10 +261,10 @@ static int provided(Instance *c, int have, const char *flag, const char *fmi_nam
     return have;
 }
 
-/* put a new state taken in `mode` (and its bytes, if known) into *s, replacing one already there
- * (FMI 2.0 and 3.0 say so); takes both references (GIL held) */
-static LAYER_STATUS store_box(void **s, int mode, PyObject *state, PyObject *bytes) {
-    return py_store_box(s, STATE_MAGIC, mode, state, bytes) == 0 ? LAYER_OK : LAYER_ERROR;
+/* put a new state taken in `mode` at `time` (and its bytes, if known) into *s, replacing one
+ * already there (FMI 2.0 and 3.0 say so); takes both references (GIL held) */
+static LAYER_STATUS store_box(void **s, int mode, double time, PyObject *state, PyObject *bytes) {
+    return py_store_box(s, STATE_MAGIC, mode, time, state, bytes) == 0 ? LAYER_OK : LAYER_ERROR;
 }
 
 /* the state's bytes, made once per state, as *data and *n (GIL held) */
@@ -257,29 +274,34 @@ static LAYER_STATUS state_data(Instance *c, StateBox *b, const char *fmi_name, c
     return py.PyBytes_AsStringAndSize(b->bytes, data, n) == 0 ? LAYER_OK : py_failed(c, fmi_name);
 }
 
-/* fmi2GetFMUstate, fmi3GetFMUState: the slave's state into *s, with the instance's state now */
+/* fmi2GetFMUstate, fmi3GetFMUState: the slave's state into *s, with the instance's lifecycle
+ * state and last successful time now */
 static LAYER_STATUS get_state(Instance *c, void **s, const char *fmi_name) {
     if (!provided(c, c->can_state, CAN_GET_AND_SET, fmi_name)) return LAYER_ERROR;
     if (!s) return refuse(c, "%s: NULL state pointer", fmi_name);
     int mode = c->state;
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *state = call(c, M_GET_STATE, fmi_name, NULL, NULL, NULL);
-    LAYER_STATUS status = state ? store_box(s, mode, state, NULL) : LAYER_ERROR;
+    LAYER_STATUS status = state ? store_box(s, mode, c->last_time, state, NULL) : LAYER_ERROR;
     py.PyGILState_Release(gil);
     return status;
 }
 
-/* fmi2SetFMUstate, fmi3SetFMUState: the slave's state set from s; its box (the layer then sets
- * the instance's state), or NULL (refused, or the slave failed) */
-static StateBox *set_state(Instance *c, void *s, const char *fmi_name) {
-    if (!provided(c, c->can_state, CAN_GET_AND_SET, fmi_name)) return NULL;
+/* fmi2SetFMUstate, fmi3SetFMUState (the layer has checked that the call is allowed now): the
+ * slave's state set from s, then the instance in the lifecycle state s was taken in, with its
+ * last successful time; refused if s is not a state of this FMU, an error if the slave fails */
+static LAYER_STATUS set_state(Instance *c, void *s, const char *fmi_name) {
+    if (!provided(c, c->can_state, CAN_GET_AND_SET, fmi_name)) return LAYER_ERROR;
     StateBox *b = box_of(c, s, fmi_name);
-    if (!b) return NULL;
+    if (!b) return LAYER_ERROR;
     PyGILState_STATE gil = py.PyGILState_Ensure();
     PyObject *r = call(c, M_SET_STATE, fmi_name, b->state, NULL, NULL);
     py.Py_DecRef(r);
     py.PyGILState_Release(gil);
-    return r ? b : NULL;
+    if (!r) return LAYER_ERROR;
+    c->state = b->mode;
+    c->last_time = b->time;
+    return LAYER_OK;
 }
 
 /* fmi2FreeFMUstate, fmi3FreeFMUState: *s freed (its objects only while Python runs), *s NULL */
@@ -310,8 +332,8 @@ static LAYER_STATUS state_size(Instance *c, void *s, size_t *size, const char *f
     return status;
 }
 
-/* fmi2SerializeFMUstate, fmi3SerializeFMUState: into out[size], first (FMI 3.0, STATE_HEAD 1)
- * the mode the state was taken in, then the slave's bytes; `size_fn` names the size call */
+/* fmi2SerializeFMUstate, fmi3SerializeFMUState: into out[size], first the STATE_HEAD bytes of the
+ * instance's part (see above), then the slave's bytes; `size_fn` names the size call */
 static LAYER_STATUS serialize_state(Instance *c, void *s, void *out, size_t size, const char *fmi_name, const char *size_fn) {
     if (!provided(c, c->can_serialize, CAN_SERIALIZE, fmi_name)) return LAYER_ERROR;
     StateBox *b = box_of(c, s, fmi_name);
@@ -325,26 +347,39 @@ static LAYER_STATUS serialize_state(Instance *c, void *s, void *out, size_t size
         status = refuse(c, "%s: the buffer of %zu bytes is smaller than the %zd of the state (%s)", fmi_name, size, total, size_fn);
     } else if (status == LAYER_OK) {
         unsigned char *bytes = out;
-        if (STATE_HEAD) bytes[0] = (unsigned char)b->mode;
+        bytes[0] = (unsigned char)b->mode;
+        memcpy(bytes + 1, &b->time, sizeof b->time);
         memcpy(bytes + STATE_HEAD, data, (size_t)n);
     }
     py.PyGILState_Release(gil);
     return status;
 }
 
-/* fmi2DeSerializeFMUstate, fmi3DeserializeFMUState: a new state in *s from in[size], the layer
- * having checked them (`bad_args`: what is wrong, or NULL); taken in the mode of its first byte
- * (FMI 3.0, STATE_HEAD 1), the rest the slave's */
+/* whether in[size] starts with the instance's part of a serialised state: a lifecycle state of
+ * STATE_MODES (exactly one) and a finite time */
+static int state_head_ok(const unsigned char *in, size_t size) {
+    double time;
+    if (!in || size < STATE_HEAD || !(in[0] & STATE_MODES) || (in[0] & (in[0] - 1))) return 0;
+    memcpy(&time, in + 1, sizeof time);
+    return isfinite(time);
+}
+
+/* fmi2DeSerializeFMUstate, fmi3DeserializeFMUState: a new state in *s from in[size] (the bytes of
+ * `serialize_fn`): taken in the lifecycle state and at the time of its head (see above), the rest
+ * the slave's */
 static LAYER_STATUS deserialize_state(Instance *c, const void *in, size_t size, void **s, const char *fmi_name,
-                                      const char *bad_args) {
+                                      const char *serialize_fn) {
     if (!provided(c, c->can_serialize, CAN_SERIALIZE, fmi_name)) return LAYER_ERROR;
-    if (bad_args) return refuse(c, "%s: %s", fmi_name, bad_args);
+    if (!s || !state_head_ok(in, size))
+        return refuse(c, "%s: expected the bytes of %s and a state pointer", fmi_name, serialize_fn);
     const unsigned char *head = in;
-    int mode = STATE_HEAD ? head[0] : 0;
+    int mode = head[0];
+    double time;
+    memcpy(&time, head + 1, sizeof time);
     PyGILState_STATE gil = py.PyGILState_Ensure();
-    PyObject *bytes = py.PyBytes_FromStringAndSize(in ? (const char *)in + STATE_HEAD : NULL, (Py_ssize_t)(size - STATE_HEAD));
+    PyObject *bytes = py.PyBytes_FromStringAndSize((const char *)in + STATE_HEAD, (Py_ssize_t)(size - STATE_HEAD));
     PyObject *state = bytes ? call(c, M_STATE_FROM_BYTES, fmi_name, bytes, NULL, NULL) : NULL;
-    LAYER_STATUS status = state ? store_box(s, mode, state, bytes) : (py.Py_DecRef(bytes), LAYER_ERROR);
+    LAYER_STATUS status = state ? store_box(s, mode, time, state, bytes) : (py.Py_DecRef(bytes), LAYER_ERROR);
     py.PyGILState_Release(gil);
     return status;
 }

@@ -35,7 +35,8 @@
  *  - fmi3EnterInitializationMode calls the slave's setup_experiment(startTime) first (the
  *    stock layer never calls it);
  *  - FMU state only where the model description allows it (canGetAndSetFMUState,
- *    canSerializeFMUState), the state remembering the mode it was taken in;
+ *    canSerializeFMUState), the state carrying the instance's lifecycle state and last
+ *    successful time, so that a fresh instance (of this process or another) continues from it;
  *  - model exchange, scheduled execution, event mode, clocks, configuration mode, derivatives
  *    and the types no pythonfmu3 slave has are refused with fmi3Error and a log line;
  *    fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution return NULL.
@@ -87,7 +88,9 @@ typedef struct {
 } Instance;
 
 #define STATE_MAGIC 0xC05136u /* of this layer's StateBox (python_runtime.h) */
-static const size_t STATE_HEAD = 1; /* a serialised state is the mode it was taken in, then the slave's bytes */
+/* the lifecycle states a serialised FMU state may be taken in (not the error state: its state is
+ * for diagnostics in this process) */
+#define STATE_MODES S_LIVE
 static const char CAN_GET_AND_SET[] = "canGetAndSetFMUState", CAN_SERIALIZE[] = "canSerializeFMUState";
 
 /* ------------------------------------------------------------------ logging */
@@ -695,7 +698,14 @@ REFUSED(fmi3GetNominalsOfContinuousStates, S_LIVE, CS_ONLY, fmi3Float64 x[], siz
 REFUSED(fmi3GetNumberOfEventIndicators, S_LIVE, CS_ONLY, size_t *n)
 REFUSED(fmi3GetNumberOfContinuousStates, S_LIVE, CS_ONLY, size_t *n)
 
-/* ------------------------------------------------------------------ FMU state (python_slave.h) */
+/* ------------------------------------------------------------------ FMU state (python_slave.h)
+ * FMI 3.0 allows the FMU-state functions in Instantiated, Initialization Mode, Step Mode and
+ * Terminated, and after fmi3Error ("it is possible to restore a previously retrieved FMU state by
+ * calling fmi3SetFMUState"); not after fmi3Fatal, where only fmi3FreeInstance is. The instance
+ * then takes the lifecycle state the FMU state was taken in, whatever its own: a state of Step
+ * Mode set into a fresh instance (Instantiated) is stepped at once, one of Instantiated set into a
+ * Terminated instance makes it Instantiated, and one taken in the error state leaves the instance
+ * in it (such a state cannot be serialised into another instance: STATE_MODES). */
 #define STATE_MASK (S_LIVE | S_ERROR)
 
 fmi3Status fmi3GetFMUState(fmi3Instance comp, fmi3FMUState *s) {
@@ -705,10 +715,7 @@ fmi3Status fmi3GetFMUState(fmi3Instance comp, fmi3FMUState *s) {
 
 fmi3Status fmi3SetFMUState(fmi3Instance comp, fmi3FMUState s) {
     INSTANCE(comp, STATE_MASK, "fmi3SetFMUState")
-    StateBox *b = set_state(c, s, "fmi3SetFMUState");
-    if (!b) return fmi3Error;
-    c->state = b->mode; /* the mode the state was taken in (an error state is left this way) */
-    return fmi3OK;
+    return set_state(c, s, "fmi3SetFMUState");
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance comp, fmi3FMUState *s) {
@@ -728,8 +735,5 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance comp, fmi3FMUState s, fmi3Byte out
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance comp, const fmi3Byte in[], size_t size, fmi3FMUState *s) {
     INSTANCE(comp, STATE_MASK, "fmi3DeserializeFMUState")
-    /* the first byte: one of the live states, the mode the state was taken in */
-    int good = s && in && size >= 1 && (in[0] & S_LIVE) && !(in[0] & (in[0] - 1));
-    return deserialize_state(c, in, size, s, "fmi3DeserializeFMUState",
-                             good ? NULL : "expected the bytes of fmi3SerializeFMUState and a state pointer");
+    return deserialize_state(c, in, size, s, "fmi3DeserializeFMUState", "fmi3SerializeFMUState");
 }
