@@ -552,9 +552,12 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
 
 /* ------------------------------------------------------------------ FMU state (python_slave.h)
  * FMI 2.0's co-simulation state table allows fmi2GetFMUstate and fmi2SetFMUstate in every state
- * from instantiated to terminated (never in stepInProgress, which this layer never is in); this
- * layer also refuses them in the error state, as it always has (only fmi2Terminate, fmi2Reset,
- * fmi2FreeInstance and fmi2FreeFMUstate are accepted there). In an allowed state, the instance
+ * from instantiated to terminated (never in stepInProgress, which this layer never is in). After
+ * fmi2Error, FMI 2.0 (2.1.3) says a host "can try" to restart from a state taken before with
+ * fmi2SetFMUstate; this layer keeps refusing it in the error state, as it always has, so that its
+ * error state stays what every refusal there says (only fmi2Terminate, fmi2Reset and
+ * fmi2FreeInstance, and fmi2FreeFMUstate, are accepted): a host restarts with fmi2Reset, then
+ * fmi2SetFMUstate into the instantiated instance. In an allowed state, the instance
  * takes the lifecycle state the FMU state was taken in, whatever its own: a state of step complete
  * set into a fresh instance (instantiated) is stepped at once; a state of instantiated set into a
  * terminated instance makes it instantiated, to be initialised again; one taken after a step

@@ -110,17 +110,23 @@ def test_fmi2_state_of_instantiated_makes_a_stepped_instance_instantiated(fmu_di
         h.free()
 
 
-def test_fmi2_state_is_refused_in_the_error_state(fmu_dir, tmp_path):
+def test_fmi2_state_is_refused_in_the_error_state_and_set_after_a_reset(fmu_dir, tmp_path):
     from test_export_layer import Host
 
     h = Host(fmu_dir / "LinearADRC.fmu", tmp_path)
     try:
         assert h.instantiate()
         h.init()
+        vr = {v.name: v.valueReference for v in h.md.modelVariables}
+        assert h.set_real(vr["r"], 1.0) == OK and h.step() == OK
         s = _state(h, "fmi2GetFMUstate")
+        expected = h.step(t=0.001), h.get("Real", vr["u"])
         assert h.set_real(987654, 1.0) == ERROR  # an unknown value reference: the error state
         assert h.call("fmi2SetFMUstate", s) == ERROR
         assert h.errors()[-1].startswith("fmi2SetFMUstate: not allowed in state 'error'")
+        assert h.call("fmi2Reset") == OK
+        assert h.call("fmi2SetFMUstate", s) == OK  # instantiated, then step complete from the state
+        assert (h.step(t=0.001), h.get("Real", vr["u"])) == expected and expected[1][1] != 0.0
     finally:
         h.free()
 
