@@ -47,8 +47,9 @@ def _run(host, mode, args, state_file, wrapper):
                           wrapper=wrapper, timeout=7200)
 
 
-def measure(fmi, name, folder, tmp, steps):
-    """Print one FMU's line: each mode's exit code, invalid accesses and state-code leaks."""
+def measure(fmi, name, folder, tmp, steps, log=None):
+    """Print one FMU's line: each mode's exit code, invalid accesses and state-code leaks (valgrind's
+    reports into ``log.<fmi>.<name>.<mode>`` when ``log`` is given)."""
     from bench_c_host_valgrind import _invalid_accesses
     from c_host import compile_state_host, state_arguments
 
@@ -60,9 +61,12 @@ def measure(fmi, name, folder, tmp, steps):
     for mode in ("restore", "save", "load"):
         t0 = time.perf_counter()
         proc = _run(host, mode, args, tmp / "valgrind.bin", VALGRIND)
-        counts, _ = _invalid_accesses(proc.stderr)
-        parts.append(f"{mode}: exit {proc.returncode}, invalid {sum(counts.values())}, "
-                     f"state-code leaks {_state_leaks(proc.stderr)} ({time.perf_counter() - t0:.0f} s)")
+        counts, in_loader = _invalid_accesses(proc.stderr)
+        if log:
+            Path(f"{log}.{fmi}.{name}.{mode}").write_text(proc.stderr)
+        parts.append(f"{mode}: exit {proc.returncode}, invalid {sum(counts.values())} (of them {in_loader} in "
+                     f"glibc's loader, a known false positive), state-code leaks {_state_leaks(proc.stderr)} "
+                     f"({time.perf_counter() - t0:.0f} s)")
     print(f"FMI {fmi} {name}: runs equal without valgrind: {same}; " + "; ".join(parts), flush=True)
 
 
@@ -72,6 +76,7 @@ def main(argv=None):
     ap.add_argument("--only", default="LinearADRC,AgvPlant", help="comma-separated FMU names")
     ap.add_argument("--steps", type=int, default=3, help="steps before and after the state (default 3)")
     ap.add_argument("--fmu-dir", help="an FMU folder already built (with fmi3/ for FMI 3.0)")
+    ap.add_argument("--log", help="write valgrind's reports to LOG.<fmi>.<name>.<mode>")
     args = ap.parse_args(argv)
     from cosim.build import FMI3_FOLDER, build_all
 
@@ -84,7 +89,7 @@ def main(argv=None):
         for fmi in editions:
             folder = fmus / FMI3_FOLDER if fmi == "3.0" else fmus
             for name in args.only.split(","):
-                measure(fmi, name, folder, tmp, args.steps)
+                measure(fmi, name, folder, tmp, args.steps, args.log)
 
 
 if __name__ == "__main__":

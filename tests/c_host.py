@@ -79,10 +79,10 @@ def compile_state_host(fmi, dest, cc=None):
     return Path(dest)
 
 
-def state_arguments(fmu, unzip_dir, t0, steps_before, steps_after):
+def state_arguments(fmu, unzip_dir, t0, steps_before, steps_after, step=None):
     """Extract ``fmu`` into ``unzip_dir``; the state host's arguments after its mode: every Real
     (Float64) input set by the host, every Real (Float64) output and the FMI 3.0 ``time``
-    printed, from ``t0`` at the default step."""
+    printed, from ``t0`` at ``step`` (None: the default experiment's)."""
     from fmpy import extract, read_model_description
 
     md = read_model_description(str(fmu), validate=False)
@@ -92,6 +92,7 @@ def state_arguments(fmu, unzip_dir, t0, steps_before, steps_after):
     outs = [v.valueReference for v in md.modelVariables
             if v.causality in ("output", "independent") and v.type in real]
     h = md.defaultExperiment.stepSize if md.defaultExperiment and md.defaultExperiment.stepSize else 0.01
+    h = h if step is None else step
     return [d, md.coSimulation.modelIdentifier, md.guid, repr(float(t0)), repr(float(h)),
             ",".join(map(str, ins)) or "-", ",".join(map(str, outs)), str(steps_before), str(steps_after)]
 

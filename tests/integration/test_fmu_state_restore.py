@@ -2,8 +2,8 @@
 (issue 22: fmusim restores a saved state into a new instance).
 
 The C hosts ``c_host/state_host2.c`` (FMI 2.0) and ``c_host/state_host3.c`` (FMI 3.0), see
-``c_host/state_host.h``, run each FMU from a start time of 0.5 s with inputs that change every
-step, in four processes:
+``c_host/state_host.h``, run each FMU from a start time of 0.0105 s with inputs that change
+every step, in four processes:
 
 * ``continue``: N_BEFORE steps, then N_AFTER steps, every output printed exactly (C's ``%a``);
 * ``restore``: the same N_BEFORE steps, the FMU state got, the instance terminated and freed, a
@@ -12,7 +12,10 @@ step, in four processes:
   into a fresh instance by another.
 
 The printed lines (outputs, FMI 2.0's lastSuccessfulTime, FMI 3.0's time) must be the same
-byte for byte. Before this change the fresh instance stayed Instantiated: FMI 2.0 refused
+byte for byte. LinearADRC runs at a communication step of 2.5 Ts, so the number of controller
+samples in a step depends on the start time the slave keeps (its sample clock t0 + k Ts, t0 =
+10.5 Ts): without the start time in the FMU state the restored run differs (checked on a build
+whose slave kit left it out). Before this change the fresh instance stayed Instantiated: FMI 2.0 refused
 ``fmi2GetReal: not allowed in state 'instantiated'``, FMI 3.0's slave logged ``doStep before
 initialisation`` and returned Discard (the hosts then exit 3).
 
@@ -37,12 +40,13 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE.parent))  # tests/: the c_host helper
 
 OK, ERROR = 0, 3
-START_TIME = 0.5
+START_TIME = 0.0105
 STEPS_BEFORE, STEPS_AFTER = 7, 6
 
-#: FMUs whose state is saved: a controller on its own sample clock (t0 + k Ts) and a nonlinear
-#: plant integrating internally from its start time
-FMUS = ("LinearADRC", "AgvPlant")
+#: FMUs whose state is saved, with their communication step (None: the default experiment's): a
+#: controller on its own sample clock (t0 + k Ts, Ts = 1 ms) and a nonlinear plant integrating
+#: internally from its start time
+FMUS = {"LinearADRC": 0.0025, "AgvPlant": None}
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +76,7 @@ def test_a_state_restored_into_a_fresh_instance_continues_bit_for_bit(fmi, name,
 
     host = state_hosts[fmi]
     args = state_arguments(_fmu(fmi, name, fmu_dir, fmi3_dir), tmp_path / "fmu", START_TIME, STEPS_BEFORE,
-                           STEPS_AFTER)
+                           STEPS_AFTER, step=FMUS[name])
     state_file = tmp_path / "state.bin"
     runs = {mode: run_state_host(host, mode, args, state_file=state_file if mode in ("save", "load") else None)
             for mode in ("continue", "restore", "save", "load")}
