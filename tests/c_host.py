@@ -5,6 +5,11 @@ several times, with two FMUs alive at once and two instances of one FMU (see its
 :func:`run_host` starts it as a plain C program would be started: no ``LD_PRELOAD`` unless
 asked, ``PYTHONPATH`` naming where numpy and scipy are (the FMUs need them from the host's
 Python), optionally under another program (``valgrind ...``).
+
+The FMU-state hosts ``integration/c_host/state_host2.c`` and ``state_host3.c`` (FMI 2.0 and 3.0,
+see ``state_host.h``) save an FMU state and restore it into a fresh instance, in the same
+process or, serialised, in another: :func:`compile_state_host`, :func:`state_arguments`,
+:func:`run_state_host`.
 """
 from __future__ import annotations
 

@@ -96,14 +96,18 @@ class ModelLifecycle:
         return {"vars": super()._get_fmu_state(), "model": None if model is None else model.get_state(),
                 "lifecycle": lifecycle}
 
-    def _set_fmu_state(self, state):
-        super()._set_fmu_state(state["vars"])
-        lifecycle = state.get("lifecycle")
-        for name in self.LIFECYCLE_ATTRIBUTES if lifecycle is not None else ():
+    def _set_lifecycle(self, lifecycle):
+        """The lifecycle attributes as saved; one the state has not (``_error``) is removed."""
+        for name in self.LIFECYCLE_ATTRIBUTES:
             if name in lifecycle:
                 setattr(self, name, lifecycle[name])
-            elif name == "_error" and hasattr(self, name):
+            elif hasattr(self, name) and name == "_error":
                 del self._error
+
+    def _set_fmu_state(self, state):
+        super()._set_fmu_state(state["vars"])
+        if "lifecycle" in state:  # (a state of an older build has none)
+            self._set_lifecycle(state["lifecycle"])
         if state["model"] is None:
             self.model = None
             return
