@@ -40,9 +40,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cosim  # noqa: E402
-import cosim.master  # noqa: E402
 import cosim.native  # noqa: E402
 from cosim.build import build_all  # noqa: E402
+from cosim.engine.options import RunOptions  # noqa: E402
 from reference_loops import auv_loop  # noqa: E402
 
 
@@ -102,12 +102,10 @@ def bare_fmpy_loop(scn):
 def in_python_loop(scn):
     """A function that runs ``scn`` with the master's Python loop (as ``COSIM_NATIVE=0``)."""
 
+    python_loop = RunOptions(native=False)
+
     def go():
-        cosim.master.NATIVE = False
-        try:
-            cosim.run(scn)
-        finally:
-            cosim.master.NATIVE = True
+        cosim.run(scn, options=python_loop)
 
     return go
 

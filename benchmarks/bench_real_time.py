@@ -36,8 +36,12 @@ from pathlib import Path
 import numpy as np
 
 import cosim
-import cosim.master as master
+import cosim.engine.loop as loop
+import cosim.engine.run as engine_run
+import cosim.engine.steppers as steppers
 import cosim.realtime as realtime
+from cosim.engine.options import RunOptions
+from cosim.results import Recorder
 from cosim.realtime import RealTimeSettings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,18 +104,18 @@ def _timed(probe, phase, fn):
 def _instrument(probe):
     """Patch the master's paced path, recorder, event queue and pacer to report into ``probe``;
     returns a function that undoes the patches."""
-    saved = {(master, "_Paced"): master._Paced, (master, "WallClockPacer"): master.WallClockPacer,
-             (master._Recorder, "sample"): master._Recorder.sample, (master._Recorder, "flush"): master._Recorder.flush,
-             (master._EventQueue, "apply"): master._EventQueue.apply, (master, "_python_plan"): master._python_plan,
+    saved = {(engine_run, "Paced"): engine_run.Paced, (engine_run, "WallClockPacer"): engine_run.WallClockPacer,
+             (Recorder, "sample"): Recorder.sample, (Recorder, "flush"): Recorder.flush,
+             (loop.EventQueue, "apply"): loop.EventQueue.apply, (steppers, "python_plan"): steppers.python_plan,
              (realtime.SlackWriter, "write_some"): realtime.SlackWriter.write_some}
-    sample, flush, apply_ = master._Recorder.sample, master._Recorder.flush, master._EventQueue.apply
+    sample, flush, apply_ = Recorder.sample, Recorder.flush, loop.EventQueue.apply
 
     def timed_sample(self, j, t):  # the flush inside is counted as flush, not sample
         t0, f0 = _NS(), probe.pending["flush"]
         sample(self, j, t)
         probe.add("sample", _NS() - t0 - (probe.pending["flush"] - f0))
 
-    class TimedPaced(saved[(master, "_Paced")]):
+    class TimedPaced(saved[(engine_run, "Paced")]):
         def __init__(self, stepper, pacer, recorder):
             super().__init__(stepper, pacer, recorder)
             release, self._step = self._release, _timed(probe, "step", self._step)
@@ -136,14 +140,14 @@ def _instrument(probe):
                 probe.comps[name] = probe.comps.get(name, 0) + _NS() - t
                 return st
             return timed
-        return [e._replace(do_step=do_step(e.inst.name, e.do_step)) for e in saved[(master, "_python_plan")](instances)]
+        return [e._replace(do_step=do_step(e.inst.name, e.do_step)) for e in saved[(steppers, "python_plan")](instances)]
 
-    master._Paced = TimedPaced
-    master.WallClockPacer = lambda settings, t0: realtime.WallClockPacer(settings, t0, sleep=timed_sleep)
-    master._Recorder.sample, master._Recorder.flush = timed_sample, _timed(probe, "flush", flush)
-    master._EventQueue.apply = _timed(probe, "events", apply_)
+    engine_run.Paced = TimedPaced
+    engine_run.WallClockPacer = lambda settings, t0: realtime.WallClockPacer(settings, t0, sleep=timed_sleep)
+    Recorder.sample, Recorder.flush = timed_sample, _timed(probe, "flush", flush)
+    loop.EventQueue.apply = _timed(probe, "events", apply_)
     realtime.SlackWriter.write_some = _timed(probe, "slack_write", saved[(realtime.SlackWriter, "write_some")])
-    master._python_plan = timed_plan
+    steppers.python_plan = timed_plan
 
     def undo():
         for (owner, name), value in saved.items():
@@ -183,9 +187,8 @@ def _report_phases(probe):
 def _one_run(scn, a):
     probe = _Probe() if a.phases else None
     undo = _instrument(probe) if probe else (lambda: None)
-    block, spin = master._BLOCK, realtime.SPIN_S
-    if a.block:
-        master._BLOCK = a.block
+    spin = realtime.SPIN_S
+    options = RunOptions(native=not a.python_stepper, block_rows=a.block or RunOptions().block_rows)
     if a.spin is not None:
         realtime.SPIN_S = a.spin
     if a.gc_off:
@@ -193,11 +196,12 @@ def _one_run(scn, a):
     load0 = os.getloadavg()[0]
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            res = cosim.run(scn, out_dir=Path(tmp) / "rt", figures=False, real_time=RealTimeSettings(speed=a.speed))
+            res = cosim.run(scn, out_dir=Path(tmp) / "rt", figures=False, real_time=RealTimeSettings(speed=a.speed),
+                            options=options)
             rt = json.loads((Path(tmp) / "rt" / "run.json").read_text())["real_time"]
     finally:
         undo()
-        master._BLOCK, realtime.SPIN_S = block, spin
+        realtime.SPIN_S = spin
         gc.enable()
     print(f"AUV hover, {a.stop:g} s at speed {a.speed:g}: {res.steps_done} steps, wall {res.wall_time:.2f} s, "
           f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after")
@@ -229,9 +233,7 @@ def main():
     if a.fifo:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
     if a.write_now:
-        master.SlackWriter = _WriteNow
-    if a.python_stepper:
-        master.NATIVE = False
+        steppers.SlackWriter = _WriteNow
     scn = cosim.load_scenario(ROOT / "scenarios" / "auv" / "hover.toml")
     n = round((a.stop - scn.start) / scn.base_step)
     scn = dataclasses.replace(scn, stop=scn.start + n * scn.base_step, n_steps=n)

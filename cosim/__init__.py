@@ -7,7 +7,7 @@ from .errors import BuildError, CosimError, RunFault, ScenarioError
 
 #: the public names and the modules that hold them, imported on first use (PEP 562), so
 #: that ``import cosim.cli`` is fast and a Ctrl-C at start-up lands in the CLI's handler
-_LAZY = {"build_all": "build", "validate_all": "build", "run": "master", "RunResult": "results",
+_LAZY = {"build_all": "build", "validate_all": "build", "run": "engine.run", "RunResult": "results",
          "read_signals": "results", "load_scenario": "scenario"}
 
 

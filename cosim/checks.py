@@ -202,7 +202,7 @@ def check_spec(spec, key, recorded, metrics, chk, *, start, stop):
         The recorded signals (``component.variable``).
     metrics : dict
         The scenario's ``[[metrics]]`` specs by name.
-    chk : cosim.scenario._Checker
+    chk : cosim.scenario.InputChecker
         Raises the :class:`~cosim.errors.ScenarioError` naming the file and key.
     start, stop : float
         The run's start and stop time (s): every time of the check lies within them.

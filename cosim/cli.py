@@ -425,12 +425,12 @@ def console():  # pragma: no cover - the process exits here
 
     The process ends normally (the FMUs' export layer never finalises Python and leaves
     nothing to tear down at exit). A second Ctrl-C while a component is stuck in one step
-    ends the process at once (:data:`cosim.master.FORCE_STOP_ON_SECOND_SIGNAL`).
+    ends the process at once (:attr:`cosim.engine.stop.StopControl.force_on_second_signal`).
     """
     try:
-        import cosim.master
+        from .engine.stop import stop_control
 
-        cosim.master.FORCE_STOP_ON_SECOND_SIGNAL = True
+        stop_control().force_on_second_signal = True
         code = main()
     except KeyboardInterrupt:  # before main's own handler (while importing)
         print("cosim: interrupted before anything was written", file=sys.stderr)

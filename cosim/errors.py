@@ -82,3 +82,7 @@ class RunFault(CosimError, RuntimeError):
         self.detail = detail
         where = component if variable is None else f"{component}.{variable}"
         super().__init__(f"run stopped at t = {time:.6g} s (step {step}): {where}: {detail}")
+
+
+class SizeError(ScenarioError):
+    """A run's recording would not fit in the free disk or memory."""

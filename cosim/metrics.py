@@ -79,14 +79,14 @@ def check_spec(spec, key, recorded, chk, *, start=None, stop=None):
         Its key in errors (``metrics[i]``).
     recorded : set of str
         The recorded signals (``component.variable``).
-    chk : cosim.scenario._Checker
+    chk : cosim.scenario.InputChecker
         Raises the :class:`~cosim.errors.ScenarioError`.
     start, stop : float, optional
         The run's start and stop time (s). When given, the times of the spec must lie
         within ``[start, stop]``: both ends of ``window`` and ``since``. (``max_lag`` and
         ``reference_delay`` are durations, ``tolerance`` is no time.)
 
-    The ``name`` must be a file name (:meth:`~cosim.scenario._Checker.path_name`): a sweep
+    The ``name`` must be a file name (:meth:`~cosim.scenario.InputChecker.path_name`): a sweep
     plots each metric into ``<name>.png``. A list of signals (``signals``, a list
     ``reference``) must not be empty and may name a recorded vector: it stands for its
     recorded elements, in order, as in ``[recording]`` and ``[[figures]]`` (the returned

@@ -90,7 +90,7 @@ def check_figure(spec, key, recorded, chk):
         Its key in errors (``figures[i]``).
     recorded : set of str
         The recorded signals (``component.variable``).
-    chk : cosim.scenario._Checker
+    chk : cosim.scenario.InputChecker
         Raises the :class:`~cosim.errors.ScenarioError`.
     """
     chk.keys(spec, set(FIGURE_KEYS), key, required=("name", "panels"))

@@ -16,6 +16,7 @@ A run directory holds
 from __future__ import annotations
 
 import csv
+import ctypes
 import io
 import json
 import os
@@ -26,6 +27,8 @@ from importlib import metadata
 from pathlib import Path
 
 import numpy as np
+
+from .outdir import OutputError, describe_os_error
 
 RESULT_FILES = ("signals.csv", "metrics.json", "run.json")
 
@@ -265,3 +268,91 @@ def clean_json(value):
     if isinstance(value, np.generic):
         return clean_json(value.item())
     return value
+
+
+class Recorder:
+    """The recorded rows of a run: a preallocated block of exchange-buffer rows (one
+    ``memmove`` per row), written to ``signals.csv`` and kept in memory (the kept columns)
+    when full. A component in mid-step shows the outputs it held at its last communication
+    point.
+
+    Parameters
+    ----------
+    n_rows : int
+        Rows the run records at most (the block is the smaller of this and ``block_rows``).
+    names : list of str
+        The recorded columns, time first.
+    kept_names : list of str or None
+        The signals kept in memory besides the time (None: all).
+    writer : SignalWriter or None
+        Where full blocks go (``signals.csv``).
+    block_rows : int
+        Rows per flush.
+    """
+
+    def __init__(self, n_rows, names, kept_names, writer, block_rows=2048):
+        self.block = min(block_rows, n_rows)
+        self.names, self.kept_names, self.writer = names, kept_names, writer
+        self.width = len(names) if kept_names is None else 1 + len(kept_names)
+        self.kept = []  # flushed blocks (the kept columns), for the returned result
+        self.r = 0  # rows in the current block
+        self.rows = None
+
+    def bind(self, buf, rec_cols, holders):
+        """Record from ``buf`` (a ctypes array of doubles): ``rec_cols`` are the recorded
+        signals' slots (time first); ``holders`` from
+        :func:`cosim.engine.wiring.multirate_plan`."""
+        self.rec_cols = rec_cols
+        self.mem_cols = rec_cols if self.kept_names is None else \
+            [rec_cols[0]] + [rec_cols[self.names.index(n)] for n in self.kept_names]
+        self.width = len(self.mem_cols)
+        self.rows = np.empty((self.block, len(buf)))
+        self.row_bytes = 8 * len(buf)
+        self.rows_addr = self.rows.ctypes.data
+        self.buf_addr = ctypes.addressof(buf)
+        self.view = memoryview(buf).cast("B").cast("d")
+        self.holders = tuple((ratio, held, off, nbytes) for ratio, _, held, off, nbytes in holders)
+
+    def sample(self, j, t):
+        """Row ``t_j``: the time and the buffer, mid-step components patched with their
+        held outputs; a full block is flushed."""
+        self.view[0] = t
+        at = self.rows_addr + self.r * self.row_bytes
+        _memmove(at, self.buf_addr, self.row_bytes)
+        for ratio, held, off, nbytes in self.holders:
+            if j % ratio:  # in mid-step: its outputs at its last communication point
+                _memmove(at + off, held, nbytes)
+        self.r += 1
+        if self.r == self.block:
+            self.flush()
+
+    def flush(self):
+        """Hand the block's rows to the writer and keep their kept columns."""
+        r, self.r = self.r, 0
+        if r:
+            rows = self.rows[:r]
+            self.kept.append(rows[:, self.mem_cols])
+            if self.writer:
+                self.writer.write(rows[:, self.rec_cols])
+
+    def close(self, fault):
+        """Flush the last rows and close ``signals.csv``; returns the run's fault (an
+        :class:`~cosim.outdir.OutputError` if writing failed and nothing worse happened
+        before)."""
+        try:
+            try:
+                self.flush()
+            finally:
+                if self.writer:
+                    self.writer.close()
+        except OSError as exc:
+            if fault is None or isinstance(fault, KeyboardInterrupt):
+                return OutputError(describe_os_error(exc))
+        return fault
+
+    def data(self):
+        """The kept rows (2-D)."""
+        return np.concatenate(self.kept) if self.kept else np.empty((0, self.width))
+
+
+_memmove = ctypes.memmove

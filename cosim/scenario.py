@@ -90,6 +90,7 @@ from typing import NamedTuple
 
 from . import checks as _checks
 from . import metrics as _metrics
+from .engine import modeldesc
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
@@ -153,7 +154,7 @@ class Component:
     parameters: dict
     inputs: dict
     variables: dict = field(repr=False)
-    fmi: str = "2.0"  # the FMI version of its FMU: "2.0" or "3.0" (cosim/fmi3.py)
+    fmi: str = "2.0"  # the FMI version of its FMU: "2.0" or "3.0" (cosim/engine/fmi3.py)
 
     def variable(self, name):
         return self.variables[name]
@@ -279,8 +280,16 @@ def _is_path_name(value):
     return bool(_PATH_NAME_RE.fullmatch(value)) and ".." not in value
 
 
-class _Checker:
-    """Small helpers that raise ScenarioError naming the file and key."""
+class InputChecker:
+    """The validation of an input file's values (scenario, sweep, metrics, checks, figures):
+    each method checks one value and returns it (converted where it says), or raises a
+    :class:`~cosim.errors.ScenarioError` naming the file, the key and what was expected.
+
+    Parameters
+    ----------
+    path : path
+        The file the checked values come from (named in every error).
+    """
 
     def __init__(self, path):
         self.path = path
@@ -369,6 +378,10 @@ class _Checker:
                    f"a list holding {type(next(v for v in value if not isinstance(v, str))).__name__}")
             self.fail(key, f"expected a list of strings, got {got}")
         return value
+
+
+#: the old private name, for code not yet rewritten by the layout move (``/work/briefs/layout_move.py``)
+_Checker = InputChecker
 
 
 class _Loaded(NamedTuple):
@@ -561,10 +574,8 @@ def _unit(v):
 
 
 def _read_variables(fmu_path, chk, key, fmi="2.0"):
-    from fmpy import read_model_description
-
     try:
-        md = read_model_description(str(fmu_path), validate=False)
+        md = modeldesc.read_model_description(fmu_path)
     except Exception as exc:  # fmpy raises various errors for bad archives
         chk.fail(key, f"expected a readable FMI {fmi} FMU at {fmu_path}: {exc}".splitlines()[0])
     _check_fmi2_cs(md, fmu_path, chk, key, fmi)
@@ -582,24 +593,22 @@ def _read_variables(fmu_path, chk, key, fmi="2.0"):
 
 def _fmi3_variables(md, fmu_path, chk, key):
     """The variables of an FMI 3.0 FMU under the master's type names, an array of fixed shape
-    as its elements (:func:`cosim.fmi3.elements`); a one-line error for a variable that is
+    as its elements (:func:`cosim.engine.modeldesc.elements`); a one-line error for a variable that is
     not local and neither a scalar nor an array of fixed size of a type the master
     exchanges (arrays checked first: an array sized by a structural parameter is named
     before that parameter)."""
-    from .fmi3 import TYPES, elements, string_array_starts
-
     exchanged = [v for v in md.modelVariables if v.causality not in ("local", "independent")]
     for v in sorted(exchanged, key=lambda v: not getattr(v, "dimensions", None)):
-        what = f"of type {v.type}" if v.type not in TYPES else \
-            f"a {v.type} array of variable size" if elements(v) is None else None
+        what = f"of type {v.type}" if v.type not in modeldesc.FMI3_TYPES else \
+            f"a {v.type} array of variable size" if modeldesc.elements(v) is None else None
         if what:
             chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar or an array "
-                          f"of fixed size of type {', '.join(TYPES)} (FMI 3.0)")
-    texts = string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions for v in exchanged) else {}
+                          f"of fixed size of type {', '.join(modeldesc.FMI3_TYPES)} (FMI 3.0)")
+    texts = modeldesc.string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions for v in exchanged) else {}
     out = {}
     for v in md.modelVariables:
-        for name, start, element in elements(v, texts.get(v.name)) or ():
-            out[name] = Variable(name, v.valueReference, TYPES.get(v.type, v.type), v.causality, v.variability,
+        for name, start, element in modeldesc.elements(v, texts.get(v.name)) or ():
+            out[name] = Variable(name, v.valueReference, modeldesc.FMI3_TYPES.get(v.type, v.type), v.causality, v.variability,
                                  _unit(v), start, _items(v), element)
     return out
 
@@ -969,7 +978,7 @@ def load_scenario(path, *, fmu_dir=None):
     from .build import default_fmu_dir
 
     path = Path(path)
-    chk = _Checker(path)
+    chk = InputChecker(path)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     doc = _read_document(path, chk)
     exp = _read_experiment(doc, path, chk)
@@ -1009,7 +1018,7 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     """
     import dataclasses
 
-    chk = _Checker(source or scenario.path)
+    chk = InputChecker(source or scenario.path)
     comps = {c.name: (None, c.variables) for c in scenario.components}
     driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
     new = {c.name: (dict(c.parameters), dict(c.inputs)) for c in scenario.components}

@@ -215,7 +215,7 @@ def build_ssd(scenario, schedule_fmu=None):
     if sched_params:
         if schedule_fmu is None or not Path(schedule_fmu).is_file():
             raise CosimError(f"{scenario.path}: events need the {SCHEDULE_CLASS} FMU (cosim build)")
-        from fmpy import read_model_description
+        from .engine.modeldesc import read_model_description
 
         md = read_model_description(str(schedule_fmu), validate=False)
         svars = {v.name: v for v in md.modelVariables}

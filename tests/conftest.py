@@ -106,11 +106,12 @@ def unwritable_folder(tmp_path, monkeypatch):
 
 @pytest.fixture(params=["native", "python"])
 def stepping(request, monkeypatch):
-    """Run the test with the master's compiled per-step helper and with its Python loop."""
-    import cosim.master
+    """Run the test with the master's compiled per-step helper and with its Python loop (the
+    switch of :meth:`cosim.engine.options.RunOptions.from_environment`, which the CLI's
+    subprocesses see too)."""
     import cosim.native
 
     if request.param == "native" and cosim.native.step_function() is None:
         pytest.skip("no C compiler: the master steps in Python only")
-    monkeypatch.setattr(cosim.master, "NATIVE", request.param == "native")
+    monkeypatch.setenv("COSIM_NATIVE", "1" if request.param == "native" else "0")
     return request.param

@@ -249,7 +249,7 @@ REPORT_SCENARIOS = ("agv/step_pi_disturbance", "agv/tracking_vehicle")
 
 def _parameter_table_lines(res, title):
     """One plant's parameter table, read from its FMU's modelDescription."""
-    from fmpy import read_model_description
+    from ..engine.modeldesc import read_model_description
 
     md = read_model_description(str(res.scenario.component("plant").fmu_path), validate=False)
     lines = [f"## {title}", "", "| parameter | default | unit | reason (source) |", "|---|---|---|---|"]

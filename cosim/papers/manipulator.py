@@ -380,7 +380,7 @@ def _experiment_figures(out_dir, exp, runs):
 def _plant_lines(results):
     """The plant parameter table (from the plant FMU's modelDescription: cosim knows FMUs only
     as files) and the true input gains the plant reports, against the paper's b_hat = 2."""
-    from fmpy import read_model_description
+    from ..engine.modeldesc import read_model_description
 
     lines = []
     e1, e2 = results.get("manipulator/e1_adrc"), results.get("manipulator/e2_adrc")

@@ -15,7 +15,7 @@ import pytest
 import cosim
 from cosim.cli import main
 from cosim.errors import ScenarioError
-from cosim.scenario import MAX_TOML_DEPTH, _Checker, _is_path_name, parse_toml, read_input_file
+from cosim.scenario import MAX_TOML_DEPTH, InputChecker, _is_path_name, parse_toml, read_input_file
 from conftest import AUV_CONNECTIONS
 
 BASE = """
@@ -102,7 +102,7 @@ def test_a_scenario_with_a_byte_order_mark_runs(fmu_dir, tmp_path, capsys):
     path.write_bytes(b"\xef\xbb\xbf" + (BASE + PEAK).encode())
     out = run_ok(path, fmu_dir, tmp_path, capsys, "--no-figures")
     assert json.loads((out / "metrics.json").read_text())["peak"] > 0
-    assert read_input_file(path, _Checker(path))[:1] == b"\n"  # the mark is stripped
+    assert read_input_file(path, InputChecker(path))[:1] == b"\n"  # the mark is stripped
 
 
 def test_a_sweep_file_with_a_byte_order_mark_loads(fmu_dir, tmp_path):
@@ -119,7 +119,7 @@ def test_a_sweep_file_with_a_byte_order_mark_loads(fmu_dir, tmp_path):
 def test_a_byte_order_mark_alone_is_only_stripped_at_the_start(tmp_path):
     path = tmp_path / "mid.toml"
     path.write_bytes(b'x = "a"\n\xef\xbb\xbfy = 1\n')
-    chk = _Checker(path)
+    chk = InputChecker(path)
     with pytest.raises(ScenarioError) as info:
         parse_toml(read_input_file(path, chk), chk)
     assert info.value.expected.startswith("malformed TOML: ")
@@ -277,7 +277,7 @@ def test_parse_toml_refuses_a_sweep_nested_too_deeply(case, tmp_path):
     """``parse_toml`` is what a sweep file is read with too."""
     path = tmp_path / "sw.toml"
     path.write_text(DEEP[case] + SWEEP.format(scenario="x.toml"))
-    chk = _Checker(path)
+    chk = InputChecker(path)
     with pytest.raises(ScenarioError) as info:
         parse_toml(read_input_file(path, chk, "sweep"), chk)
     assert str(info.value) == f"{path}: malformed TOML: nested too deeply"
@@ -285,14 +285,14 @@ def test_parse_toml_refuses_a_sweep_nested_too_deeply(case, tmp_path):
 
 def test_parse_toml_reads_what_is_nested_as_deep_as_allowed(tmp_path):
     depth = MAX_TOML_DEPTH - 1  # the document itself is one level
-    doc = parse_toml(("x = " + "[" * depth + "]" * depth).encode(), _Checker(tmp_path / "f.toml"))
+    doc = parse_toml(("x = " + "[" * depth + "]" * depth).encode(), InputChecker(tmp_path / "f.toml"))
     for _ in range(depth):
         (doc,) = doc.values() if isinstance(doc, dict) else doc
     assert doc == []
 
 
 def test_parse_toml_errors_are_one_line(tmp_path):
-    chk = _Checker(tmp_path / "f.toml")
+    chk = InputChecker(tmp_path / "f.toml")
     for raw, start in [(b"x = = 1", "malformed TOML: "), (b"x = \xff", "malformed TOML: "),
                        (b"x = " + b"9" * 5000, "malformed TOML: ")]:
         with pytest.raises(ScenarioError) as info:
@@ -307,7 +307,7 @@ def test_parse_toml_errors_are_one_line(tmp_path):
 def test_a_file_name_with_a_line_break_is_refused(name, tmp_path):
     assert not _is_path_name(name)
     with pytest.raises(ScenarioError):
-        _Checker(tmp_path / "f.toml").path_name(name, "sweep.name")
+        InputChecker(tmp_path / "f.toml").path_name(name, "sweep.name")
 
 
 def test_name_patterns_match_the_whole_text():
@@ -332,7 +332,7 @@ def test_a_sweep_name_with_a_trailing_newline_is_refused(fmu_dir, tmp_path):
 def test_an_fmu_class_with_a_trailing_newline_is_refused(fmu_dir, tmp_path):
     from cosim.scenario import _locate_fmu
 
-    chk = _Checker(tmp_path / "f.toml")
+    chk = InputChecker(tmp_path / "f.toml")
     with pytest.raises(ScenarioError) as info:
         _locate_fmu("AuvPlant\n", tmp_path / "f.toml", fmu_dir, chk, "components.plant.fmu")
     assert "expected an FMU class name" in info.value.expected

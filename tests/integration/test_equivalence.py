@@ -67,8 +67,8 @@ def test_couplings_differ(fmu_dir):
 def test_native_and_python_stepping_are_bit_identical(coupling, fmu_dir, write_scenario, monkeypatch):
     """The compiled per-step helper and the Python loop give the same bits, also multi-rate
     and with inputs gathered from several sources (the manipulator's joints)."""
-    import cosim.master
     import cosim.native
+    from cosim.engine.options import RunOptions
 
     if cosim.native.step_function() is None:
         pytest.skip("no C compiler: the master steps in Python only")
@@ -82,8 +82,7 @@ def test_native_and_python_stepping_are_bit_identical(coupling, fmu_dir, write_s
     for scn in (cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir), manip):
         runs = {}
         for native in (True, False):
-            monkeypatch.setattr(cosim.master, "NATIVE", native)
-            runs[native] = cosim.run(scn, coupling=coupling).signals
+            runs[native] = cosim.run(scn, coupling=coupling, options=RunOptions(native=native)).signals
         assert runs[True].dtype == runs[False].dtype
         for name in runs[True].dtype.names:
             assert np.array_equal(runs[True][name], runs[False][name]), name

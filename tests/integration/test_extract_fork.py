@@ -7,12 +7,13 @@ import os
 import shutil
 from pathlib import Path
 
-from cosim import master
+from cosim.engine.pool import FmuFolders
 
 
 def test_siblings_forked_from_one_process_extract_into_folders_of_their_own(fmu_dir, tmp_path):
     fmus = sorted(fmu_dir.glob("*.fmu"))
-    master._extract(fmus[0])  # the parent has a root and a table, as reproduce's parent does
+    folders = FmuFolders()
+    folders.extract(fmus[0])  # the parent has a root and a table, as reproduce's parent does
     fresh = tmp_path / "Fresh.fmu"  # a file the parent has surely not extracted
     shutil.copy(fmus[1], fresh)
     r, w = os.pipe()
@@ -21,7 +22,7 @@ def test_siblings_forked_from_one_process_extract_into_folders_of_their_own(fmu_
         pid = os.fork()
         if pid == 0:  # a child: extract an FMU the parent has not, report the folder, leave
             os.close(r)
-            folder = master._extract(fresh)
+            folder = folders.extract(fresh)
             ok = (Path(folder) / "binaries").is_dir()
             os.write(w, f"{folder}|{ok}\n".encode())
             os._exit(0)

@@ -32,7 +32,7 @@ from fmpy import read_model_description
 from cosim import export_layer
 from cosim.build import FMI3_FOLDER, build_all, discover_slaves, validate_all
 from cosim.errors import ScenarioError
-from cosim.master import run
+from cosim.engine.run import run
 from cosim.private_names import PREFIX
 from cosim.scenario import load_scenario
 

@@ -2,7 +2,7 @@
 
 A run whose FMI 3.0 components exchange scalar Float64 variables only steps in one C call
 per base step, FMI 2.0 and FMI 3.0 components mixed. Against the Python loop
-(``cosim.master.NATIVE = False``, the switch ``COSIM_NATIVE=0`` also turns off):
+(``RunOptions(native=False)``, the switch ``COSIM_NATIVE=0`` also turns off):
 
 * shipped scenarios (shortened) with some or all components in their FMI 3.0 edition, in
   both couplings, and a multi-rate run of pythonfmu3 test slaves, give bit for bit the
@@ -25,11 +25,11 @@ import re
 
 import pytest
 
-import cosim.master
 import cosim.native
 from cosim.build import build_all
 from cosim.errors import RunFault
-from cosim.master import run
+from cosim.engine.options import RunOptions
+from cosim.engine.run import run
 from cosim.scenario import load_scenario
 
 from c_fmus3 import c_fmus3  # noqa: F401  (the session fixture)
@@ -56,14 +56,14 @@ def _in_editions(text, fmi3):
     return _HEADER.sub(lambda m: m.group(1) + ('\nfmi = "3.0"' if next(count) in fmi3 else ""), text)
 
 
-def _both_loops(scenario, tmp_path, monkeypatch, coupling=None):
+def _both_loops(scenario, tmp_path, coupling=None):
     """``{"native": (result or fault, run.json), "python": ...}`` of ``scenario``."""
     out = {}
     for loop in ("python", "native"):
-        monkeypatch.setattr(cosim.master, "NATIVE", loop == "native")
         folder = tmp_path / loop
         try:
-            result = run(scenario, out_dir=folder, coupling=coupling, figures=False, size_check=False)
+            result = run(scenario, out_dir=folder, coupling=coupling, figures=False, size_check=False,
+                         options=RunOptions(native=loop == "native"))
         except RunFault as fault:
             result = fault
         out[loop] = result, json.loads((folder / "run.json").read_text())
@@ -111,7 +111,7 @@ def test_mixed_and_fmi3_runs_step_in_c_and_equal_the_python_loop(fmi3_dir, tmp_p
     path.write_text(_in_editions((SCENARIOS / f"{name}.toml").read_text(), fmi3))
     scenario = _shortened(load_scenario(path, fmu_dir=fmi3_dir))
     assert {k for k, c in enumerate(scenario.components) if c.fmi == "3.0"} == fmi3
-    runs = _both_loops(scenario, tmp_path, monkeypatch, coupling)
+    runs = _both_loops(scenario, tmp_path, coupling)
     _assert_same_run(runs)
     assert runs["native"][0].completed and runs["native"][0].steps_done == scenario.n_steps
 
@@ -217,7 +217,7 @@ def test_multirate_fmi3_components_step_in_c_and_equal_the_python_loop(fmi3_dir,
                                                                        coupling):
     scenario = _stop_scenario(tmp_path, fmi3_dir, stop_fmu, 0, step_stop=0.02, step_after=0.03, stop=0.12)
     assert [c.ratio for c in scenario.components] == [2, 1, 3]
-    runs = _both_loops(scenario, tmp_path, monkeypatch, coupling)
+    runs = _both_loops(scenario, tmp_path, coupling)
     _assert_same_run(runs)
     assert runs["native"][0].completed and runs["native"][0].signals["after.y"][-1] > 0.0
 
@@ -231,7 +231,7 @@ def test_multirate_fmi3_components_step_in_c_and_equal_the_python_loop(fmi3_dir,
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
 def test_fmi3_component_ending_or_failing_behaves_as_in_the_python_loop(fmi3_dir, stop_fmu, tmp_path, monkeypatch,
                                                                          coupling, mode, message):
-    runs = _both_loops(_stop_scenario(tmp_path, fmi3_dir, stop_fmu, mode), tmp_path, monkeypatch, coupling)
+    runs = _both_loops(_stop_scenario(tmp_path, fmi3_dir, stop_fmu, mode), tmp_path, coupling)
     _assert_same_run(runs)
     outcome, info = runs["native"]
     assert len(_signals(outcome)) == 6 and _signals(outcome)["time"][-1] == 0.05  # the rows up to t = 0.05 s
@@ -281,7 +281,7 @@ def test_c_written_fmi3_fmu_ending_or_warning_behaves_as_in_the_python_loop(c_fm
                                                                            coupling):
     path = tmp_path / "c3.toml"
     path.write_text(_C_SCENARIO.format(fmu=c_fmus3[name], settings=settings, output=output))
-    runs = _both_loops(load_scenario(path, fmu_dir=fmi3_dir), tmp_path, monkeypatch, coupling)
+    runs = _both_loops(load_scenario(path, fmu_dir=fmi3_dir), tmp_path, coupling)
     _assert_same_run(runs)
     (result, info), (_, py_info) = runs["native"], runs["python"]
     assert result.completed and info.get("fmu_warnings") == py_info.get("fmu_warnings")
@@ -362,6 +362,6 @@ def test_only_scalar_float64_fmi3_exchange_steps_in_c(array_fmu, fmi3_dir, tmp_p
                                                       native_step, second_y):
     path = tmp_path / "array3.toml"
     path.write_text(_ARRAY_SCENARIO.format(fmu=array_fmu, src=src, dst=dst, record=json.dumps(record)))
-    runs = _both_loops(load_scenario(path, fmu_dir=fmi3_dir), tmp_path, monkeypatch)
+    runs = _both_loops(load_scenario(path, fmu_dir=fmi3_dir), tmp_path)
     _assert_same_run(runs, native_step=native_step)
     assert runs["native"][0].completed and runs["native"][0].signals["second.y"][-1] == second_y

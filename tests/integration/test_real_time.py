@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import cosim
-import cosim.master
+from cosim.engine.options import RunOptions
 from cosim.errors import RunFault
 from cosim.realtime import IDLE_S, SLACK_ROWS, RealTimeSettings, WallClockPacer
 from cosim.results import SignalWriter
@@ -104,13 +104,13 @@ def test_signals_csv_is_written_in_the_slack_a_few_rows_at_a_time_and_equals_the
     """200 steps of 1 ms at speed 0.25 (4 ms each, 2 more than IDLE_S); blocks of 50 rows.
     Before the fix each block of 50 rows was written between two steps, in one call."""
     scn = _short(cosim.load_scenario(SCENARIO, fmu_dir=fmu_dir), 200)
-    monkeypatch.setattr(cosim.master, "_BLOCK", 50)
-    cosim.run(scn, out_dir=tmp_path / "free", figures=False)
+    blocks = RunOptions(block_rows=50)
+    cosim.run(scn, out_dir=tmp_path / "free", figures=False, options=blocks)
     writes, write = [], SignalWriter.write
     monkeypatch.setattr(SignalWriter, "write", lambda self, rows: (writes.append(len(rows)), write(self, rows)))
     closes, close = [], SignalWriter.close
     monkeypatch.setattr(SignalWriter, "close", lambda self: (closes.append(sum(writes)), close(self)))
-    cosim.run(scn, out_dir=tmp_path / "rt", figures=False, real_time=RealTimeSettings(speed=0.25))
+    cosim.run(scn, out_dir=tmp_path / "rt", figures=False, real_time=RealTimeSettings(speed=0.25), options=blocks)
     assert max(writes) <= SLACK_ROWS and sum(writes) == scn.n_steps + 1
     assert closes[0] >= 150  # the first three blocks were written while the run was paced
     assert (tmp_path / "rt" / "signals.csv").read_bytes() == (tmp_path / "free" / "signals.csv").read_bytes()
@@ -248,10 +248,10 @@ def test_disk_full_during_a_slack_write_stops_the_paced_run_naming_signals_csv(f
         return write(self, rows)
 
     monkeypatch.setattr(SignalWriter, "write", full_after_one)
-    monkeypatch.setattr(cosim.master, "_BLOCK", 16)
     scn = _short(cosim.load_scenario(SCENARIO, fmu_dir=fmu_dir), 200)
     with pytest.raises(OutputError, match="signals.csv.*No space left"):
-        cosim.run(scn, out_dir=tmp_path / "rt", figures=False, real_time=RealTimeSettings(speed=0.25))
+        cosim.run(scn, out_dir=tmp_path / "rt", figures=False, real_time=RealTimeSettings(speed=0.25),
+                  options=RunOptions(block_rows=16))
     run = json.loads((tmp_path / "rt" / "run.json").read_text())
     assert run["completed"] is False and "No space left on device" in run["error"]
     assert 0 < run["steps_done"] < scn.n_steps  # stopped in the run, at the slack write, not at close

@@ -34,9 +34,9 @@ signals = ["controller.tau", "plant.tau_applied", "plant.xi_true"]
 """
 
 
-def _run(write_scenario, fmu_dir, coupling, conversion):
+def _run(write_scenario, fmu_dir, coupling, conversion, options=None):
     path = write_scenario(LOOP.format(coupling=coupling, conversion=conversion))
-    return cosim.run(cosim.load_scenario(path, fmu_dir=fmu_dir)).signals
+    return cosim.run(cosim.load_scenario(path, fmu_dir=fmu_dir), options=options).signals
 
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
@@ -54,13 +54,12 @@ def test_declared_conversion_reaches_the_input(coupling, stepping, write_scenari
 
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
-def test_native_and_python_loops_convert_alike(coupling, write_scenario, fmu_dir, monkeypatch):
-    import cosim.master
+def test_native_and_python_loops_convert_alike(coupling, write_scenario, fmu_dir):
     import cosim.native
+    from cosim.engine.options import RunOptions
 
     assert cosim.native.step_function() is not None
     runs = []
     for native in (True, False):
-        monkeypatch.setattr(cosim.master, "NATIVE", native)
-        runs.append(_run(write_scenario, fmu_dir, coupling, "scale = 0.7\noffset = -0.02"))
+        runs.append(_run(write_scenario, fmu_dir, coupling, "scale = 0.7\noffset = -0.02", RunOptions(native=native)))
     assert runs[0].tobytes() == runs[1].tobytes()

@@ -181,7 +181,10 @@ def test_disk_full_during_the_run_is_one_line_and_recorded(scenario, fmu_dir, tm
         return real_write(self, rows)
 
     monkeypatch.setattr(results.SignalWriter, "write", write)
-    monkeypatch.setattr("cosim.master._BLOCK", 16)
+    from cosim.engine.options import RunOptions
+
+    # the CLI's run takes the options from the environment: blocks of 16 rows here
+    monkeypatch.setattr(RunOptions, "from_environment", classmethod(lambda cls, environ=None: cls(block_rows=16)))
     out = tmp_path / "out"
     assert _run(scenario(stop=1.0), out, fmu_dir) == 1
     msg = _one_line_error(capsys)
@@ -245,7 +248,7 @@ def test_size_check_against_free_disk_and_its_override(scenario, fmu_dir, tmp_pa
 
 
 def test_cli_run_keeps_only_the_signals_metrics_and_figures_use(scenario, fmu_dir, tmp_path):
-    from cosim.master import signals_used
+    from cosim.engine.sizing import signals_used
 
     scn = cosim.load_scenario(scenario(), fmu_dir=fmu_dir)
     assert signals_used(scn) == ["plant.xi_true[1]", "plant.xi_true[2]", "plant.xi_true[3]"]

@@ -8,7 +8,7 @@ import pickle
 import pytest
 
 from cosim.errors import BuildError, CosimError, OptionError, RunFault, ScenarioError
-from cosim.master import SizeError
+from cosim.errors import SizeError
 from cosim.outdir import OutputError
 from cosim.realtime import RealTimeOverrun
 

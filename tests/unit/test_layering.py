@@ -65,3 +65,72 @@ def test_slaves_take_only_the_kit_from_the_other_package(package):
         assert "cosim" not in tops(names), f
         foreign = {n for n in names if tops([n]) == {other}}
         assert foreign <= ({"controllers_fmu.slavekit"} if other == "controllers_fmu" else set()), f
+
+
+def cosim_import_graph():
+    """``{module: modules of cosim it imports}`` for every module of ``cosim`` (its own
+    export layers and guard bundled into FMUs included), from every import statement, also
+    those inside functions: a cycle through a deferred import is a cycle all the same."""
+    mods = {}
+    for f in sorted((ROOT / "cosim").rglob("*.py")):
+        parts = f.relative_to(ROOT).with_suffix("").parts
+        mods[".".join(parts[:-1]) if parts[-1] == "__init__" else ".".join(parts)] = f
+    graph = {}
+    for name, f in mods.items():
+        package = name if f.name == "__init__.py" else name.rpartition(".")[0]
+        targets = set()
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.Import):
+                targets.update(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module
+                if node.level:
+                    base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                    base = f"{base}.{node.module}" if node.module else base
+                targets.update(f"{base}.{a.name}" if f"{base}.{a.name}" in mods else base for a in node.names)
+        resolved = set()
+        for t in targets:
+            while t and t not in mods:
+                t = t.rpartition(".")[0]
+            if t and t not in (name, "cosim"):
+                resolved.add(t)
+        graph[name] = resolved
+    return graph
+
+
+def import_cycles(graph):
+    """The strongly connected groups of more than one module (Tarjan): each holds a cycle."""
+    index, low, stack, on_stack, groups = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while not group or group[-1] != v:
+                group.append(stack.pop())
+                on_stack.discard(group[-1])
+            if len(group) > 1:
+                groups.append(sorted(group))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return groups
+
+
+def test_cosim_has_no_import_cycle():
+    graph = cosim_import_graph()
+    assert "cosim.engine.run" in graph and "cosim.scenario" in graph["cosim.engine.run"]
+    assert import_cycles(graph) == []
+
+
+def test_the_cycle_check_sees_a_cycle():
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

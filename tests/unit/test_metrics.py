@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 from cosim.errors import ScenarioError
 from cosim.metrics import check_spec, compute, cross_correlation_lag, settling_time
 from cosim.results import structured
-from cosim.scenario import _Checker
+from cosim.scenario import InputChecker
 
 DT = 0.01
 
@@ -235,7 +235,7 @@ RECORDED = {"c.a", "c.b", "c.r"}
 
 @pytest.fixture
 def chk(tmp_path):
-    return _Checker(tmp_path / "scn.toml")
+    return InputChecker(tmp_path / "scn.toml")
 
 
 def refused(spec, chk, recorded=RECORDED, key="metrics[3]"):

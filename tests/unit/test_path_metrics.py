@@ -18,7 +18,7 @@ from cosim.papers._manipulator_metrics import (
     saturation_fraction,
 )
 from cosim.results import structured
-from cosim.scenario import _Checker
+from cosim.scenario import InputChecker
 
 C, S = (0.25, 0.0), (0.15, 0.5)
 
@@ -117,7 +117,7 @@ def _data():
 def test_metric_kinds_on_a_record():
     data = _data()
     rec = set(data.dtype.names) - {"time"}
-    chk = _Checker("test.toml")
+    chk = InputChecker("test.toml")
     specs = [
         {"name": "cpe", "kind": "cpe", "signals": ["p.x", "p.y"], "reference": ["r.x_d", "r.y_d", "r.side"],
          "rectangle": [0.25, 0.0, 0.15, 0.5], "window": [1.0, 2.0]},
@@ -149,4 +149,4 @@ def test_metric_kind_errors(bad):
             "rectangle": [0.25, 0.0, 0.15, 0.5], "window": [0.0, 2.0], **bad}
     rec = {"p.x", "p.y", "r.x_d", "r.y_d"}
     with pytest.raises(ScenarioError):
-        metrics.check_spec(spec, "metrics[0]", rec, _Checker("test.toml"))
+        metrics.check_spec(spec, "metrics[0]", rec, InputChecker("test.toml"))
