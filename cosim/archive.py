@@ -7,13 +7,7 @@ import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
 
-from .errors import CosimError
-
-
-class ArchiveError(CosimError, ValueError):
-    """A malformed or hostile archive: the message names the archive and the entry."""
-
-    exit_code = 2
+from .errors import ArchiveError
 
 
 def safe_extract(archive, target):

@@ -83,7 +83,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import BuildError, CosimError
+from .errors import BuildError, BuildIOError, BuildInterrupted, CosimError
 from .private_names import PREFIX, is_private, package_mapping, private_name, rewrite_imports
 
 #: bump when the post-processing of the archive changes
@@ -169,37 +169,6 @@ _UNIT_RE = re.compile(r"\[([^\[\]]+)\]\s*$")
 #: what reading a damaged or foreign archive can raise
 _ZIP_ERRORS = (zipfile.BadZipFile, OSError, EOFError, ValueError, RuntimeError, NotImplementedError,
                zlib.error, KeyError, ET.ParseError)
-
-
-class BuildIOError(CosimError):
-    """The file system refused the build (disk full, no permission, ...): exit code 1.
-
-    The message names the file and the system's reason; the ``OSError`` is the cause.
-    """
-
-    exit_code = 1
-
-
-class BuildInterrupted(KeyboardInterrupt):
-    """:func:`build_all` was stopped by Ctrl-C.
-
-    Every FMU in :attr:`built` is complete and recorded in the manifest; no temporary file
-    is left. It is a ``KeyboardInterrupt``, so code that does not know it still stops.
-
-    Attributes
-    ----------
-    fmu_dir : Path
-        The FMU folder.
-    built : list of str
-        Class names of the FMUs built before the interrupt.
-    """
-
-    def __init__(self, fmu_dir, built):
-        self.fmu_dir = Path(fmu_dir)
-        self.built = list(built)
-        n = len(self.built)
-        super().__init__(f"build interrupted; {n} FMU{'' if n == 1 else 's'} built, "
-                         "the rest will be built next time")
 
 
 def _package_files(package_dir, skip=()):

@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import CosimError, OptionError
+from .errors import CosimError, OptionError, StdoutError
 
 
 
@@ -317,12 +317,6 @@ _INTERRUPTED = {
     "validate": "cosim: validation interrupted",
     "export-ssp": "cosim: export interrupted; nothing was written",
 }
-
-
-class StdoutError(CosimError):
-    """Standard output cannot be written (a full disk, a closed pipe); the results are whole."""
-
-    exit_code = 1
 
 
 class _GuardedStdout:

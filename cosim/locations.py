@@ -25,7 +25,7 @@ from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 
-from .errors import CosimError
+from .errors import LocationError
 
 DIST_NAME = "adrc-cosim"
 
@@ -58,13 +58,6 @@ def _version():
         return metadata.version(DIST_NAME)
     except metadata.PackageNotFoundError:
         return "unknown"
-
-
-class LocationError(CosimError, ValueError):
-    """An environment variable names a folder by a path that depends on the working
-    directory (bad input: exit code 2). The message names the variable and its value."""
-
-    exit_code = 2
 
 
 def xdg_dir(variable, fallback):

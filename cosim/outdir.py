@@ -34,7 +34,7 @@ import os
 import shutil
 from pathlib import Path
 
-from .errors import CosimError
+from .errors import OutputBusy, OutputConflict, OutputError, describe_os_error
 
 try:  # POSIX
     import fcntl
@@ -48,24 +48,6 @@ PARTIAL_PREFIX = "partial-"
 #: files published last (a reader that sees the new run.json, or report.md, sees the whole new run)
 _LAST = ("run.json", "sweep_run.json", "reproduction.json", "report.md")
 _COUNTER = itertools.count()
-
-
-class OutputError(CosimError, OSError):
-    """A file-system error on an output path: one line naming the path."""
-
-    exit_code = 1
-
-
-class OutputBusy(CosimError, RuntimeError):
-    """Another run holds the output folder."""
-
-    exit_code = 2
-
-
-class OutputConflict(CosimError, FileExistsError):
-    """A file the run would write exists and was not written by cosim."""
-
-    exit_code = 2
 
 
 class _signals_held:
@@ -86,15 +68,6 @@ class _signals_held:
         if self.active:
             signal.pthread_sigmask(signal.SIG_SETMASK, self.old)
         return False
-
-
-def describe_os_error(exc, path=None):
-    """``PATH: reason`` for an ``OSError`` (or the ``ValueError`` of a NUL byte)."""
-    where = getattr(exc, "filename", None) or path
-    reason = getattr(exc, "strerror", None) or str(exc)
-    if isinstance(exc, ValueError) and "null" in str(exc):
-        reason = "expected a path without NUL bytes"
-    return f"{where}: {reason}" if where else reason
 
 
 def check_path(path, what):

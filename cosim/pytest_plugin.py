@@ -42,6 +42,8 @@ from pathlib import Path
 
 import pytest
 
+from .errors import CheckFailed
+
 #: stash keys: the session's FMU folder and ``--cosim-scenarios`` folders (on the config),
 #: the run folders a test made (on its item)
 _FMU_DIR = pytest.StashKey[Path]()
@@ -270,10 +272,6 @@ def _has_flock():
     except ImportError:  # pragma: no cover - Windows: each worker runs the scenario itself
         return False
     return True
-
-
-class CheckFailed(AssertionError):
-    """A check did not hold; the message is the report."""
 
 
 class ScenarioFile(pytest.File):

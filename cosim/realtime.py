@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import CosimError, OptionError
+from .errors import OptionError, RealTimeOverrun
 
 try:
     import resource
@@ -73,10 +73,6 @@ IDLE_S = 0.002
 
 #: rows of ``signals.csv`` one piece of idle work writes (:class:`SlackWriter`)
 SLACK_ROWS = 32
-
-
-class RealTimeOverrun(CosimError):
-    """A strict real-time run fell behind its deadline."""
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from .claims import count_line
-from .errors import CosimError, OptionError
+from .errors import CosimError, OptionError, ReproductionInterrupted, ReproductionStopped
 from .locations import scenario_root
 from .outdir import describe_os_error, read_owned
 from .papers._sections import fmt as _fmt
@@ -99,37 +99,6 @@ def _scenario_keys(papers):
 def _check_workers(workers):
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise OptionError(f"--workers: expected a positive integer, got {workers!r}")
-
-
-class ReproductionStopped(CosimError, RuntimeError):
-    """A reproduction that did not finish: nothing of the previous one was replaced.
-
-    Attributes
-    ----------
-    cause : Exception
-        What stopped it (a :class:`~cosim.errors.RunFault`, an ``OSError``, ...).
-    partial : pathlib.Path
-        The folder holding what was computed (``OUT/partial-<UTC time>``).
-    exit_code : int
-        The cause's (1 for a fault or a file-system error, 2 for a user's file in the way).
-    """
-
-    def __init__(self, cause, partial, where):
-        self.cause = cause
-        self.partial = partial
-        self.exit_code = getattr(cause, "exit_code", 1)
-        job = getattr(cause, "reproduce_job", None)
-        text = str(cause) if isinstance(cause, CosimError) else describe_os_error(cause)
-        super().__init__(f"{job}: {text}; {where}" if job else f"{text}; {where}")
-
-
-class ReproductionInterrupted(KeyboardInterrupt):
-    """Ctrl-C or SIGTERM stopped a reproduction; ``str()`` says where the results so far are
-    and that the previous reproduction is unchanged. Attribute ``partial``: that folder."""
-
-    def __init__(self, partial, where):
-        super().__init__(f"interrupted; {where}")
-        self.partial = partial
 
 
 def _where_line(partial, out_dir, had_finished):

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .outdir import OutputError, describe_os_error
+from .errors import OutputError, describe_os_error
 
 RESULT_FILES = ("signals.csv", "metrics.json", "run.json")
 

@@ -77,7 +77,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CosimError
+from .errors import CosimError, SweepInterrupted, SweepOptionError
 from .outdir import OutputFolder
 from .results import clean_json, write_json
 
@@ -100,26 +100,6 @@ SCHEDULER_TIMEOUT_S = 5
 _CLOSE_TIMEOUT_S = 2
 #: addresses accepted for --scheduler: SCHEME://HOST:PORT (HOST a name, IPv4 or [IPv6])
 _SCHEDULER_RE = re.compile(r"^(tcp|tls|ws|wss)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9_.-]*):(\d{1,5})$")
-
-
-class SweepOptionError(CosimError, ValueError):
-    """A bad sweep option (``--workers``, ``--scheduler``, ``--out``): bad input, exit code 2."""
-
-    exit_code = 2
-
-
-class SweepInterrupted(KeyboardInterrupt):
-    """The sweep was stopped by SIGINT or SIGTERM; the summary is written.
-
-    Attributes
-    ----------
-    rows : list of dict
-        The summary rows, as written to ``summary.csv``.
-    """
-
-    def __init__(self, rows):
-        super().__init__("sweep interrupted")
-        self.rows = rows
 
 
 @dataclass(frozen=True)

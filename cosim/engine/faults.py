@@ -8,15 +8,11 @@ is a normal end, :class:`SimulationEnded`. Pending (an asynchronous step) is ref
 """
 from __future__ import annotations
 
-from ..errors import RunFault
+from ..errors import RunFault, SimulationEnded
 
 #: FMI status names by code (the same in both editions)
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 _DISCARD, _PENDING = 2, 5
-
-
-class SimulationEnded(Exception):
-    """An FMU ended the simulation itself (a normal end of the run, never shown as an error)."""
 
 
 def fault_detail(inst, call, status, logger):

@@ -80,13 +80,12 @@ from pathlib import Path
 import numpy as np
 
 from .. import metrics
-from ..errors import CosimError, RunFault
-from ..outdir import OutputError, OutputFolder, describe_os_error
+from ..errors import CosimError, OutputError, RunFault, SimulationEnded, describe_os_error
+from ..outdir import OutputFolder
 from ..realtime import WallClockPacer
 from ..results import RESULT_FILES, Recorder, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from ..scenario import COUPLINGS, load_scenario
 from .exchange import StringTable
-from .faults import SimulationEnded
 from .initialise import initialisation_order, initialise
 from .logger import shared_logger
 from .loop import Clock, EventQueue, Progress, step_loop

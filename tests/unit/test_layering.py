@@ -134,3 +134,23 @@ def test_cosim_has_no_import_cycle():
 
 def test_the_cycle_check_sees_a_cycle():
     assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+#: exception classes that stay in their module: private control flow that never leaves it
+PRIVATE_EXCEPTIONS = {"cosim.sweep._LostScheduler"}
+
+
+def test_every_cosim_exception_class_is_in_cosim_errors():
+    """The packages bundled into FMUs (``fmi2_export``, ``fmi3_export``) keep their own."""
+    import importlib
+
+    elsewhere = []
+    for name in cosim_import_graph():
+        if name in ("cosim.errors", "cosim.__main__") or "_export" in name:
+            continue
+        module = importlib.import_module(name)
+        for attr, value in vars(module).items():
+            if isinstance(value, type) and issubclass(value, BaseException) and value.__module__ == name \
+                    and f"{name}.{attr}" not in PRIVATE_EXCEPTIONS:
+                elsewhere.append(f"{name}.{attr}")
+    assert elsewhere == []
