@@ -199,7 +199,7 @@ def _cache_key(cc, ed):
 
 
 def _cache_dir():
-    from .native import _cache_dir as native_cache
+    from .native import cache_dir as native_cache
 
     return native_cache()
 

@@ -4,18 +4,18 @@ Each base step the master makes, per component, an ``fmi2SetReal``, an ``fmi2DoS
 an ``fmi2GetReal``; from Python every one is a ctypes call (about 0.25 us each, even
 without argument conversion) plus the loop glue between them. ``native_step.c`` (next to
 this module) does the same sequence for all components in one call, with exactly the
-semantics of the Python loop in :mod:`cosim.master` (Gauss–Seidel or Jacobi, multi-rate,
+semantics of the Python loop in :mod:`cosim.engine.steppers` (Gauss–Seidel or Jacobi, multi-rate,
 status and finite checks), and the Python loop keeps the events, the recording, the stop
 request and the fault reports.
 
-An FMI 3.0 component (:mod:`cosim.fmi3`) is stepped in the same call, FMI 2.0 and FMI 3.0
+An FMI 3.0 component (:mod:`cosim.engine.fmi3`) is stepped in the same call, FMI 2.0 and FMI 3.0
 components mixed, when it exchanges scalar Float64 variables only
 (:func:`scalar_float64_exchange`): its ``fmi3SetFloat64``, ``fmi3DoStep`` and
 ``fmi3GetFloat64`` are called with ``nValues`` equal to the number of value references,
 and ``fmi3DoStep``'s out-arguments land in its :class:`Fmi3Step`. A step that returns
 ``terminateSimulation`` true with a status of at most Warning comes back as a Discard of
 the step with ``Fmi3Step.ended`` set, which the master reads as the FMU ending the run (as
-its Python loop reads :mod:`cosim.fmi3`'s ``do_step``). An FMI 3.0 component with a connected or recorded Float64 array element, or any
+its Python loop reads :mod:`cosim.engine.fmi3`'s ``do_step``). An FMI 3.0 component with a connected or recorded Float64 array element, or any
 Int32, Enumeration, Boolean or String exchange, sends the run to the Python loop.
 
 The C file is compiled on first use with the system C compiler (``cc``, or ``$CC``) into
@@ -71,7 +71,7 @@ FMI3_CALLS = ("fmi3DoStep", "fmi3GetFloat64", "fmi3SetFloat64")
 
 def scalar_float64_exchange(inst):
     """Whether the compiled helper may step the FMI 3.0 instance ``inst`` (a
-    :class:`cosim.fmi3.Fmi3Instance`, after the master wired it).
+    :class:`cosim.engine.fmi3.Fmi3Component`, after the master wired it).
 
     True when everything it exchanges each step is a scalar Float64 variable: then one
     ``fmi3SetFloat64`` on its connected inputs and one ``fmi3GetFloat64`` on the outputs
@@ -90,7 +90,7 @@ def fmi3_functions(dll):
     return tuple(function_address(getattr(dll, name)) for name in FMI3_CALLS)
 
 
-def _cache_dir():
+def cache_dir():
     """``<user cache>/adrc-cosim``, by the rule of :func:`cosim.locations.xdg_dir`.
 
     A relative ``$XDG_CACHE_HOME`` is ignored (it would put the helper under the working
@@ -104,7 +104,7 @@ def library_path():
     """Where the compiled helper for this source, platform and Python is cached."""
     digest = hashlib.sha256(_SOURCE.read_bytes()).hexdigest()[:16]
     plat = sysconfig.get_platform().replace("-", "_").replace(".", "_")
-    return _cache_dir() / f"native_step-{digest}-{plat}-{sys.implementation.cache_tag}.so"
+    return cache_dir() / f"native_step-{digest}-{plat}-{sys.implementation.cache_tag}.so"
 
 
 def _compile(target):

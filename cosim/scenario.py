@@ -22,7 +22,7 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
                                   # co-simulation .fmu file (relative to this file)
     fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/),
-                                  # or an FMI 3.0 co-simulation file (cosim/fmi3.py)
+                                  # or an FMI 3.0 co-simulation file (cosim/engine/fmi3.py)
     step = 0.01                   # communication step, integer multiple of base_step
                                   # that divides the run length (stop - start)
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
