@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import CosimError, OptionError
+from .errors import CosimError, OptionError, StdoutError
 
 
 
@@ -357,12 +357,6 @@ _INTERRUPTED = {
 }
 
 
-class StdoutError(CosimError):
-    """Standard output cannot be written (a full disk, a closed pipe); the results are whole."""
-
-    exit_code = 1
-
-
 class _GuardedStdout:
     """``sys.stdout`` for the duration of :func:`main`: a failing write or flush becomes a
     :class:`StdoutError` (one line naming standard output) instead of a bare ``OSError``."""
@@ -477,7 +471,7 @@ def console():  # pragma: no cover - the process exits here
 
     The process ends normally (the FMUs' export layer never finalises Python and leaves
     nothing to tear down at exit). A second Ctrl-C while a component is stuck in one step
-    ends the process at once (:data:`cosim.master.FORCE_STOP_ON_SECOND_SIGNAL`).
+    ends the process at once (:attr:`cosim.engine.stop.StopControl.force_on_second_signal`).
     """
     import os
 
@@ -487,9 +481,9 @@ def console():  # pragma: no cover - the process exits here
     # (scipy's) spun at import, ignoring SIGTERM; with one thread it loads.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
-        import cosim.master
+        from .engine.stop import stop_control
 
-        cosim.master.FORCE_STOP_ON_SECOND_SIGNAL = True
+        stop_control().force_on_second_signal = True
         code = main()
     except KeyboardInterrupt:  # before main's own handler (while importing)
         print("cosim: interrupted before anything was written", file=sys.stderr)
