@@ -19,10 +19,11 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     order = ["controller", "plant"]   # Gauss-Seidel order; default: declaration order
 
     [components.plant]
-    fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
-                                  # co-simulation .fmu file (relative to this file)
-    fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/),
-                                  # or an FMI 3.0 co-simulation file (cosim/fmi3.py)
+    fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0 or 3.0
+                                  # co-simulation .fmu file (relative to this file; its
+                                  # edition is read from the file)
+    fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/);
+                                  # for a path optional, and then the file's edition
     step = 0.01                   # communication step, integer multiple of base_step
                                   # that divides the run length (stop - start)
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
@@ -374,7 +375,8 @@ class _Checker:
 class _Loaded(NamedTuple):
     """A component as read from its FMU, before its values are checked.
 
-    Item 1 is the variables: :func:`_split_ref` reads ``comps[name][1]``.
+    ``refused``: the FMI 3.0 variables the master cannot exchange, ``{name: why}``;
+    :func:`_split_ref` and :func:`_assign` refuse them when the scenario names them.
     """
 
     raw: dict
@@ -384,6 +386,7 @@ class _Loaded(NamedTuple):
     step: float
     ratio: int
     fmi: str = "2.0"
+    refused: dict | None = None  # {name: why} of the variables the master cannot exchange
 
 
 @dataclass(frozen=True)
@@ -521,13 +524,17 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
 
 
 def _check_fmi2_cs(md, fmu_path, chk, key, fmi="2.0"):
-    """The modelDescription is FMI ``fmi`` (2.0 or 3.0) with a CoSimulation element."""
+    """The modelDescription is FMI ``fmi`` (2.0 or 3.0) with a CoSimulation element; an FMU
+    that offers Scheduled Execution only is refused naming it and its Clocks."""
     if str(md.fmiVersion) != fmi:
         hint = f" (set fmi = \"{md.fmiVersion}\" to run it)" if str(md.fmiVersion) in _EDITIONS else ""
         chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is an FMI "
                       f"{md.fmiVersion} FMU{hint}")
     if md.coSimulation is None:
+        clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
         what = ("a model-exchange-only FMU" if md.modelExchange is not None
+                else f"a Scheduled Execution FMU (Clocks: {', '.join(clocks) or 'none'}), which the master "
+                     f"does not run" if getattr(md, "scheduledExecution", None) is not None
                 else "an FMU without a CoSimulation element")
         chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is {what}")
 
@@ -560,56 +567,114 @@ def _unit(v):
     return unit or None
 
 
-def _read_variables(fmu_path, chk, key, fmi="2.0"):
+def _read_model_description(fmu_path, chk, key, fmi):
+    """fmpy's model description of the FMU file (``fmi``: the edition expected, None when
+    it is read from the file)."""
     from fmpy import read_model_description
 
     try:
-        md = read_model_description(str(fmu_path), validate=False)
+        return read_model_description(str(fmu_path), validate=False)
     except Exception as exc:  # fmpy raises various errors for bad archives
-        chk.fail(key, f"expected a readable FMI {fmi} FMU at {fmu_path}: {exc}".splitlines()[0])
+        what = f"FMI {fmi} FMU" if fmi else "FMI 2.0 or 3.0 FMU"
+        chk.fail(key, f"expected a readable {what} at {fmu_path}: {exc}".splitlines()[0])
+
+
+def _read_variables(md, fmu_path, chk, key, fmi="2.0", structural=None):
+    """``(variables, refused)`` of a checked co-simulation FMU of edition ``fmi``: the
+    variables the master exchanges by name, and ``{name: why}`` of those it cannot
+    exchange (FMI 3.0 only: refused when the scenario uses them, :func:`_unknown`).
+    ``structural``: FMI 3.0 structural parameter values the scenario sets."""
     _check_fmi2_cs(md, fmu_path, chk, key, fmi)
     _check_binary(md, fmu_path, chk, key)
     if fmi == "3.0":
-        return md, _fmi3_variables(md, fmu_path, chk, key)
+        return _fmi3_variables(md, fmu_path, structural or {})
     variables = {
         v.name: Variable(
             v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start, _items(v)
         )
         for v in md.modelVariables
     }
-    return md, variables
+    return variables, {}
 
 
-def _fmi3_variables(md, fmu_path, chk, key):
-    """The variables of an FMI 3.0 FMU under the master's type names, an array of fixed shape
-    as its elements (:func:`cosim.fmi3.elements`); a one-line error for a variable that is
-    not local and neither a scalar nor an array of fixed size of a type the master
-    exchanges (arrays checked first: an array sized by a structural parameter is named
-    before that parameter)."""
+def _fmi3_variables(md, fmu_path, structural):
+    """``(variables, refused)`` of an FMI 3.0 FMU: the variables under the master's type
+    names, an array as its elements (:func:`cosim.fmi3.elements`; one sized by structural
+    parameters takes their values in ``structural``, else their start values), and
+    ``{name: why}`` of each variable that is neither a scalar nor an array of known size
+    of a type the master exchanges. Nothing is refused here: a variable the scenario does
+    not use never refuses its FMU."""
     from .fmi3 import TYPES, elements, string_array_starts
 
-    exchanged = [v for v in md.modelVariables if v.causality not in ("local", "independent")]
-    for v in sorted(exchanged, key=lambda v: not getattr(v, "dimensions", None)):
-        what = f"of type {v.type}" if v.type not in TYPES else \
-            f"a {v.type} array of variable size" if elements(v) is None else None
-        if what:
-            chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar or an array "
-                          f"of fixed size of type {', '.join(TYPES)} (FMI 3.0)")
-    texts = string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions for v in exchanged) else {}
-    out = {}
+    texts = string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions
+                                                 for v in md.modelVariables) else {}
+    out, refused = {}, {}
     for v in md.modelVariables:
-        for name, start, element in elements(v, texts.get(v.name)) or ():
+        why = _not_exchanged(v, TYPES, structural)
+        if why:
+            refused[v.name] = why
+            continue
+        for name, start, element in elements(_sized(v, structural), texts.get(v.name)) or ():
             out[name] = Variable(name, v.valueReference, TYPES.get(v.type, v.type), v.causality, v.variability,
                                  _unit(v), start, _items(v), element)
-    return out
+    return out, refused
+
+
+def _not_exchanged(v, types, structural):
+    """Why the master cannot exchange FMI 3.0 variable ``v`` ('' if it can)."""
+    if v.type not in types:
+        return f"of type {v.type}"
+    for d in getattr(v, "dimensions", None) or ():
+        size = d.variable.name if d.variable is not None else None
+        if d.start is None and (size is None or (size not in structural and d.variable.start is None)):
+            return (f"a {v.type} array sized by structural parameter '{size}', which has no start value"
+                    if size else f"a {v.type} array of unknown size")
+    return ""
+
+
+def _sized(v, structural):
+    """``v`` with each dimension its size: the structural parameter's value in
+    ``structural``, else its start value (a copy; ``v`` itself when its shape is fixed)."""
+    dims = getattr(v, "dimensions", None) or []
+    if all(d.start is not None for d in dims):
+        return v
+    import copy
+
+    sized = copy.copy(v)
+    sized.dimensions = [d if d.start is not None else
+                        type(d)(start=str(structural.get(d.variable.name, d.variable.start)),
+                                valueReference=d.valueReference, variable=d.variable) for d in dims]
+    return sized
+
+
+def _structural_values(craw, md, chk, key):
+    """``{name: size}`` of the FMI 3.0 structural parameters that size arrays, set in the
+    component's ``parameters`` (a positive integer each; Configuration Mode sets them)."""
+    sizing = {d.variable.name for v in md.modelVariables for d in getattr(v, "dimensions", None) or ()
+              if d.variable is not None}
+    params = craw.get("parameters", {})
+    if not isinstance(params, dict):
+        return {}
+    return {name: chk.integer(params[name], f"{key}.parameters.{name}", minimum=1)
+            for name in sorted(sizing & set(params))}
 
 
 def _edition(craw, chk, key):
-    """The component's ``fmi`` value: "2.0" (default) or "3.0"."""
-    fmi = craw.get("fmi", "2.0")
-    if fmi not in _EDITIONS:
+    """The component's ``fmi`` value: "2.0" or "3.0", None when not given."""
+    fmi = craw.get("fmi")
+    if fmi is not None and fmi not in _EDITIONS:
         chk.fail(f"{key}.fmi", f"expected \"2.0\" or \"3.0\" (a string), got {fmi!r}")
     return fmi
+
+
+def _file_edition(md, given, spec):
+    """The edition a component runs: ``given`` (its ``fmi``), else the file's own for an
+    FMU named by path (FMI 2.0 or 3.0), else FMI 2.0 (a class's default edition)."""
+    if given is not None:
+        return given
+    if spec.endswith(".fmu") and str(md.fmiVersion) in _EDITIONS:
+        return str(md.fmiVersion)
+    return "2.0"
 
 
 def _items(v):
@@ -639,10 +704,16 @@ def _array_elements(name, variables):
     return [n for n, v in variables.items() if v.element and n.startswith(f"{name}[")]
 
 
-def _unknown(name, comp, variables):
+def _unknown(name, comp, variables, refused=None):
     """The error for a name that is no variable; an element out of an FMI 3.0 array's range
-    says which elements the array has."""
+    says which elements the array has; a variable the master cannot exchange (``refused``,
+    :func:`_fmi3_variables`) says why."""
+    from .fmi3 import TYPES
+
     array = name.split("[", 1)[0]
+    if refused and array in refused:
+        return (f"variable '{array}' of component '{comp}' is {refused[array]}: expected a scalar or an "
+                f"array of known size of type {', '.join(TYPES)} (FMI 3.0)")
     elems = _array_elements(array, variables) if "[" in name else []
     where = f" (array '{array}' has elements {elems[0]} to {elems[-1]})" if elems else ""
     return f"unknown variable '{name}' of component '{comp}'{where}"
@@ -667,7 +738,7 @@ def _typed(value, var, chk, key):
                   f"{var.type} (not supported)")
 
 
-def _assign(values, comp_name, variables, chk, key, causalities):
+def _assign(values, comp_name, variables, chk, key, causalities, refused=None):
     """Expand and type-check a ``{name: value}`` table against the FMU's variables."""
     out = {}
     given = {}
@@ -675,7 +746,7 @@ def _assign(values, comp_name, variables, chk, key, causalities):
         k = f"{key}.{name}"
         elems = _expand(name, variables)
         if not elems:
-            chk.fail(k, _unknown(name, comp_name, variables))
+            chk.fail(k, _unknown(name, comp_name, variables, refused))
         vals = value if isinstance(value, list) else [value]
         if len(elems) > 1 or isinstance(value, list):
             if len(vals) != len(elems):
@@ -700,9 +771,9 @@ def _split_ref(ref, comps, chk, key):
     comp, var = ref.split(".", 1)
     if comp not in comps:
         chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
-    elems = _expand(var, comps[comp][1])
+    elems = _expand(var, comps[comp].variables)
     if not elems:
-        chk.fail(key, _unknown(var, comp, comps[comp][1]))
+        chk.fail(key, _unknown(var, comp, comps[comp].variables, comps[comp].refused))
     return comp, elems
 
 
@@ -726,10 +797,13 @@ def _read_components(doc, exp, path, fmu_dir, chk):
             chk.fail(key, f"expected a component name of letters, digits and '_', got {cname!r}")
         chk.table(craw, key)
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
-        fmi = _edition(craw, chk, key)
-        fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if fmi == "3.0" else fmu_dir,
+        given = _edition(craw, chk, key)
+        fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if given == "3.0" else fmu_dir,
                                chk, f"{key}.fmu")
-        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu", fmi)
+        md = _read_model_description(fmu_path, chk, f"{key}.fmu", given)
+        fmi = _file_edition(md, given, craw["fmu"])
+        structural = _structural_values(craw, md, chk, key) if fmi == "3.0" else {}
+        variables, refused = _read_variables(md, fmu_path, chk, f"{key}.fmu", fmi, structural)
         step = chk.number(craw.get("step", exp.base), f"{key}.step", positive=True)
         ratio = _ratio(step, exp.base, chk, f"{key}.step")
         if ratio > exp.n_steps:
@@ -738,7 +812,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         if exp.n_steps % ratio:  # else the last step would end after stop
             chk.fail(f"{key}.step", f"expected a step that divides the run length "
                                     f"{exp.stop - exp.start:g} s (stop - start), got {step:g} s")
-        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio, fmi)
+        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio, fmi, refused)
     return comps
 
 
@@ -749,9 +823,9 @@ def _make_components(comps, exp, chk):
     for cname, lc in comps.items():
         key = f"components.{cname}"
         params = _assign(chk.table(lc.raw.get("parameters", {}), f"{key}.parameters"), cname,
-                         lc.variables, chk, f"{key}.parameters", ("parameter",))
+                         lc.variables, chk, f"{key}.parameters", ("parameter",), lc.refused)
         inputs = _assign(chk.table(lc.raw.get("inputs", {}), f"{key}.inputs"), cname,
-                         lc.variables, chk, f"{key}.inputs", ("input",))
+                         lc.variables, chk, f"{key}.inputs", ("input",), lc.refused)
         components.append(Component(cname, lc.fmu_path, lc.md.guid, lc.md.coSimulation.modelIdentifier,
                                     lc.step, lc.ratio, params, inputs, lc.variables, lc.fmi))
     if exp.order is None:
@@ -1010,7 +1084,8 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     import dataclasses
 
     chk = _Checker(source or scenario.path)
-    comps = {c.name: (None, c.variables) for c in scenario.components}
+    comps = {c.name: _Loaded(None, c.variables, None, c.fmu_path, c.step, c.ratio, c.fmi)
+             for c in scenario.components}
     driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
     new = {c.name: (dict(c.parameters), dict(c.inputs)) for c in scenario.components}
     given = {}

@@ -293,10 +293,6 @@ def _bad(c_fmus3, kind):
         "element out of range (event)": ({"a": a}, [], [(0.01, {"a.s[3]": "x"})],
                                          "unknown variable 's[3]' of component 'a' (array 's' has "
                                          "elements s[1] to s[2])"),
-        "structural-size array": ({"z": {"fmu": c_fmus3["Sized3"]}}, [], [],
-                                  "variable 'w' of {Sized3} is a Float64 array of variable size: expected a "
-                                  "scalar or an array of fixed size of type Float64, Int32, Enumeration, "
-                                  "Boolean, String (FMI 3.0)"),
         "type mismatch Int32 -> Float64": (two, [("a.m[1,1]", "b.u[1]")], [],
                                            "expected both ends of one type, 'a.m[1,1]' is Integer and "
                                            "'b.u[1]' is Real"),
@@ -317,7 +313,7 @@ def _bad(c_fmus3, kind):
 
 
 BAD_KINDS = ["element out of range (connection)", "element out of range (2-D, input)",
-             "element out of range (event)", "structural-size array", "type mismatch Int32 -> Float64",
+             "element out of range (event)", "type mismatch Int32 -> Float64",
              "type mismatch Boolean -> String", "type mismatch String -> Boolean",
              "type mismatch Enumeration -> Int32", "Boolean element set to a number",
              "whole array given too few values"]
@@ -331,4 +327,4 @@ def test_bad_array_scenario_is_a_one_line_scenario_error(c_fmus3, tmp_path, kind
         cosim.load_scenario(path)
     message = str(info.value)
     assert "\n" not in message and message.startswith(f"{path}: ")
-    assert words.format(Sized3=c_fmus3["Sized3"]) in message
+    assert words in message

@@ -373,10 +373,11 @@ class Odd3(Fmi3Slave):
 def test_fmi3_variable_the_master_cannot_exchange_is_a_one_line_error(tmp_path, kind, value, dims, what):
     slave = _UNSUPPORTED_SLAVE.format(kind=kind, value=value, dims=dims)
     scenario = '[experiment]\nstop = 0.1\nbase_step = 0.01\n\n[components.odd]\nfmu = "{fmu}"\nfmi = "3.0"\n'
-    with pytest.raises(ScenarioError) as info:
-        _own_fmi3_scenario(tmp_path, "odd3", slave, scenario)
-    assert str(info.value) == (f"{tmp_path / 'odd3.toml'}: components.odd.fmu: variable 'n' of "
-                               f"{tmp_path / 'Odd3.fmu'} is {what}: expected a scalar or an array of fixed "
+    assert "n" not in _own_fmi3_scenario(tmp_path, "odd3", slave, scenario).component("odd").variables  # unused
+    with pytest.raises(ScenarioError) as info:  # used: refused, named
+        _own_fmi3_scenario(tmp_path, "odd3", slave, scenario + "inputs = {{ n = 3 }}\n")
+    assert str(info.value) == (f"{tmp_path / 'odd3.toml'}: components.odd.inputs.n: variable 'n' of "
+                               f"component 'odd' is {what}: expected a scalar or an array of known "
                                "size of type Float64, Int32, Enumeration, Boolean, String (FMI 3.0)")
 
 

@@ -254,8 +254,13 @@ CASES = {
     "experiment_name_a_path": (BASE.replace("[experiment]", '[experiment]\nname = "a/b"'), "experiment.name",
                                "expected a file name"),
     # 6. FMI 2.0 co-simulation FMUs only
+    # a path's edition is read from the file: this one is FMI 3.0 (its binary folder)
     "fmi3_fmu": (_plant("{fakes}/fmi3.fmu"), "components.plant.fmu",
-                 "expected an FMI 2.0 co-simulation FMU, {fakes}/fmi3.fmu is an FMI 3.0 FMU"),
+                 "expected an FMU with a binary for this platform (binaries/x86_64-linux/Fake3.so)"),
+    "fmi3_fmu_said_fmi2": (_plant("{fakes}/fmi3.fmu").replace('fmu = "{fakes}/fmi3.fmu"',
+                                                              'fmu = "{fakes}/fmi3.fmu"\nfmi = "2.0"'),
+                           "components.plant.fmu",
+                           "expected an FMI 2.0 co-simulation FMU, {fakes}/fmi3.fmu is an FMI 3.0 FMU"),
     "fmi1_fmu": (_plant("{fakes}/fmi1.fmu"), "components.plant.fmu", "is an FMI 1.0 FMU"),
     "model_exchange_only_fmu": (_plant("{fakes}/me_only.fmu"), "components.plant.fmu",
                                 "expected an FMI 2.0 co-simulation FMU, {fakes}/me_only.fmu is a "

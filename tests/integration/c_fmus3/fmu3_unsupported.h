@@ -9,158 +9,12 @@ fmi3Status fmi3EnterEventMode(
     return unsupported(instance, "fmi3EnterEventMode");
 }
 
-fmi3Status fmi3GetFloat32(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3Float32 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetFloat32");
-}
-
-fmi3Status fmi3GetInt8(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3Int8 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetInt8");
-}
-
-fmi3Status fmi3GetUInt8(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3UInt8 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetUInt8");
-}
-
-fmi3Status fmi3GetInt16(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3Int16 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetInt16");
-}
-
-fmi3Status fmi3GetUInt16(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3UInt16 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetUInt16");
-}
-
-fmi3Status fmi3GetUInt32(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3UInt32 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetUInt32");
-}
-
-fmi3Status fmi3GetUInt64(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        fmi3UInt64 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetUInt64");
-}
-
-fmi3Status fmi3GetBinary(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        size_t valueSizes[],
-        fmi3Binary values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3GetBinary");
-}
-
 fmi3Status fmi3GetClock(
         fmi3Instance instance,
         const fmi3ValueReference valueReferences[],
         size_t nValueReferences,
         fmi3Clock values[]) {
     return unsupported(instance, "fmi3GetClock");
-}
-
-fmi3Status fmi3SetFloat32(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3Float32 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetFloat32");
-}
-
-fmi3Status fmi3SetInt8(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3Int8 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetInt8");
-}
-
-fmi3Status fmi3SetUInt8(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3UInt8 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetUInt8");
-}
-
-fmi3Status fmi3SetInt16(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3Int16 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetInt16");
-}
-
-fmi3Status fmi3SetUInt16(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3UInt16 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetUInt16");
-}
-
-fmi3Status fmi3SetUInt32(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3UInt32 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetUInt32");
-}
-
-fmi3Status fmi3SetUInt64(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const fmi3UInt64 values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetUInt64");
-}
-
-fmi3Status fmi3SetBinary(
-        fmi3Instance instance,
-        const fmi3ValueReference valueReferences[],
-        size_t nValueReferences,
-        const size_t valueSizes[],
-        const fmi3Binary values[],
-        size_t nValues) {
-    return unsupported(instance, "fmi3SetBinary");
 }
 
 fmi3Status fmi3SetClock(
@@ -254,16 +108,6 @@ fmi3Status fmi3GetAdjointDerivative(
         fmi3Float64 sensitivity[],
         size_t nSensitivity) {
     return unsupported(instance, "fmi3GetAdjointDerivative");
-}
-
-fmi3Status fmi3EnterConfigurationMode(
-        fmi3Instance instance) {
-    return unsupported(instance, "fmi3EnterConfigurationMode");
-}
-
-fmi3Status fmi3ExitConfigurationMode(
-        fmi3Instance instance) {
-    return unsupported(instance, "fmi3ExitConfigurationMode");
 }
 
 fmi3Status fmi3GetIntervalDecimal(
