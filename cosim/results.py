@@ -37,8 +37,8 @@ class RunResult:
     Attributes
     ----------
     signals : numpy.ndarray
-        Structured array with field ``time`` and one float field per recorded
-        ``component.variable``.
+        Structured array with field ``time`` and one field per recorded
+        ``component.variable``, of its FMI type's numpy type (:data:`FIELD_TYPES`).
     units : dict
         Field name -> unit string (``""`` when the FMU declares none).
     completed : bool
@@ -65,9 +65,19 @@ class RunResult:
         return self.signals[name]
 
 
-#: numpy field type of a recorded variable, by FMI type (a String: text, its length set
-#: by the longest value)
-FIELD_TYPES = {"Real": "f8", "Integer": "i4", "Enumeration": "i4", "Boolean": "?", "String": "U"}
+#: numpy field type of a recorded variable, by its type (the master's names: Real is FMI
+#: 3.0's Float64 and Integer its Int32; a String: text, its length set by the longest
+#: value; a Binary: ``bytes`` objects)
+FIELD_TYPES = {"Real": "f8", "Integer": "i4", "Enumeration": "i4", "Boolean": "?", "String": "U",
+               "Float32": "f4", "Int8": "i1", "UInt8": "u1", "Int16": "i2", "UInt16": "u2", "UInt32": "u4",
+               "Int64": "i8", "UInt64": "u8", "Binary": "O"}
+#: the types whose value the exchange buffer holds as the 64 bits of the integer itself in
+#: its double's place (a double holds integers exactly up to 2^53 only): read back with
+#: ``view``, never converted
+BIT_TYPES = {"Int64": np.int64, "UInt64": np.uint64}
+#: the types the exchange buffer holds as an index in the run's table of values (texts,
+#: bytes: :class:`cosim.engine.exchange.StringTable`)
+TABLE_TYPES = ("String", "Binary")
 
 
 def _field(name, column, fmi_type):
@@ -77,18 +87,35 @@ def _field(name, column, fmi_type):
     return name, kind
 
 
+def _objects(values):
+    """An object array of ``values`` one by one (numpy would make ``bytes`` fixed-width
+    ``S``, which drops trailing zero bytes)."""
+    out = np.empty(len(values), dtype=object)
+    for k, v in enumerate(values):
+        out[k] = v
+    return out
+
+
+def buffer_column(column, fmi_type, strings=None):
+    """A recorded column of exchange-buffer values (float64) as its type's values: a 64-bit
+    integer from its bits (:data:`BIT_TYPES`), a String or Binary from ``strings`` (the
+    run's table), any other as it is (numpy converts it to the field type exactly: a
+    Float32, an integer of at most 32 bits and a Boolean are exact in a double)."""
+    if fmi_type in BIT_TYPES:
+        return np.ascontiguousarray(column).view(BIT_TYPES[fmi_type])
+    if fmi_type in TABLE_TYPES and strings is not None:
+        return _objects([strings[int(v)] for v in column]) if fmi_type == "Binary" else \
+            [strings[int(v)] for v in column]
+    return column
+
+
 def structured(names, rows, types=None, strings=None):
-    """A structured array with one field per name from a 2-D array of rows: float64, or by
-    ``types`` (``{name: FMI type}``) int32 for Integer and Enumeration, bool for Boolean,
-    text for String. ``rows`` is numeric (a String value is its index in ``strings``, the
-    run's texts) or, from :func:`read_signals`, text cells."""
+    """A structured array with one field per name from a 2-D array of exchange-buffer rows
+    (float64), each field of its type's numpy type (:data:`FIELD_TYPES`, by ``types``
+    ``{name: type}``; float64 when not given): :func:`buffer_column`, a String or Binary
+    value being its index in ``strings``, the run's table."""
     types = types or {}
-    columns = []
-    for i, n in enumerate(names):
-        col = rows[:, i]
-        if types.get(n) == "String" and strings is not None:
-            col = [strings[int(v)] for v in col]
-        columns.append(col)
+    columns = [buffer_column(rows[:, i], types.get(n, "Real"), strings) for i, n in enumerate(names)]
     dtype = np.dtype([_field(n, col, types.get(n, "Real")) for n, col in zip(names, columns)])
     out = np.empty(len(rows), dtype=dtype)
     for n, col in zip(names, columns):
@@ -97,21 +124,32 @@ def structured(names, rows, types=None, strings=None):
 
 
 def _cell_format(fmi_type, strings):
-    """How a value of the exchange buffer is written in ``signals.csv``."""
+    """How a value of the exchange buffer is written in ``signals.csv``: a Real as the
+    shortest text that reads back as the same double, a Float32 as the shortest that reads
+    back as the same float32, a String as its text, a Binary as hex (two digits a byte),
+    an integer or Boolean as a decimal integer (a 64-bit one from its bits)."""
     if fmi_type == "Real":
         return lambda v: repr(float(v))
+    if fmi_type == "Float32":
+        return lambda v: str(np.float32(v))
     if fmi_type == "String":
         return lambda v: strings[int(v)]
+    if fmi_type == "Binary":
+        return lambda v: strings[int(v)].hex()
+    if fmi_type in BIT_TYPES:
+        bits = BIT_TYPES[fmi_type]
+        return lambda v: str(int(np.float64(v).view(bits)))
     return lambda v: str(int(v))
 
 
 class SignalWriter:
     """Writes ``signals.csv`` incrementally: header first, then blocks of rows.
 
-    Real columns as ``repr`` of the double (shortest round trip), Integer, Enumeration and
-    Boolean ones as integers (Booleans 0/1), String ones as the text, quoted as the
-    :mod:`csv` module quotes (only when it holds a comma, a quote or a line break).
-    ``strings`` is the run's list of texts (a String value in ``rows`` is its index).
+    Real columns as ``repr`` of the double (shortest round trip), Float32 ones as the
+    shortest float32 text, integer types and Booleans as integers (Booleans 0/1), String
+    ones as the text, quoted as the :mod:`csv` module quotes (only when it holds a comma, a
+    quote or a line break), Binary ones as hex (:func:`_cell_format`). ``strings`` is the
+    run's list of texts and bytes (a String or Binary value in ``rows`` is its index).
     """
 
     def __init__(self, path, names, units, types=None, strings=None):
@@ -178,8 +216,10 @@ def read_signals(path):
     each column with the type it was recorded with.
 
     The types come from ``signal_types`` in the ``run.json`` beside the file (written by
-    every run; float64 for Real, int32 for Integer and Enumeration, bool for Boolean, text
-    for String). Without it (a file copied alone, or another tool's) they are inferred
+    every run; :data:`FIELD_TYPES`: float64 for Real, float32 for Float32, int32 for
+    Integer and Enumeration, the integer of its width for FMI 3.0's Int8 to UInt64 (exact
+    beyond 2^53), bool for Boolean, text for String, ``bytes`` from the hex of a Binary).
+    Without it (a file copied alone, or another tool's) they are inferred
     from the cells: a column whose every cell is an integer (``-?[0-9]+``) is int32, one
     whose cells are all ASCII decimal floats (as ``repr`` writes them, ``nan``, ``inf``)
     is float64, any other is text. Booleans then read as
@@ -196,11 +236,21 @@ def read_signals(path):
     out = np.empty(len(rows), dtype=[(n, FIELD_TYPES[types[n]]) if types[n] != "String" else
                                      _field(n, rows[:, i], "String") for i, n in enumerate(names)])
     for i, n in enumerate(names):
-        col = rows[:, i]
-        out[n] = [int(v) != 0 for v in col] if types[n] == "Boolean" else \
-            [int(v) for v in col] if types[n] in ("Integer", "Enumeration") else \
-            [float(v) for v in col] if types[n] == "Real" else col
+        out[n] = _cells(rows[:, i], types[n])
     return out
+
+
+def _cells(column, fmi_type):
+    """A column of ``signals.csv`` cells as values of ``fmi_type`` (:func:`read_signals`)."""
+    if fmi_type == "Boolean":
+        return [int(v) != 0 for v in column]
+    if fmi_type == "Binary":
+        return _objects([bytes.fromhex(v) for v in column])
+    if fmi_type in ("Real", "Float32"):  # a Float32 cell is its shortest float32 text
+        return np.array([float(v) for v in column]).astype(FIELD_TYPES[fmi_type])
+    if fmi_type == "String":
+        return column
+    return np.array([int(v) for v in column], dtype=FIELD_TYPES[fmi_type])  # exact, any width
 
 
 def _recorded_types(csv_path, names):

@@ -94,8 +94,16 @@ from . import metrics as _metrics
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
-#: output types that can be recorded (a column of signals.csv; a String's is its text)
-RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+#: output types that can be recorded (a column of signals.csv; a String's is its text, a
+#: Binary's its hex)
+RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Float32", "Int8", "UInt8", "Int16",
+                    "UInt16", "UInt32", "Int64", "UInt64", "Binary")
+#: the range of each FMI 3.0 integer type besides Int32 (the master's Integer)
+INTEGER_RANGES = {"Int8": (-(2 ** 7), 2 ** 7 - 1), "UInt8": (0, 2 ** 8 - 1), "Int16": (-(2 ** 15), 2 ** 15 - 1),
+                  "UInt16": (0, 2 ** 16 - 1), "UInt32": (0, 2 ** 32 - 1), "Int64": (-(2 ** 63), 2 ** 63 - 1),
+                  "UInt64": (0, 2 ** 64 - 1)}
+#: the largest finite Float32
+FLOAT32_MAX = 3.4028234663852886e38
 #: the range of an FMI 2.0 Integer (``fmi2Integer`` is a 32-bit signed int)
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 
@@ -734,8 +742,35 @@ def _typed(value, var, chk, key):
         return value
     if var.type == "String":
         return chk.string(value, key)
+    if var.type in INTEGER_RANGES:
+        return _sized_integer(value, var.type, chk, key)
+    if var.type == "Float32":
+        value = chk.number(value, key)
+        if abs(value) > FLOAT32_MAX:
+            chk.fail(key, f"expected a number within Float32's range (|x| <= {FLOAT32_MAX:g}), got {value!r}")
+        return value
+    if var.type == "Binary":
+        return _binary(value, chk, key)
     chk.fail(key, f"expected a Real, Integer, Enumeration, Boolean or String variable, '{var.name}' is "
                   f"{var.type} (not supported)")
+
+
+def _sized_integer(value, fmi_type, chk, key):
+    """An integer within FMI 3.0 type ``fmi_type``'s range; a UInt64 may be a string of
+    decimal digits (TOML's integers end at 2^63 - 1)."""
+    if fmi_type == "UInt64" and isinstance(value, str):
+        if not re.fullmatch(r"[0-9]{1,30}", value):
+            chk.fail(key, f"expected an integer (a string of decimal digits for a UInt64), got {value!r}")
+        value = int(value)
+    low, high = INTEGER_RANGES[fmi_type]
+    return chk.integer(value, key, minimum=low, maximum=high)
+
+
+def _binary(value, chk, key):
+    """The bytes of a Binary value given as hex text (``"c0ffee"``; two digits a byte)."""
+    if not isinstance(value, str) or not re.fullmatch(r"(?:[0-9A-Fa-f]{2})*", value):
+        chk.fail(key, f"expected Binary as hex text (two digits a byte), got {value!r}")
+    return bytes.fromhex(value)
 
 
 def _assign(values, comp_name, variables, chk, key, causalities, refused=None):
@@ -1053,8 +1088,8 @@ def load_scenario(path, *, fmu_dir=None):
     _check_inputs(components, comps, driven, chk)
     events = _read_events(doc, comps, driven, exp, chk)
     record, decimation = _read_recording(doc, comps, chk)
-    # metrics and figures take numbers: a recorded String is not one of their signals
-    recorded = {f"{c}.{v}" for c, v in record if comps[c].variables[v].type != "String"}
+    # metrics and figures take numbers: a recorded String or Binary is not one of their signals
+    recorded = {f"{c}.{v}" for c, v in record if comps[c].variables[v].type not in ("String", "Binary")}
     metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
     figures = _read_figures(doc, recorded, chk)
     checks = _read_checks(doc, recorded, metric_specs, exp, decimation, chk)
