@@ -91,6 +91,7 @@ from typing import NamedTuple
 
 from . import checks as _checks
 from . import metrics as _metrics
+from .engine import modeldesc
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
@@ -162,7 +163,7 @@ class Component:
     parameters: dict
     inputs: dict
     variables: dict = field(repr=False)
-    fmi: str = "2.0"  # the FMI version of its FMU: "2.0" or "3.0" (cosim/fmi3.py)
+    fmi: str = "2.0"  # the FMI version of its FMU: "2.0" or "3.0" (cosim/engine/fmi3.py)
 
     def variable(self, name):
         return self.variables[name]
@@ -288,8 +289,16 @@ def _is_path_name(value):
     return bool(_PATH_NAME_RE.fullmatch(value)) and ".." not in value
 
 
-class _Checker:
-    """Small helpers that raise ScenarioError naming the file and key."""
+class InputChecker:
+    """The validation of an input file's values (scenario, sweep, metrics, checks, figures):
+    each method checks one value and returns it (converted where it says), or raises a
+    :class:`~cosim.errors.ScenarioError` naming the file, the key and what was expected.
+
+    Parameters
+    ----------
+    path : path
+        The file the checked values come from (named in every error).
+    """
 
     def __init__(self, path):
         self.path = path
@@ -378,6 +387,10 @@ class _Checker:
                    f"a list holding {type(next(v for v in value if not isinstance(v, str))).__name__}")
             self.fail(key, f"expected a list of strings, got {got}")
         return value
+
+
+#: the old private name, for code not yet rewritten by the layout move (``/work/briefs/layout_move.py``)
+_Checker = InputChecker
 
 
 class _Loaded(NamedTuple):
@@ -576,12 +589,10 @@ def _unit(v):
 
 
 def _read_model_description(fmu_path, chk, key, fmi):
-    """fmpy's model description of the FMU file (``fmi``: the edition expected, None when
-    it is read from the file)."""
-    from fmpy import read_model_description
-
+    """The model description of the FMU file (:func:`cosim.engine.modeldesc.read_model_description`;
+    ``fmi``: the edition expected, None when it is read from the file)."""
     try:
-        return read_model_description(str(fmu_path), validate=False)
+        return modeldesc.read_model_description(fmu_path)
     except Exception as exc:  # fmpy raises various errors for bad archives
         what = f"FMI {fmi} FMU" if fmi else "FMI 2.0 or 3.0 FMU"
         chk.fail(key, f"expected a readable {what} at {fmu_path}: {exc}".splitlines()[0])
@@ -607,23 +618,22 @@ def _read_variables(md, fmu_path, chk, key, fmi="2.0", structural=None):
 
 def _fmi3_variables(md, fmu_path, structural):
     """``(variables, refused)`` of an FMI 3.0 FMU: the variables under the master's type
-    names, an array as its elements (:func:`cosim.fmi3.elements`; one sized by structural
-    parameters takes their values in ``structural``, else their start values), and
-    ``{name: why}`` of each variable that is neither a scalar nor an array of known size
-    of a type the master exchanges. Nothing is refused here: a variable the scenario does
-    not use never refuses its FMU."""
-    from .fmi3 import TYPES, elements, string_array_starts
-
-    texts = string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions
-                                                 for v in md.modelVariables) else {}
+    names, an array as its elements (:func:`cosim.engine.modeldesc.elements`; one sized by
+    structural parameters takes their values in ``structural``, else their start values),
+    and ``{name: why}`` of each variable that is neither a scalar nor an array of known
+    size of a type the master exchanges. Nothing is refused here: a variable the scenario
+    does not use never refuses its FMU."""
+    types = modeldesc.FMI3_TYPES
+    texts = modeldesc.string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions
+                                                           for v in md.modelVariables) else {}
     out, refused = {}, {}
     for v in md.modelVariables:
-        why = _not_exchanged(v, TYPES, structural)
+        why = _not_exchanged(v, types, structural)
         if why:
             refused[v.name] = why
             continue
-        for name, start, element in elements(_sized(v, structural), texts.get(v.name)) or ():
-            out[name] = Variable(name, v.valueReference, TYPES.get(v.type, v.type), v.causality, v.variability,
+        for name, start, element in modeldesc.elements(_sized(v, structural), texts.get(v.name)) or ():
+            out[name] = Variable(name, v.valueReference, types.get(v.type, v.type), v.causality, v.variability,
                                  _unit(v), start, _items(v), element)
     return out, refused
 
@@ -716,12 +726,10 @@ def _unknown(name, comp, variables, refused=None):
     """The error for a name that is no variable; an element out of an FMI 3.0 array's range
     says which elements the array has; a variable the master cannot exchange (``refused``,
     :func:`_fmi3_variables`) says why."""
-    from .fmi3 import TYPES
-
     array = name.split("[", 1)[0]
     if refused and array in refused:
         return (f"variable '{array}' of component '{comp}' is {refused[array]}: expected a scalar or an "
-                f"array of known size of type {', '.join(TYPES)} (FMI 3.0)")
+                f"array of known size of type {', '.join(modeldesc.FMI3_TYPES)} (FMI 3.0)")
     elems = _array_elements(array, variables) if "[" in name else []
     where = f" (array '{array}' has elements {elems[0]} to {elems[-1]})" if elems else ""
     return f"unknown variable '{name}' of component '{comp}'{where}"
@@ -1078,7 +1086,7 @@ def load_scenario(path, *, fmu_dir=None):
     from .build import default_fmu_dir
 
     path = Path(path)
-    chk = _Checker(path)
+    chk = InputChecker(path)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     doc = _read_document(path, chk)
     exp = _read_experiment(doc, path, chk)
@@ -1118,7 +1126,7 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     """
     import dataclasses
 
-    chk = _Checker(source or scenario.path)
+    chk = InputChecker(source or scenario.path)
     comps = {c.name: _Loaded(None, c.variables, None, c.fmu_path, c.step, c.ratio, c.fmi)
              for c in scenario.components}
     driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
