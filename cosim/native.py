@@ -13,9 +13,10 @@ components mixed, when it exchanges scalar Float64 variables only
 (:func:`scalar_float64_exchange`): its ``fmi3SetFloat64``, ``fmi3DoStep`` and
 ``fmi3GetFloat64`` are called with ``nValues`` equal to the number of value references,
 and ``fmi3DoStep``'s out-arguments land in its :class:`Fmi3Step`. A step that returns
-``terminateSimulation`` true with a status of at most Warning comes back as a Discard of
-the step with ``Fmi3Step.ended`` set, which the master reads as the FMU ending the run (as
-its Python loop reads :mod:`cosim.fmi3`'s ``do_step``). An FMI 3.0 component with a connected or recorded Float64 array element, or any
+``terminateSimulation`` true with a status of at most Warning comes back, after its
+outputs were read, as the step's code with the status ``cosim.engine.faults.ENDED`` and
+``Fmi3Step.ended`` set, which the master reads as the FMU ending the run with that step's
+outputs as its last row (as its Python loop reads :mod:`cosim.engine.fmi3`'s ``do_step``). An FMI 3.0 component with a connected or recorded Float64 array element, or any
 Int32, Enumeration, Boolean or String exchange, sends the run to the Python loop.
 
 The C file is compiled on first use with the system C compiler (``cc``, or ``$CC``) into
@@ -58,7 +59,8 @@ class NativeComp(ctypes.Structure):
 class Fmi3Step(ctypes.Structure):
     """``fmi3DoStep``'s out-arguments for one FMI 3.0 component (``cosim_fmi3_step``), and
     ``ended``: set when a step returned ``terminateSimulation`` true with a status of at
-    most Warning (``cosim_step`` then reports it as a Discard of the step)."""
+    most Warning (``cosim_step`` then reports it as the step's code with the status
+    ``ENDED``, its outputs read)."""
 
     _fields_ = [("event_handling_needed", ctypes.c_bool), ("terminate_simulation", ctypes.c_bool),
                 ("early_return", ctypes.c_bool), ("last_successful_time", ctypes.c_double),

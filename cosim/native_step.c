@@ -15,11 +15,15 @@
  *
  * Returns 0, or 4 * (index + 1) + code for the first failing component: code 1 set,
  * 2 step, 3 get (the FMI status in *status), 0 a non-finite output. An FMI 3.0 step that
- * returns terminateSimulation true with a status of at most Warning is a Discard (code 2,
- * status 2) with its record's `ended` set, as cosim/fmi3.py's do_step reports it.
+ * returns terminateSimulation true with a status of at most Warning ends the run after
+ * its outputs were read (and checked): code 2 with *status = COSIM_ENDED and its record's
+ * `ended` set, as cosim/engine/fmi3.py's do_step reports it (cosim.engine.faults.ENDED).
  */
 #include <stdbool.h>
 #include <stddef.h>
+
+/* not an FMI status: the step ended the simulation, its outputs are read (faults.ENDED) */
+#define COSIM_ENDED 6
 
 typedef int (*cosim_do_step_t)(void*, double, double, int);
 typedef int (*cosim_get_real_t)(void*, const unsigned int*, size_t, double*);
@@ -74,7 +78,7 @@ static int cosim_set_inputs(const cosim_comp* p, const double* buf)
     return p->set_real.fmi3(p->c, p->in_vrs, p->n_in, p->in_vals, p->n_in);
 }
 
-/* The step's status (an FMI 3.0 step that ends the simulation: Discard, and `ended` set). */
+/* The step's status (an FMI 3.0 step that ends the simulation: COSIM_ENDED, `ended` set). */
 static int cosim_do_step(const cosim_comp* p, double t)
 {
     cosim_fmi3_step* o = p->fmi3;
@@ -85,7 +89,7 @@ static int cosim_do_step(const cosim_comp* p, double t)
                          &o->early_return, &o->last_successful_time);
     if (o->terminate_simulation && st < 2) {
         o->ended = 1;
-        return 2;
+        return COSIM_ENDED;
     }
     return st;
 }
@@ -126,14 +130,14 @@ long cosim_step(const cosim_comp* comps, size_t n, double t, long j, int jacobi,
             }
         }
         st = cosim_do_step(p, t);
-        if (st > 1) {
+        if (st > 1 && st != COSIM_ENDED) {
             *status = st;
             return 4 * (long)(i + 1) + 2;
         }
         if (p->n_out) {
-            st = cosim_get_outputs(p);
-            if (st > 1) {
-                *status = st;
+            int got = cosim_get_outputs(p);
+            if (got > 1) {
+                *status = got;
                 return 4 * (long)(i + 1) + 3;
             }
             for (k = 0; k < p->n_out; k++) {
@@ -141,6 +145,10 @@ long cosim_step(const cosim_comp* comps, size_t n, double t, long j, int jacobi,
                 if (!(v - v == 0.0)) /* NaN or infinite (compiled without fast-math) */
                     return 4 * (long)(i + 1);
             }
+        }
+        if (st == COSIM_ENDED) { /* its outputs read: the run keeps them as its last row */
+            *status = st;
+            return 4 * (long)(i + 1) + 2;
         }
     }
     return 0;

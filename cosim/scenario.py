@@ -642,6 +642,8 @@ def _not_exchanged(v, types, structural):
     """Why the master cannot exchange FMI 3.0 variable ``v`` ('' if it can)."""
     if v.type not in types:
         return f"of type {v.type}"
+    if v.type == "Binary" and getattr(v, "dimensions", None):
+        return "a Binary array (Binary variables are exchanged as scalars only)"
     for d in getattr(v, "dimensions", None) or ():
         size = d.variable.name if d.variable is not None else None
         if d.start is None and (size is None or (size not in structural and d.variable.start is None)):
@@ -866,7 +868,8 @@ def _make_components(comps, exp, chk):
     for cname, lc in comps.items():
         key = f"components.{cname}"
         params = _assign(chk.table(lc.raw.get("parameters", {}), f"{key}.parameters"), cname,
-                         lc.variables, chk, f"{key}.parameters", ("parameter",), lc.refused)
+                         lc.variables, chk, f"{key}.parameters", ("parameter", "structuralParameter"),
+                         lc.refused)
         inputs = _assign(chk.table(lc.raw.get("inputs", {}), f"{key}.inputs"), cname,
                          lc.variables, chk, f"{key}.inputs", ("input",), lc.refused)
         components.append(Component(cname, lc.fmu_path, lc.md.guid, lc.md.coSimulation.modelIdentifier,

@@ -1,9 +1,12 @@
 """The per-step value exchange shared by both FMI editions: the exchange buffer's views, the
 run's :class:`StringTable` and the base of the typed (non-Real) exchange.
 
-Every value a run moves lives in one buffer of doubles: a Real as itself, a 32-bit integer
-and a Boolean exactly (0/1), a String as its index in the run's :class:`StringTable`. So
-recording, holding and both couplings move every type alike.
+Every value a run moves lives in one buffer of doubles: a Real as itself, a Float32, an
+integer of at most 32 bits and a Boolean exactly (0/1), a 64-bit integer as its own 64 bits
+in the double's place (:func:`integer_bits`: a double holds integers exactly up to 2^53
+only; never computed with, only copied), a String or a Binary as its index in the run's
+:class:`StringTable`. So recording, holding and both couplings move every type alike, and
+:mod:`cosim.results` decodes each column by its type.
 """
 from __future__ import annotations
 
@@ -14,6 +17,12 @@ def doubles(arr):
     """A flat memoryview of doubles on a ctypes array: iterating and indexing it is several
     times faster than the ctypes array itself (``sum`` of 15 values: 0.27 against 1.7 us)."""
     return memoryview(arr).cast("B").cast("d")
+
+
+def integer_bits(view, signed):
+    """A view of the same memory as the doubles ``view`` whose items are 64-bit integers
+    (``signed``: Int64, else UInt64): an item set through it holds the integer's bits."""
+    return view.cast("B").cast("q" if signed else "Q")
 
 
 def gil_holding_library(dll):
@@ -37,12 +46,13 @@ def bound_function(lib, name):
 
 
 class StringTable:
-    """The String values of one run, each kept once: the exchange buffer carries a String
-    as its index here (a double), so recording, holding and both couplings move it as they
-    move any value, and the run's rows are decoded to text only when written.
+    """The String (and FMI 3.0 Binary) values of one run, each kept once: the exchange
+    buffer carries such a value as its index here (a double), so recording, holding and
+    both couplings move it as they move any value, and the run's rows are decoded only when
+    written (a text as itself, ``bytes`` as hex).
 
-    ``values[k]`` is the text of index ``k``; :meth:`index` adds a text seen for the first
-    time. A run's table only grows (a few distinct texts in any sensible run).
+    ``values[k]`` is the text (or bytes) of index ``k``; :meth:`index` adds one seen for
+    the first time. A run's table only grows (a few distinct values in any sensible run).
     """
 
     def __init__(self):
@@ -63,14 +73,19 @@ class StringTable:
 
 
 class TypedExchange:
-    """The per-step exchange of one component's Integer, Enumeration, Boolean and String
-    variables through the exchange buffer (an edition's adapter says which FMI functions:
-    :meth:`outputs` and :meth:`inputs` fill :attr:`reads` and :attr:`writes`).
+    """The per-step exchange of one component's non-Real variables through the exchange
+    buffer (an edition's adapter says which FMI functions: :meth:`outputs` and
+    :meth:`inputs` fill :attr:`reads` and :attr:`writes`).
 
     One get per type after each step, one set per type before it, each
-    ``fn(c, vrs, n, vals)``. A String an FMU returns is its memory only until its next
-    call: it is copied (``bytes``) and decoded in the same statement. Runs with such
-    variables step in the Python loop (the compiled helper moves Reals only).
+    ``fn(c, vrs, n, vals)``, and per call how its values enter the buffer (``kind``):
+    ``integer`` (a C integer, a Float32 or a Boolean set from ``int``), ``float`` (a
+    Float32, set as it is), ``boolean`` (0/1), ``bits`` (a 64-bit integer,
+    :func:`integer_bits`), ``string`` or ``binary`` (an index in the run's
+    :class:`StringTable`; a Binary call's ``vals`` is a list of ``bytes``). A String an
+    FMU returns is its memory only until its next call: it is copied (``bytes``) and
+    decoded in the same statement. Runs with such variables step in the Python loop (the
+    compiled helper moves Reals only).
     """
 
     def __init__(self, inst, strings):
@@ -93,6 +108,10 @@ class TypedExchange:
         """Set ``(variable, buffer slot)`` pairs from the exchange buffer before each step."""
         raise NotImplementedError
 
+    def _destination(self, view, kind, call):
+        """Where a read of ``kind`` stores its values: ``view``, or its 64-bit integer view."""
+        return integer_bits(view, "UInt64" not in call) if kind == "bits" else view
+
     def read(self):
         """After a step (and after initialisation): 0, or ``(status, call)`` of a failed read."""
         c, view = self.inst.c, self.out_view
@@ -100,12 +119,17 @@ class TypedExchange:
             st = fn(c, vrs, n, vals)
             if st > 1:
                 return st, name
-            if kind == "integer":
+            if kind in ("integer", "float", "bits"):
+                dest = self._destination(view, kind, name)
                 for k, p in enumerate(positions):
-                    view[p] = vals[k]
+                    dest[p] = vals[k]
             elif kind == "boolean":
                 for k, p in enumerate(positions):
                     view[p] = 1.0 if vals[k] else 0.0
+            elif kind == "binary":  # vals[k]: bytes copied by the call's wrapper
+                index = self.strings.index
+                for k, p in enumerate(positions):
+                    view[p] = index(vals[k])
             else:  # vals[k] copies the FMU's bytes (a NULL pointer reads as "")
                 index = self.strings.index
                 for k, p in enumerate(positions):
@@ -115,11 +139,19 @@ class TypedExchange:
     def write(self):
         """Before a step: 0, or ``(status, call)`` of a failed set."""
         c, view = self.inst.c, self.buf_view
-        for fn, vrs, n, vals, slots, name, string in self.writes:
-            if string:
+        for fn, vrs, n, vals, slots, name, kind in self.writes:
+            if kind == "string":
                 text = self.strings.text
                 for k, s in enumerate(slots):
                     vals[k] = text(view[s]).encode("utf-8")
+            elif kind == "binary":
+                text = self.strings.text
+                for k, s in enumerate(slots):
+                    vals[k] = text(view[s])
+            elif kind in ("float", "bits"):
+                source = self._destination(view, kind, name)
+                for k, s in enumerate(slots):
+                    vals[k] = source[s]
             else:
                 for k, s in enumerate(slots):
                     vals[k] = int(view[s])

@@ -4,7 +4,10 @@ A status worse than Warning stops the run with a :class:`~cosim.errors.RunFault`
 component, variable, time, step and the FMU's last error message; Discard from a step that
 the FMU says ended the simulation (FMI 2.0: ``fmi2Terminated``, not believed from a
 PythonFMU FMU, which says so after every failed step; FMI 3.0: ``terminateSimulation``)
-is a normal end, :class:`SimulationEnded`. Pending (an asynchronous step) is refused.
+is a normal end, :class:`SimulationEnded`. An FMI 3.0 step that returns
+``terminateSimulation`` with a status of at most Warning comes back as :data:`ENDED`
+(no FMI status): its outputs at ``lastSuccessfulTime`` are read and the run keeps them as
+its last row (:attr:`SimulationEnded.kept_time`, :func:`cosim.engine.run` reads them). Pending (an asynchronous step) is refused.
 """
 from __future__ import annotations
 
@@ -13,10 +16,22 @@ from ..errors import RunFault
 #: FMI status names by code (the same in both editions)
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 _DISCARD, _PENDING = 2, 5
+#: not an FMI status: the step ended the simulation and its outputs are kept (FMI 3.0's
+#: ``terminateSimulation``; the compiled helper reports it alike, ``native_step.c``)
+ENDED = 6
 
 
 class SimulationEnded(Exception):
-    """An FMU ended the simulation itself (a normal end of the run, never shown as an error)."""
+    """An FMU ended the simulation itself (a normal end of the run, never shown as an error).
+
+    ``kept_time``: the time of the row the run keeps after the step that ended it (FMI
+    3.0's ``lastSuccessfulTime``; the run reads ``component``'s outputs there), or None
+    (FMI 2.0: the run ends at the step's start)."""
+
+    def __init__(self, message, kept_time=None, component=None):
+        super().__init__(message)
+        self.kept_time = kept_time
+        self.component = component
 
 
 def fault_detail(inst, call, status, logger):
@@ -44,9 +59,32 @@ def guard(inst, call, fn, t, logger, *, variable=None, step=0):
     return res
 
 
+def load_failed(comp, exc, t, logger):
+    """The :class:`RunFault` of ``comp``'s FMU that could not be loaded or instantiated
+    (``exc``: what fmpy raised): one line naming the component and the loader's reason,
+    the dynamic loader's error for a binary that does not load (``undefined symbol: ...``,
+    a missing library), else the FMU's last logged error (``wrong guid``) or fmpy's
+    message."""
+    loader = exc.__context__ if isinstance(exc.__context__, OSError) else exc if isinstance(exc, OSError) else None
+    if loader is not None:
+        text = str(loader)
+        path, sep, reason = text.partition(".so: ")
+        binary = f"binaries/{path.rsplit('/binaries/', 1)[-1]}.so" if sep and "/binaries/" in path else "its binary"
+        detail = f"the FMU's binary {binary} does not load: {reason if sep else text}"
+    else:
+        msg = logger.last_error(comp.name)
+        detail = f"the FMU could not be instantiated: {msg or exc}"
+    return RunFault(comp.name, None, t, 0, " ".join(detail.split()))
+
+
 def step_failed(inst, status, t, j, logger):
     """A step returned ``status`` > Warning: raise :class:`SimulationEnded` for a Discard of
-    a step that ended the simulation (see the module docstring), else the :class:`RunFault`."""
+    a step that ended the simulation, or for :data:`ENDED` (the run then reads the outputs
+    at ``lastSuccessfulTime``: see the module docstring), else the :class:`RunFault`."""
+    if status == ENDED:
+        last = inst.last_successful_time()
+        raise SimulationEnded(f"{inst.name} ended the simulation at t = {last:.6g} s ({inst.end_signal}) in the "
+                              f"step from t = {t:.6g} s; its outputs there are the last row", last, inst)
     if status == _DISCARD and inst.ended_simulation() and not logger.ended_with_error(inst.name):
         last = inst.last_successful_time()
         when = f" at t = {last:.6g} s" if last is not None else ""
@@ -59,8 +97,9 @@ def step_failed(inst, status, t, j, logger):
 
 
 def check_finite(inst, t, j):
-    """Raise the RunFault naming the first non-finite output of ``inst``."""
-    for name, v in zip(inst.out_names, inst.out_vals):
+    """Raise the RunFault naming the first non-finite Real output of ``inst`` (its block's
+    first ``n_out``; the others are typed values, a 64-bit integer's bits among them)."""
+    for name, v in zip(inst.out_names[:inst.n_out], inst.out_vals):
         if v - v != 0.0:
             raise RunFault(inst.name, name, t, j, f"non-finite value {v!r}")
 
@@ -84,6 +123,7 @@ def native_fault(code, status, instances, t, j, logger, fmi3_steps=()):
         out = fmi3_steps[code // 4 - 1] if fmi3_steps else None
         if out is not None and out.ended:  # terminateSimulation, as the FMI 3.0 do_step reports it
             inst.terminated = True
+            inst.ended_at = out.last_successful_time
         step_failed(inst, status, t, j, logger)
     call = {1: "set_real", 2: "do_step", 3: "get_real"}.get(kind, "cosim_step")
     raise RunFault(inst.name, None, t + inst.h if kind == 3 else t, j, fault_detail(inst, call, status, logger))

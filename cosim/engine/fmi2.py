@@ -46,7 +46,7 @@ class Fmi2TypedExchange(TypedExchange):
         self.buf_view = buf_view
         for (_, set_, ctype), items in self._group(pairs).items():
             self.writes.append((*self.bound(set_, items, ctype), [s for _, s in items], set_,
-                                set_ == "fmi2SetString"))
+                                "string" if set_ == "fmi2SetString" else "integer"))
 
 
 class Fmi2Component(Component):

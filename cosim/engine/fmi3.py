@@ -7,9 +7,10 @@ an array of fixed shape as its elements, ``element = (index, size)``).
 * The exchange functions keep the neutral argument lists of
   :class:`~cosim.engine.component.Component` and call ``fmi3DoStep``, ``fmi3GetFloat64``
   and ``fmi3SetFloat64`` (which take the value count and the step's out-flags too).
-  ``fmi3DoStep`` with ``terminateSimulation`` true (and a status of at most Warning) is
-  the FMI 3.0 form of FMI 2.0's Discard with ``fmi2Terminated``: ``do_step`` then returns
-  Discard and :meth:`Fmi3Component.ended_simulation` is true.
+  ``fmi3DoStep`` with ``terminateSimulation`` true (and a status of at most Warning) ends
+  the run after that step: ``do_step`` then returns :data:`~cosim.engine.faults.ENDED`,
+  :meth:`Fmi3Component.ended_simulation` is true and the run keeps the step's outputs,
+  read at :meth:`~Fmi3Component.last_successful_time`, as its last row.
 * Per type and direction the instance makes one call for all the arrays and scalars it
   exchanges, whole arrays (:class:`WholeArrays`, ``nValues`` the sum of their sizes), and
   moves each element to or from its place: for the values :math:`v` of the call and the
@@ -34,17 +35,33 @@ from typing import NamedTuple
 from .. import native
 from .component import Component
 from .exchange import TypedExchange, bound_function, gil_holding_library
+from .faults import ENDED
 
-#: per master type: FMI 3.0 get and set functions, C value type, how a value enters the buffer
+#: per master type: FMI 3.0 get and set functions, C value type, how a value enters the
+#: buffer (:class:`~cosim.engine.exchange.TypedExchange`: a 64-bit integer as its bits; a
+#: Binary's C values are pointers, its calls wrapped by :func:`binary_reader`)
 TYPED_CALLS = {"Integer": ("fmi3GetInt32", "fmi3SetInt32", ctypes.c_int32, "integer"),
                "Enumeration": ("fmi3GetInt64", "fmi3SetInt64", ctypes.c_int64, "integer"),
                "Boolean": ("fmi3GetBoolean", "fmi3SetBoolean", ctypes.c_bool, "boolean"),
-               "String": ("fmi3GetString", "fmi3SetString", ctypes.c_char_p, "string")}
+               "String": ("fmi3GetString", "fmi3SetString", ctypes.c_char_p, "string"),
+               "Float32": ("fmi3GetFloat32", "fmi3SetFloat32", ctypes.c_float, "float"),
+               "Int8": ("fmi3GetInt8", "fmi3SetInt8", ctypes.c_int8, "integer"),
+               "UInt8": ("fmi3GetUInt8", "fmi3SetUInt8", ctypes.c_uint8, "integer"),
+               "Int16": ("fmi3GetInt16", "fmi3SetInt16", ctypes.c_int16, "integer"),
+               "UInt16": ("fmi3GetUInt16", "fmi3SetUInt16", ctypes.c_uint16, "integer"),
+               "UInt32": ("fmi3GetUInt32", "fmi3SetUInt32", ctypes.c_uint32, "integer"),
+               "Int64": ("fmi3GetInt64", "fmi3SetInt64", ctypes.c_int64, "bits"),
+               "UInt64": ("fmi3GetUInt64", "fmi3SetUInt64", ctypes.c_uint64, "bits"),
+               "Binary": ("fmi3GetBinary", "fmi3SetBinary", ctypes.c_void_p, "binary")}
 
-#: fmpy's FMU3Slave getter and setter per master type
+#: fmpy's FMU3Slave getter and setter per master type, and the Python type of a value
 SCALAR_CALLS = {"Real": ("getFloat64", "setFloat64", float), "Integer": ("getInt32", "setInt32", int),
                 "Enumeration": ("getInt64", "setInt64", int), "Boolean": ("getBoolean", "setBoolean", bool),
-                "String": ("getString", "setString", str)}
+                "String": ("getString", "setString", str), "Float32": ("getFloat32", "setFloat32", float),
+                "Int8": ("getInt8", "setInt8", int), "UInt8": ("getUInt8", "setUInt8", int),
+                "Int16": ("getInt16", "setInt16", int), "UInt16": ("getUInt16", "setUInt16", int),
+                "UInt32": ("getUInt32", "setUInt32", int), "Int64": ("getInt64", "setInt64", int),
+                "UInt64": ("getUInt64", "setUInt64", int), "Binary": ("getBinary", "setBinary", bytes)}
 
 
 class WholeArrays(NamedTuple):
@@ -120,10 +137,40 @@ def with_count(fn):
     return lambda c, vrs, n, values: fn(c, vrs, n, values, n)
 
 
+def binary_reader(get, count):
+    """``fmi3GetBinary`` as a neutral get ``(c, vrs, n, vals)`` of ``count`` scalars whose
+    ``vals`` is a list: each value's bytes copied into ``vals[k]`` at once (the FMU's
+    memory is valid until its next call only; a NULL pointer reads as no bytes)."""
+    sizes, pointers = (ctypes.c_size_t * count)(), (ctypes.c_void_p * count)()
+
+    def read(c, vrs, n, vals):
+        st = get(c, vrs, n, sizes, pointers, n)
+        if st < 2:
+            for k in range(count):
+                vals[k] = ctypes.string_at(pointers[k], sizes[k]) if pointers[k] else b""
+        return st
+
+    return read
+
+
+def binary_writer(set_, count):
+    """``fmi3SetBinary`` as a neutral set ``(c, vrs, n, vals)`` of ``count`` scalars from
+    the ``bytes`` in the list ``vals`` (the FMU copies them during the call)."""
+    sizes, pointers = (ctypes.c_size_t * count)(), (ctypes.c_char_p * count)()
+
+    def write(c, vrs, n, vals):
+        for k in range(count):
+            sizes[k], pointers[k] = len(vals[k]), vals[k]
+        return set_(c, vrs, n, sizes, pointers, n)
+
+    return write
+
+
 class Fmi3TypedExchange(TypedExchange):
-    """The typed exchange with FMI 3.0's Int32, Int64 (Enumeration), Boolean (a C ``bool``)
-    and String functions, scalars and array elements: one get and one set per type for all
-    of them (whole arrays, :func:`array_reader`, :func:`array_writer`)."""
+    """The typed exchange with FMI 3.0's functions of every type but Float64 (an Enumeration
+    through Int64, a Boolean as a C ``bool``, a Binary through :func:`binary_reader` and
+    :func:`binary_writer`), scalars and array elements: one get and one set per type for
+    all of them (whole arrays, :func:`array_reader`, :func:`array_writer`)."""
 
     def _group(self, pairs):
         by_call = {}
@@ -137,6 +184,9 @@ class Fmi3TypedExchange(TypedExchange):
         get, set_, ctype, kind = calls
         refs = [(v.value_reference, p) for v, p in items]
         fn, vrs, n, vals = self.bound(set_ if setting else get, refs, ctype)
+        if kind == "binary":  # scalars only (the scenario refuses a Binary array)
+            wrap = binary_writer if setting else binary_reader
+            return wrap(fn, len(items)), vrs, n, [b""] * len(items)
         plan = whole_arrays([v for v, _ in items], ctype)
         if plan is None:
             return with_count(fn), vrs, n, vals
@@ -152,8 +202,7 @@ class Fmi3TypedExchange(TypedExchange):
     def inputs(self, pairs, buf_view):
         self.buf_view = buf_view
         for calls, items in self._group(pairs).items():
-            self.writes.append((*self._call(calls, items, True), [s for _, s in items], calls[1],
-                                calls[3] == "string"))
+            self.writes.append((*self._call(calls, items, True), [s for _, s in items], calls[1], calls[3]))
 
 
 class Fmi3Component(Component):
@@ -196,12 +245,13 @@ class Fmi3Component(Component):
         self._step_flags = [ctypes.c_bool(False) for _ in range(3)] + [ctypes.c_double(0.0)]
         super().bind(comp)
         self.terminated = False
+        self.ended_at = None
 
     def exchange_functions(self):
         """``do_step``, ``get_real``, ``set_real`` with the neutral arguments."""
         lib = gil_holding_library(self.dll)
         step, get, set_ = (bound_function(lib, name) for name in ("fmi3DoStep", "fmi3GetFloat64", "fmi3SetFloat64"))
-        terminate = self._step_flags[1]
+        terminate, last_time = self._step_flags[1], self._step_flags[3]
         refs = [ctypes.byref(x) for x in self._step_flags]
         keep = ctypes.c_bool(True)
 
@@ -209,7 +259,8 @@ class Fmi3Component(Component):
             st = step(c, t_arg, h_arg, keep, *refs)
             if terminate.value and st < 2:
                 self.terminated = True
-                return 2
+                self.ended_at = last_time.value
+                return ENDED
             return st
 
         self._get_f64, self._set_f64 = get, set_
@@ -232,8 +283,16 @@ class Fmi3Component(Component):
             self.set_real = array_writer(self._get_f64, self._set_f64, plan, self.in_view)
 
     def setup_experiment(self, start, stop):
-        """Kept for :meth:`enter_initialisation` (FMI 3.0 passes the times there)."""
+        """Kept for :meth:`enter_initialisation` (FMI 3.0 passes the times there); the
+        structural parameters the scenario sets are set now, in Configuration Mode."""
         self.times = (start, stop)
+        structural = [(self.comp.variables[n], v) for n, v in self.comp.parameters.items()
+                      if self.comp.variables[n].causality == "structuralParameter"]
+        if structural:
+            self.fmu.enterConfigurationMode()
+            for var, value in structural:
+                getattr(self.fmu, SCALAR_CALLS[var.type][1])([var.value_reference], [value])
+            self.fmu.exitConfigurationMode()
 
     def enter_initialisation(self):
         start, stop = self.times
@@ -250,7 +309,10 @@ class Fmi3Component(Component):
 
     def set_value(self, var, value):
         """Set a parameter or input of any type, or one array element (the others kept:
-        the array is read, changed and set; initialisation and events)."""
+        the array is read, changed and set; initialisation and events). A structural
+        parameter was set in Configuration Mode (:meth:`setup_experiment`)."""
+        if var.causality == "structuralParameter":
+            return
         get, set_, convert = SCALAR_CALLS[var.type]
         if not var.element:
             getattr(self.fmu, set_)([var.value_reference], [convert(value)])
@@ -281,3 +343,7 @@ class Fmi3Component(Component):
     def ended_simulation(self):
         """True after a step that returned ``terminateSimulation``."""
         return self.terminated
+
+    def last_successful_time(self):
+        """``lastSuccessfulTime`` of the step that ended the simulation (None before one)."""
+        return self.ended_at if self.terminated else None

@@ -22,10 +22,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-#: FMI 3.0 variable types the master exchanges (scalars and arrays of fixed size), as the
-#: master's type names
+#: FMI 3.0 variable types the master exchanges (scalars and arrays of known size; Binary
+#: scalars only), as the master's type names (the FMI 2.0 names where FMI 2.0 has the type)
 FMI3_TYPES = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Enumeration", "Boolean": "Boolean",
-              "String": "String"}
+              "String": "String", "Float32": "Float32", "Int8": "Int8", "UInt8": "UInt8", "Int16": "Int16",
+              "UInt16": "UInt16", "UInt32": "UInt32", "Int64": "Int64", "UInt64": "UInt64", "Binary": "Binary"}
 
 _PARSED = {}  # (resolved path, mtime_ns, size) -> fmpy ModelDescription
 _FACTS = {}  # the same key -> fmu_facts

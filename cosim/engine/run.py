@@ -74,6 +74,7 @@ recorded up to then are on disk and ``run.json`` says ``"completed": false``.
 """
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -86,8 +87,8 @@ from ..realtime import WallClockPacer
 from ..results import RESULT_FILES, Recorder, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from ..scenario import COUPLINGS, load_scenario
 from .exchange import StringTable
-from .faults import SimulationEnded
-from .initialise import initialisation_order, initialise
+from .faults import SimulationEnded, load_failed
+from .initialise import initialisation_order, initialise, read_outputs
 from .logger import shared_logger
 from .loop import Clock, EventQueue, Progress, step_loop
 from .options import RunOptions
@@ -278,7 +279,7 @@ def _run(plan, out_dir):
     requests = stop_control().requests
     try:
         for comp in scenario.components:
-            instances.append(pool.acquire(comp, plan.unzipped[comp.name], logger, reuse=options.reuse_instances))
+            instances.append(_acquire(pool, comp, plan.unzipped[comp.name], logger, options, scenario.start))
         stepper, multirate = _prepare(instances, scenario, coupling, strings, recorder, clock, logger, options)
         initialise(instances, scenario, plan.init_order, logger)
         run_info["native_step"] = isinstance(stepper, NativeStepper)
@@ -289,6 +290,9 @@ def _run(plan, out_dir):
     except SimulationEnded as end:  # an FMU ended the simulation: a normal end at t_j
         run_info["ended_by"] = str(end)
         run_info["end_time"] = clock.time(clock.j)
+        if end.kept_time is not None:  # its step's outputs are the last row
+            fault = _keep_ended_step(end, recorder, clock, logger)
+            run_info["end_time"] = end.kept_time
     except RunFault as exc:
         fault = exc
     except OSError as exc:  # signals.csv: disk full, file system gone
@@ -308,6 +312,38 @@ def _run(plan, out_dir):
                        units={n: units[n] for n in mem_names}, completed=fault is None, steps_done=clock.j,
                        wall_time=time.perf_counter() - wall0, error=error, out_dir=out_dir)
     return _finish(result, run_info, fault, logger, out_dir, plan.figures)
+
+
+def _acquire(pool, comp, unzip_dir, logger, options, t0):
+    """An instance of ``comp`` from the pool; a binary that does not load, or an
+    instantiation that fails, is the one-line :class:`RunFault` of
+    :func:`~cosim.engine.faults.load_failed`."""
+    cwd = os.getcwd()
+    try:
+        return pool.acquire(comp, unzip_dir, logger, reuse=options.reuse_instances)
+    except Exception as exc:  # fmpy raises Exception for both
+        os.chdir(cwd)  # fmpy leaves the process in the binary's folder when the load fails
+        raise load_failed(comp, exc, t0, logger) from None
+
+
+def _keep_ended_step(end, recorder, clock, logger):
+    """The last row of a run an FMI 3.0 step ended (``terminateSimulation``): the ending
+    component's outputs read at ``lastSuccessfulTime`` and recorded at that time (the
+    other components as they are: under Gauss-Seidel those before it have made the step,
+    those after it have not). The step counts as done. Returns the fault of the read, if
+    any (None)."""
+    inst = end.component
+    try:
+        read_outputs(inst, end.kept_time, clock.j, logger)
+        if inst.pending:  # Jacobi's private block: the row reads the buffer
+            inst.publish()
+        clock.j += 1
+        recorder.sample(clock.j, end.kept_time)
+    except RunFault as exc:
+        return exc
+    except OSError as exc:  # signals.csv
+        return OutputError(describe_os_error(exc))
+    return None
 
 
 def _open_outputs(out_dir, run_info, names, units, types, strings):
@@ -367,8 +403,8 @@ def compute_metrics(scenario, signals):
     values, errors = {}, {}
     if any(signals.dtype[n] != np.float64 for n in signals.dtype.names):
         # Integer and Boolean columns in float64 (squares and |x| of int32 would overflow);
-        # String columns left out (no metric takes one: refused at load)
-        numeric = [n for n in signals.dtype.names if signals.dtype[n].kind != "U"]
+        # String and Binary columns left out (no metric takes one: refused at load)
+        numeric = [n for n in signals.dtype.names if signals.dtype[n].kind not in "UO"]
         as_float = np.empty(len(signals), dtype=[(n, "f8") for n in numeric])
         for n in numeric:
             as_float[n] = signals[n]

@@ -258,11 +258,13 @@ def test_terminate_simulation_ends_the_run_cleanly(c_fmus3, tmp_path):
     path = write_scenario(tmp_path, scenario_text({"term": table}, signals=["term.x", "term.steps"], stop=0.1))
     result = cosim.run(cosim.load_scenario(path), out_dir=tmp_path / "out", figures=False)
     info = json.loads((tmp_path / "out" / "run.json").read_text())
-    # the step from t = 0.03 s (the 4th) sets terminateSimulation: the run ends at t = 0.03 s
-    assert result.completed and result.steps_done == 3 and info["error"] is None
-    assert info["ended_by"].startswith("term ended the simulation")
-    assert result.signals["term.steps"].tolist() == [0, 1, 2, 3]
-    np.testing.assert_allclose(result.signals["term.x"], [0.0, 0.01, 0.02, 0.03], rtol=1e-15)
+    # the step from t = 0.03 s (the 4th) sets terminateSimulation: its outputs at its
+    # lastSuccessfulTime, 0.04 s, are the last row
+    assert result.completed and result.steps_done == 4 and info["error"] is None
+    assert info["ended_by"].startswith("term ended the simulation at t = 0.04 s")
+    assert result.signals["term.steps"].tolist() == [0, 1, 2, 3, 4]
+    np.testing.assert_allclose(result.signals["term.x"], [0.0, 0.01, 0.02, 0.03, 0.04], rtol=1e-15)
+    np.testing.assert_allclose(result.signals["time"], [0.0, 0.01, 0.02, 0.03, 0.04], rtol=1e-15)
 
 
 def test_a_warning_of_fmi3_do_step_is_kept_and_the_run_goes_on(c_fmus3, tmp_path):

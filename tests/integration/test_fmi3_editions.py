@@ -366,19 +366,19 @@ class Odd3(Fmi3Slave):
 '''
 
 
-@pytest.mark.parametrize("kind, value, dims, what", [
-    ("Int64", "3", "", "of type Int64"),
-    ("Int64", "np.array([1, 2])", ', dimensions=[Dimension(start="2")], getter=lambda: [1, 2]', "of type Int64"),
+@pytest.mark.parametrize("kind, value, dims, given", [
+    ("Int64", "3", "", "3"),
+    ("Int64", "np.array([1, 2])", ', dimensions=[Dimension(start="2")], getter=lambda: [1, 2]', None),
 ])
-def test_fmi3_variable_the_master_cannot_exchange_is_a_one_line_error(tmp_path, kind, value, dims, what):
+def test_fmi3_int64_variables_are_exchanged(tmp_path, kind, value, dims, given):
+    """An Int64 input (refused before issue 22) loads and is set (a variable the master
+    cannot exchange is refused only when used: tests/integration/test_fmi3_types_scenario.py)."""
     slave = _UNSUPPORTED_SLAVE.format(kind=kind, value=value, dims=dims)
-    scenario = '[experiment]\nstop = 0.1\nbase_step = 0.01\n\n[components.odd]\nfmu = "{fmu}"\nfmi = "3.0"\n'
-    assert "n" not in _own_fmi3_scenario(tmp_path, "odd3", slave, scenario).component("odd").variables  # unused
-    with pytest.raises(ScenarioError) as info:  # used: refused, named
-        _own_fmi3_scenario(tmp_path, "odd3", slave, scenario + "inputs = {{ n = 3 }}\n")
-    assert str(info.value) == (f"{tmp_path / 'odd3.toml'}: components.odd.inputs.n: variable 'n' of "
-                               f"component 'odd' is {what}: expected a scalar or an array of known "
-                               "size of type Float64, Int32, Enumeration, Boolean, String (FMI 3.0)")
+    scenario = ('[experiment]\nstop = 0.1\nbase_step = 0.01\n\n[components.odd]\nfmu = "{fmu}"\nfmi = "3.0"\n'
+                + (f"inputs = {{{{ n = {given} }}}}\n" if given else ""))  # the array has no setter: its start
+    loaded = _own_fmi3_scenario(tmp_path, "odd3", slave, scenario)
+    assert {v.type for v in loaded.component("odd").variables.values() if v.causality == "input"} == {"Int64"}
+    assert run(loaded).completed
 
 
 def test_bad_parameter_of_an_fmi3_edition_stops_the_run_with_its_message(fmi3_dir, write_scenario):

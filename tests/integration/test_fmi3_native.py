@@ -234,13 +234,16 @@ def test_fmi3_component_ending_or_failing_behaves_as_in_the_python_loop(fmi3_dir
     runs = _both_loops(_stop_scenario(tmp_path, fmi3_dir, stop_fmu, mode), tmp_path, coupling)
     _assert_same_run(runs)
     outcome, info = runs["native"]
-    assert len(_signals(outcome)) == 6 and _signals(outcome)["time"][-1] == 0.05  # the rows up to t = 0.05 s
+    # the rows up to t = 0.05 s; terminateSimulation keeps its step's outputs, at lastSuccessfulTime 0.06 s
+    rows, last = (7, 0.06) if mode == 1 else (6, 0.05)
+    assert len(_signals(outcome)) == rows and _signals(outcome)["time"][-1] == pytest.approx(last, abs=1e-15)
     for loop in ("native", "python"):  # and on disk
-        assert len((tmp_path / loop / "signals.csv").read_text().splitlines()) == 1 + 6
-    if mode == 1:  # a normal end at t = 0.05 s
-        assert outcome.completed and info["completed"] is True and info["steps_done"] == 5
-        assert outcome.ended_by == ("stop ended the simulation (fmi3DoStep returned terminateSimulation) in the "
-                                    "step from t = 0.05 s")
+        assert len((tmp_path / loop / "signals.csv").read_text().splitlines()) == 1 + rows
+    if mode == 1:  # a normal end after the step from t = 0.05 s
+        assert outcome.completed and info["completed"] is True and info["steps_done"] == 6
+        assert outcome.ended_by == ("stop ended the simulation at t = 0.06 s (fmi3DoStep returned "
+                                    "terminateSimulation) in the step from t = 0.05 s; its outputs there are "
+                                    "the last row")
     else:
         assert isinstance(outcome, RunFault) and info["completed"] is False and message in str(outcome)
         assert "\n" not in str(outcome)
@@ -285,8 +288,9 @@ def test_c_written_fmi3_fmu_ending_or_warning_behaves_as_in_the_python_loop(c_fm
     _assert_same_run(runs)
     (result, info), (_, py_info) = runs["native"], runs["python"]
     assert result.completed and info.get("fmu_warnings") == py_info.get("fmu_warnings")
-    if name == "Terminator3":  # the 4th step, from t = 0.03 s, ends the run there
-        assert result.steps_done == 3 and result.ended_by.startswith("c3 ended the simulation")
+    if name == "Terminator3":  # the 4th step, from t = 0.03 s, ends the run; its outputs at 0.04 s kept
+        assert result.steps_done == 4 and result.ended_by.startswith("c3 ended the simulation at t = 0.04 s")
+        assert result.signals["time"][-1] == 0.04 and result.signals["c3.x"][-1] == 0.04
         assert "fmi3DoStep returned terminateSimulation" in result.ended_by
     else:
         assert result.steps_done == 10 and "step 2 is only approximate" in str(info["fmu_warnings"]["c3"])

@@ -26,8 +26,8 @@ import cosim
 from c_fmus3 import c_fmus3, scenario_text  # noqa: F401  (c_fmus3: the session fixture)
 from cosim.results import read_signals
 
-# the FMI 3.0 adapter exchanges these types once issue 22's second part lands (removed then)
-pytestmark = pytest.mark.xfail(strict=True, reason="issue 22: the FMI 3.0 adapter does not exchange these yet")
+
+
 
 STEP, STOP = 0.01, 0.08
 N_ROWS = 9
@@ -126,11 +126,11 @@ def largest_difference(ours, theirs):
     return max(abs(a - b) for a, b in zip(ours, theirs))
 
 
-def _run(tmp_path, components, **kw):
+def _run(tmp_path, components, options=None, **kw):
     path = tmp_path / "types3.toml"
-    path.write_text(scenario_text(components, **kw))
+    path.write_text(scenario_text(components, **{"stop": STOP, "step": STEP, **kw}))
     out = tmp_path / "out"
-    result = cosim.run(cosim.load_scenario(path), out_dir=out, figures=False)
+    result = cosim.run(cosim.load_scenario(path), out_dir=out, figures=False, options=options)
     return result, out
 
 
@@ -147,8 +147,7 @@ def types3_run(c_fmus3, tmp_path_factory):
     recorded: ``(result, out_dir)``."""
     tmp = tmp_path_factory.mktemp("types3")
     table = {"fmu": c_fmus3["Types3"], "parameters": PARAMETERS, "inputs": INPUTS}
-    return _run(tmp, {"t": table}, signals=[f"t.{n}" for n in OUTPUTS], stop=STOP, step=STEP,
-                extra=_event_extra("t"))
+    return _run(tmp, {"t": table}, signals=[f"t.{n}" for n in OUTPUTS], extra=_event_extra("t"))
 
 
 @pytest.fixture(scope="module")
@@ -285,12 +284,14 @@ def test_an_array_sized_by_a_structural_parameter_equals_fmpy(c_fmus3, tmp_path,
 
 
 @pytest.mark.parametrize("native", [False, True])
-def test_terminate_simulation_keeps_the_outputs_at_last_successful_time(c_fmus3, tmp_path, monkeypatch,
-                                                                         native):
-    import cosim.master
+def test_terminate_simulation_keeps_the_outputs_at_last_successful_time(c_fmus3, tmp_path, native):
+    from cosim.engine.options import RunOptions
+    from cosim.native import step_function
 
-    monkeypatch.setattr(cosim.master, "NATIVE", native)
-    result, out = _run(tmp_path, {"e": {"fmu": c_fmus3["EarlyStop3"]}}, signals=["e.x"], stop=1.0, step=0.1)
+    if native and step_function() is None:
+        pytest.skip("the compiled step helper needs a C compiler")
+    result, out = _run(tmp_path, {"e": {"fmu": c_fmus3["EarlyStop3"]}}, RunOptions(native=native),
+                       signals=["e.x"], stop=1.0, step=0.1)
     info = json.loads((out / "run.json").read_text())
     from fmpy import simulate_fmu
 
@@ -300,7 +301,7 @@ def test_terminate_simulation_keeps_the_outputs_at_last_successful_time(c_fmus3,
     # the step from 0.2 s ends at stop_at = 0.25 s: its row is kept, at 0.25 s
     assert result.signals["time"].tolist() == [0.0, 0.1, 0.2, 0.25]
     # fmpy records the same values, its last row stamped with the step's end (0.3 s)
-    assert ref["time"].tolist() == [0.0, 0.1, 0.2, 0.3]
+    assert ref["time"].tolist() == pytest.approx([0.0, 0.1, 0.2, 0.3], abs=1e-15)
     assert largest_difference(result.signals["e.x"].tolist(), ref["x"].tolist()) == 0
     back = read_signals(out / "signals.csv")
     assert back["time"].tolist() == [0.0, 0.1, 0.2, 0.25]

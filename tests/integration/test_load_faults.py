@@ -22,8 +22,8 @@ from cosim.cli import main
 from cosim.errors import RunFault
 from cosim.outdir import STAGING_PREFIX
 
-# the engine names load faults once issue 22's second part lands (removed then)
-pytestmark = pytest.mark.xfail(strict=True, reason="issue 22: a load fault is still a traceback")
+
+
 
 #: name -> (the edition's good first component, the loader's reason in the message)
 CASES = {
@@ -49,14 +49,15 @@ def _scenario(tmp_path, fmus, name):
 
 
 @pytest.mark.parametrize("name", list(CASES))
-def test_a_load_fault_is_one_line_naming_the_component_and_the_reason(fmus, tmp_path, capsys, name):
-    path = _scenario(tmp_path, fmus, name)
-    out = tmp_path / "out"
-    code = main(["run", str(path), "--out", str(out)])
+def test_a_load_fault_is_one_line_naming_the_component_and_the_reason(fmus, tmp_path, capsys, monkeypatch, name):
+    _scenario(tmp_path, fmus, name)
+    monkeypatch.chdir(tmp_path)  # relative paths: fmpy leaves a failed load in the binary's folder
+    code = main(["run", "fault.toml", "--out", "out"])
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert code == 1
     assert len(err) == 1 and err[0].startswith("cosim: error: ") and "Traceback" not in err[0], err
-    assert "'bad'" in err[0] and CASES[name][1] in err[0]
+    assert ": bad: " in err[0] and CASES[name][1] in err[0]
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["completed"] is False
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -65,10 +66,10 @@ def test_run_json_says_what_happened_and_nothing_stays_in_staging(fmus, tmp_path
     out = tmp_path / "out"
     with pytest.raises(RunFault) as info:
         cosim.run(cosim.load_scenario(path), out_dir=out, figures=False)
-    assert "'bad'" in str(info.value) and "\n" not in str(info.value)
+    assert ": bad: " in str(info.value) and "\n" not in str(info.value)
     run = json.loads((out / "run.json").read_text())
     assert run["completed"] is False and run["steps_done"] == 0
-    assert "'bad'" in run["error"] and CASES[name][1] in run["error"]
+    assert ": bad: " in run["error"] and CASES[name][1] in run["error"]
     assert "killed" not in run["error"]
     assert not [p.name for p in out.iterdir() if p.name.startswith(STAGING_PREFIX)]
     header = (out / "signals.csv").read_text().splitlines()
