@@ -11,7 +11,7 @@ its last row (:attr:`SimulationEnded.kept_time`, :func:`cosim.engine.run` reads 
 """
 from __future__ import annotations
 
-from ..errors import RunFault
+from ..errors import RunFault, SimulationEnded
 
 #: FMI status names by code (the same in both editions)
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
@@ -19,19 +19,6 @@ _DISCARD, _PENDING = 2, 5
 #: not an FMI status: the step ended the simulation and its outputs are kept (FMI 3.0's
 #: ``terminateSimulation``; the compiled helper reports it alike, ``native_step.c``)
 ENDED = 6
-
-
-class SimulationEnded(Exception):
-    """An FMU ended the simulation itself (a normal end of the run, never shown as an error).
-
-    ``kept_time``: the time of the row the run keeps after the step that ended it (FMI
-    3.0's ``lastSuccessfulTime``; the run reads ``component``'s outputs there), or None
-    (FMI 2.0: the run ends at the step's start)."""
-
-    def __init__(self, message, kept_time=None, component=None):
-        super().__init__(message)
-        self.kept_time = kept_time
-        self.component = component
 
 
 def fault_detail(inst, call, status, logger):
