@@ -72,7 +72,17 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     tolerance = 0.005             # or percent = 5.0 (of |reference|)
 
 Integer values (parameters, inputs, events) must lie in the FMI Integer range
-``[-2**31, 2**31 - 1]``. No key or string may hold control characters (line breaks and
+``[-2**31, 2**31 - 1]``; those of FMI 3.0's Int8 to UInt64 in their type's range, a UInt64
+above ``2**63 - 1`` (which TOML cannot hold as an integer) written as a string of decimal
+digits (``"18446744073709551615"``); a Float32 value within Float32's range; a Binary value
+as hex text (``"c0ffee"``, two digits a byte; signals.csv writes it so too).
+
+An FMI 3.0 variable the master cannot exchange (a Clock, a Binary array, an array whose
+size is a structural parameter without a start value) refuses its FMU only where the
+scenario uses it, naming it; an array sized by a structural parameter has the size of its
+start value, or of the positive integer the component's ``parameters`` give it (set in
+Configuration Mode). An FMU with Scheduled Execution only is refused naming its Clocks.
+No key or string may hold control characters (line breaks and
 tabs are allowed in the free texts ``description``, ``title``, ``xlabel``, ``ylabel`` and
 ``labels``). The file is UTF-8 text (a byte-order mark is allowed) of at most 1 MiB, its
 tables and arrays nested at most 100 deep (:func:`parse_toml`, which reads sweep files too).
@@ -816,9 +826,10 @@ def _split_ref(ref, comps, chk, key):
     comp, var = ref.split(".", 1)
     if comp not in comps:
         chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
-    elems = _expand(var, comps[comp].variables)
+    variables = comps[comp][1]  # a _Loaded, or (anything, variables) (cosim.sweep)
+    elems = _expand(var, variables)
     if not elems:
-        chk.fail(key, _unknown(var, comp, comps[comp].variables, comps[comp].refused))
+        chk.fail(key, _unknown(var, comp, variables, getattr(comps[comp], "refused", None)))
     return comp, elems
 
 

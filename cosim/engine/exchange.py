@@ -108,10 +108,6 @@ class TypedExchange:
         """Set ``(variable, buffer slot)`` pairs from the exchange buffer before each step."""
         raise NotImplementedError
 
-    def _destination(self, view, kind, call):
-        """Where a read of ``kind`` stores its values: ``view``, or its 64-bit integer view."""
-        return integer_bits(view, "UInt64" not in call) if kind == "bits" else view
-
     def read(self):
         """After a step (and after initialisation): 0, or ``(status, call)`` of a failed read."""
         c, view = self.inst.c, self.out_view
@@ -119,8 +115,8 @@ class TypedExchange:
             st = fn(c, vrs, n, vals)
             if st > 1:
                 return st, name
-            if kind in ("integer", "float", "bits"):
-                dest = self._destination(view, kind, name)
+            if kind == "integer" or kind == "float" or kind == "bits":
+                dest = view if kind != "bits" else integer_bits(view, "UInt64" not in name)
                 for k, p in enumerate(positions):
                     dest[p] = vals[k]
             elif kind == "boolean":
@@ -148,8 +144,8 @@ class TypedExchange:
                 text = self.strings.text
                 for k, s in enumerate(slots):
                     vals[k] = text(view[s])
-            elif kind in ("float", "bits"):
-                source = self._destination(view, kind, name)
+            elif kind == "float" or kind == "bits":
+                source = view if kind != "bits" else integer_bits(view, "UInt64" not in name)
                 for k, s in enumerate(slots):
                     vals[k] = source[s]
             else:
