@@ -140,7 +140,16 @@ class RealTimeOverrun(CosimError):
 
 
 class SimulationEnded(Exception):
-    """An FMU ended the simulation itself (a normal end of the run, never shown as an error)."""
+    """An FMU ended the simulation itself (a normal end of the run, never shown as an error).
+
+    ``kept_time``: the time of the row the run keeps after the step that ended it (FMI
+    3.0's ``lastSuccessfulTime``; the run reads ``component``'s outputs there), or None
+    (FMI 2.0: the run ends at the step's start)."""
+
+    def __init__(self, message, kept_time=None, component=None):
+        super().__init__(message)
+        self.kept_time = kept_time
+        self.component = component
 
 
 class BuildIOError(CosimError):

@@ -19,10 +19,11 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     order = ["controller", "plant"]   # Gauss-Seidel order; default: declaration order
 
     [components.plant]
-    fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0
-                                  # co-simulation .fmu file (relative to this file)
-    fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/),
-                                  # or an FMI 3.0 co-simulation file (cosim/engine/fmi3.py)
+    fmu = "AuvPlant"              # a class in build/fmus/, or a path to an FMI 2.0 or 3.0
+                                  # co-simulation .fmu file (relative to this file; its
+                                  # edition is read from the file)
+    fmi = "2.0"                   # or "3.0": the class's FMI 3.0 edition (build/fmus/fmi3/);
+                                  # for a path optional, and then the file's edition
     step = 0.01                   # communication step, integer multiple of base_step
                                   # that divides the run length (stop - start)
     parameters = { omega_o = 1.5, "d_hang" = [0.08, 0.08, 0.0] }   # vectors expand to d_hang[1..3]
@@ -71,7 +72,17 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     tolerance = 0.005             # or percent = 5.0 (of |reference|)
 
 Integer values (parameters, inputs, events) must lie in the FMI Integer range
-``[-2**31, 2**31 - 1]``. No key or string may hold control characters (line breaks and
+``[-2**31, 2**31 - 1]``; those of FMI 3.0's Int8 to UInt64 in their type's range, a UInt64
+above ``2**63 - 1`` (which TOML cannot hold as an integer) written as a string of decimal
+digits (``"18446744073709551615"``); a Float32 value within Float32's range; a Binary value
+as hex text (``"c0ffee"``, two digits a byte; signals.csv writes it so too).
+
+An FMI 3.0 variable the master cannot exchange (a Clock, a Binary array, an array whose
+size is a structural parameter without a start value) refuses its FMU only where the
+scenario uses it, naming it; an array sized by a structural parameter has the size of its
+start value, or of the positive integer the component's ``parameters`` give it (set in
+Configuration Mode). An FMU with Scheduled Execution only is refused naming its Clocks.
+No key or string may hold control characters (line breaks and
 tabs are allowed in the free texts ``description``, ``title``, ``xlabel``, ``ylabel`` and
 ``labels``). The file is UTF-8 text (a byte-order mark is allowed) of at most 1 MiB, its
 tables and arrays nested at most 100 deep (:func:`parse_toml`, which reads sweep files too).
@@ -94,8 +105,16 @@ from .engine import modeldesc
 from .errors import ScenarioError
 
 COUPLINGS = ("gauss-seidel", "jacobi")
-#: output types that can be recorded (a column of signals.csv; a String's is its text)
-RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+#: output types that can be recorded (a column of signals.csv; a String's is its text, a
+#: Binary's its hex)
+RECORDABLE_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Float32", "Int8", "UInt8", "Int16",
+                    "UInt16", "UInt32", "Int64", "UInt64", "Binary")
+#: the range of each FMI 3.0 integer type besides Int32 (the master's Integer)
+INTEGER_RANGES = {"Int8": (-(2 ** 7), 2 ** 7 - 1), "UInt8": (0, 2 ** 8 - 1), "Int16": (-(2 ** 15), 2 ** 15 - 1),
+                  "UInt16": (0, 2 ** 16 - 1), "UInt32": (0, 2 ** 32 - 1), "Int64": (-(2 ** 63), 2 ** 63 - 1),
+                  "UInt64": (0, 2 ** 64 - 1)}
+#: the largest finite Float32
+FLOAT32_MAX = 3.4028234663852886e38
 #: the range of an FMI 2.0 Integer (``fmi2Integer`` is a 32-bit signed int)
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2 ** 31), 2 ** 31 - 1
 
@@ -387,7 +406,8 @@ _Checker = InputChecker
 class _Loaded(NamedTuple):
     """A component as read from its FMU, before its values are checked.
 
-    Item 1 is the variables: :func:`_split_ref` reads ``comps[name][1]``.
+    ``refused``: the FMI 3.0 variables the master cannot exchange, ``{name: why}``;
+    :func:`_split_ref` and :func:`_assign` refuse them when the scenario names them.
     """
 
     raw: dict
@@ -397,6 +417,7 @@ class _Loaded(NamedTuple):
     step: float
     ratio: int
     fmi: str = "2.0"
+    refused: dict | None = None  # {name: why} of the variables the master cannot exchange
 
 
 @dataclass(frozen=True)
@@ -534,13 +555,17 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
 
 
 def _check_fmi2_cs(md, fmu_path, chk, key, fmi="2.0"):
-    """The modelDescription is FMI ``fmi`` (2.0 or 3.0) with a CoSimulation element."""
+    """The modelDescription is FMI ``fmi`` (2.0 or 3.0) with a CoSimulation element; an FMU
+    that offers Scheduled Execution only is refused naming it and its Clocks."""
     if str(md.fmiVersion) != fmi:
         hint = f" (set fmi = \"{md.fmiVersion}\" to run it)" if str(md.fmiVersion) in _EDITIONS else ""
         chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is an FMI "
                       f"{md.fmiVersion} FMU{hint}")
     if md.coSimulation is None:
+        clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
         what = ("a model-exchange-only FMU" if md.modelExchange is not None
+                else f"a Scheduled Execution FMU (Clocks: {', '.join(clocks) or 'none'}), which the master "
+                     f"does not run" if getattr(md, "scheduledExecution", None) is not None
                 else "an FMU without a CoSimulation element")
         chk.fail(key, f"expected an FMI {fmi} co-simulation FMU, {fmu_path} is {what}")
 
@@ -573,52 +598,113 @@ def _unit(v):
     return unit or None
 
 
-def _read_variables(fmu_path, chk, key, fmi="2.0"):
+def _read_model_description(fmu_path, chk, key, fmi):
+    """The model description of the FMU file (:func:`cosim.engine.modeldesc.read_model_description`;
+    ``fmi``: the edition expected, None when it is read from the file)."""
     try:
-        md = modeldesc.read_model_description(fmu_path)
+        return modeldesc.read_model_description(fmu_path)
     except Exception as exc:  # fmpy raises various errors for bad archives
-        chk.fail(key, f"expected a readable FMI {fmi} FMU at {fmu_path}: {exc}".splitlines()[0])
+        what = f"FMI {fmi} FMU" if fmi else "FMI 2.0 or 3.0 FMU"
+        chk.fail(key, f"expected a readable {what} at {fmu_path}: {exc}".splitlines()[0])
+
+
+def _read_variables(md, fmu_path, chk, key, fmi="2.0", structural=None):
+    """``(variables, refused)`` of a checked co-simulation FMU of edition ``fmi``: the
+    variables the master exchanges by name, and ``{name: why}`` of those it cannot
+    exchange (FMI 3.0 only: refused when the scenario uses them, :func:`_unknown`).
+    ``structural``: FMI 3.0 structural parameter values the scenario sets."""
     _check_fmi2_cs(md, fmu_path, chk, key, fmi)
     _check_binary(md, fmu_path, chk, key)
     if fmi == "3.0":
-        return md, _fmi3_variables(md, fmu_path, chk, key)
+        return _fmi3_variables(md, fmu_path, structural or {})
     variables = {
         v.name: Variable(
             v.name, v.valueReference, v.type, v.causality, v.variability, _unit(v), v.start, _items(v)
         )
         for v in md.modelVariables
     }
-    return md, variables
+    return variables, {}
 
 
-def _fmi3_variables(md, fmu_path, chk, key):
-    """The variables of an FMI 3.0 FMU under the master's type names, an array of fixed shape
-    as its elements (:func:`cosim.engine.modeldesc.elements`); a one-line error for a variable that is
-    not local and neither a scalar nor an array of fixed size of a type the master
-    exchanges (arrays checked first: an array sized by a structural parameter is named
-    before that parameter)."""
-    exchanged = [v for v in md.modelVariables if v.causality not in ("local", "independent")]
-    for v in sorted(exchanged, key=lambda v: not getattr(v, "dimensions", None)):
-        what = f"of type {v.type}" if v.type not in modeldesc.FMI3_TYPES else \
-            f"a {v.type} array of variable size" if modeldesc.elements(v) is None else None
-        if what:
-            chk.fail(key, f"variable '{v.name}' of {fmu_path} is {what}: expected a scalar or an array "
-                          f"of fixed size of type {', '.join(modeldesc.FMI3_TYPES)} (FMI 3.0)")
-    texts = modeldesc.string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions for v in exchanged) else {}
-    out = {}
+def _fmi3_variables(md, fmu_path, structural):
+    """``(variables, refused)`` of an FMI 3.0 FMU: the variables under the master's type
+    names, an array as its elements (:func:`cosim.engine.modeldesc.elements`; one sized by
+    structural parameters takes their values in ``structural``, else their start values),
+    and ``{name: why}`` of each variable that is neither a scalar nor an array of known
+    size of a type the master exchanges. Nothing is refused here: a variable the scenario
+    does not use never refuses its FMU."""
+    types = modeldesc.FMI3_TYPES
+    texts = modeldesc.string_array_starts(fmu_path) if any(v.type == "String" and v.dimensions
+                                                           for v in md.modelVariables) else {}
+    out, refused = {}, {}
     for v in md.modelVariables:
-        for name, start, element in modeldesc.elements(v, texts.get(v.name)) or ():
-            out[name] = Variable(name, v.valueReference, modeldesc.FMI3_TYPES.get(v.type, v.type), v.causality, v.variability,
+        why = _not_exchanged(v, types, structural)
+        if why:
+            refused[v.name] = why
+            continue
+        for name, start, element in modeldesc.elements(_sized(v, structural), texts.get(v.name)) or ():
+            out[name] = Variable(name, v.valueReference, types.get(v.type, v.type), v.causality, v.variability,
                                  _unit(v), start, _items(v), element)
-    return out
+    return out, refused
+
+
+def _not_exchanged(v, types, structural):
+    """Why the master cannot exchange FMI 3.0 variable ``v`` ('' if it can)."""
+    if v.type not in types:
+        return f"of type {v.type}"
+    if v.type == "Binary" and getattr(v, "dimensions", None):
+        return "a Binary array (Binary variables are exchanged as scalars only)"
+    for d in getattr(v, "dimensions", None) or ():
+        size = d.variable.name if d.variable is not None else None
+        if d.start is None and (size is None or (size not in structural and d.variable.start is None)):
+            return (f"a {v.type} array sized by structural parameter '{size}', which has no start value"
+                    if size else f"a {v.type} array of unknown size")
+    return ""
+
+
+def _sized(v, structural):
+    """``v`` with each dimension its size: the structural parameter's value in
+    ``structural``, else its start value (a copy; ``v`` itself when its shape is fixed)."""
+    dims = getattr(v, "dimensions", None) or []
+    if all(d.start is not None for d in dims):
+        return v
+    import copy
+
+    sized = copy.copy(v)
+    sized.dimensions = [d if d.start is not None else
+                        type(d)(start=str(structural.get(d.variable.name, d.variable.start)),
+                                valueReference=d.valueReference, variable=d.variable) for d in dims]
+    return sized
+
+
+def _structural_values(craw, md, chk, key):
+    """``{name: size}`` of the FMI 3.0 structural parameters that size arrays, set in the
+    component's ``parameters`` (a positive integer each; Configuration Mode sets them)."""
+    sizing = {d.variable.name for v in md.modelVariables for d in getattr(v, "dimensions", None) or ()
+              if d.variable is not None}
+    params = craw.get("parameters", {})
+    if not isinstance(params, dict):
+        return {}
+    return {name: chk.integer(params[name], f"{key}.parameters.{name}", minimum=1)
+            for name in sorted(sizing & set(params))}
 
 
 def _edition(craw, chk, key):
-    """The component's ``fmi`` value: "2.0" (default) or "3.0"."""
-    fmi = craw.get("fmi", "2.0")
-    if fmi not in _EDITIONS:
+    """The component's ``fmi`` value: "2.0" or "3.0", None when not given."""
+    fmi = craw.get("fmi")
+    if fmi is not None and fmi not in _EDITIONS:
         chk.fail(f"{key}.fmi", f"expected \"2.0\" or \"3.0\" (a string), got {fmi!r}")
     return fmi
+
+
+def _file_edition(md, given, spec):
+    """The edition a component runs: ``given`` (its ``fmi``), else the file's own for an
+    FMU named by path (FMI 2.0 or 3.0), else FMI 2.0 (a class's default edition)."""
+    if given is not None:
+        return given
+    if spec.endswith(".fmu") and str(md.fmiVersion) in _EDITIONS:
+        return str(md.fmiVersion)
+    return "2.0"
 
 
 def _items(v):
@@ -648,10 +734,14 @@ def _array_elements(name, variables):
     return [n for n, v in variables.items() if v.element and n.startswith(f"{name}[")]
 
 
-def _unknown(name, comp, variables):
+def _unknown(name, comp, variables, refused=None):
     """The error for a name that is no variable; an element out of an FMI 3.0 array's range
-    says which elements the array has."""
+    says which elements the array has; a variable the master cannot exchange (``refused``,
+    :func:`_fmi3_variables`) says why."""
     array = name.split("[", 1)[0]
+    if refused and array in refused:
+        return (f"variable '{array}' of component '{comp}' is {refused[array]}: expected a scalar or an "
+                f"array of known size of type {', '.join(modeldesc.FMI3_TYPES)} (FMI 3.0)")
     elems = _array_elements(array, variables) if "[" in name else []
     where = f" (array '{array}' has elements {elems[0]} to {elems[-1]})" if elems else ""
     return f"unknown variable '{name}' of component '{comp}'{where}"
@@ -672,11 +762,38 @@ def _typed(value, var, chk, key):
         return value
     if var.type == "String":
         return chk.string(value, key)
+    if var.type in INTEGER_RANGES:
+        return _sized_integer(value, var.type, chk, key)
+    if var.type == "Float32":
+        value = chk.number(value, key)
+        if abs(value) > FLOAT32_MAX:
+            chk.fail(key, f"expected a number within Float32's range (|x| <= {FLOAT32_MAX:g}), got {value!r}")
+        return value
+    if var.type == "Binary":
+        return _binary(value, chk, key)
     chk.fail(key, f"expected a Real, Integer, Enumeration, Boolean or String variable, '{var.name}' is "
                   f"{var.type} (not supported)")
 
 
-def _assign(values, comp_name, variables, chk, key, causalities):
+def _sized_integer(value, fmi_type, chk, key):
+    """An integer within FMI 3.0 type ``fmi_type``'s range; a UInt64 may be a string of
+    decimal digits (TOML's integers end at 2^63 - 1)."""
+    if fmi_type == "UInt64" and isinstance(value, str):
+        if not re.fullmatch(r"[0-9]{1,30}", value):
+            chk.fail(key, f"expected an integer (a string of decimal digits for a UInt64), got {value!r}")
+        value = int(value)
+    low, high = INTEGER_RANGES[fmi_type]
+    return chk.integer(value, key, minimum=low, maximum=high)
+
+
+def _binary(value, chk, key):
+    """The bytes of a Binary value given as hex text (``"c0ffee"``; two digits a byte)."""
+    if not isinstance(value, str) or not re.fullmatch(r"(?:[0-9A-Fa-f]{2})*", value):
+        chk.fail(key, f"expected Binary as hex text (two digits a byte), got {value!r}")
+    return bytes.fromhex(value)
+
+
+def _assign(values, comp_name, variables, chk, key, causalities, refused=None):
     """Expand and type-check a ``{name: value}`` table against the FMU's variables."""
     out = {}
     given = {}
@@ -684,7 +801,7 @@ def _assign(values, comp_name, variables, chk, key, causalities):
         k = f"{key}.{name}"
         elems = _expand(name, variables)
         if not elems:
-            chk.fail(k, _unknown(name, comp_name, variables))
+            chk.fail(k, _unknown(name, comp_name, variables, refused))
         vals = value if isinstance(value, list) else [value]
         if len(elems) > 1 or isinstance(value, list):
             if len(vals) != len(elems):
@@ -709,9 +826,10 @@ def _split_ref(ref, comps, chk, key):
     comp, var = ref.split(".", 1)
     if comp not in comps:
         chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
-    elems = _expand(var, comps[comp][1])
+    variables = comps[comp][1]  # a _Loaded, or (anything, variables) (cosim.sweep)
+    elems = _expand(var, variables)
     if not elems:
-        chk.fail(key, _unknown(var, comp, comps[comp][1]))
+        chk.fail(key, _unknown(var, comp, variables, getattr(comps[comp], "refused", None)))
     return comp, elems
 
 
@@ -735,10 +853,13 @@ def _read_components(doc, exp, path, fmu_dir, chk):
             chk.fail(key, f"expected a component name of letters, digits and '_', got {cname!r}")
         chk.table(craw, key)
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
-        fmi = _edition(craw, chk, key)
-        fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if fmi == "3.0" else fmu_dir,
+        given = _edition(craw, chk, key)
+        fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if given == "3.0" else fmu_dir,
                                chk, f"{key}.fmu")
-        md, variables = _read_variables(fmu_path, chk, f"{key}.fmu", fmi)
+        md = _read_model_description(fmu_path, chk, f"{key}.fmu", given)
+        fmi = _file_edition(md, given, craw["fmu"])
+        structural = _structural_values(craw, md, chk, key) if fmi == "3.0" else {}
+        variables, refused = _read_variables(md, fmu_path, chk, f"{key}.fmu", fmi, structural)
         step = chk.number(craw.get("step", exp.base), f"{key}.step", positive=True)
         ratio = _ratio(step, exp.base, chk, f"{key}.step")
         if ratio > exp.n_steps:
@@ -747,7 +868,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         if exp.n_steps % ratio:  # else the last step would end after stop
             chk.fail(f"{key}.step", f"expected a step that divides the run length "
                                     f"{exp.stop - exp.start:g} s (stop - start), got {step:g} s")
-        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio, fmi)
+        comps[cname] = _Loaded(craw, variables, md, fmu_path, step, ratio, fmi, refused)
     return comps
 
 
@@ -758,9 +879,10 @@ def _make_components(comps, exp, chk):
     for cname, lc in comps.items():
         key = f"components.{cname}"
         params = _assign(chk.table(lc.raw.get("parameters", {}), f"{key}.parameters"), cname,
-                         lc.variables, chk, f"{key}.parameters", ("parameter",))
+                         lc.variables, chk, f"{key}.parameters", ("parameter", "structuralParameter"),
+                         lc.refused)
         inputs = _assign(chk.table(lc.raw.get("inputs", {}), f"{key}.inputs"), cname,
-                         lc.variables, chk, f"{key}.inputs", ("input",))
+                         lc.variables, chk, f"{key}.inputs", ("input",), lc.refused)
         components.append(Component(cname, lc.fmu_path, lc.md.guid, lc.md.coSimulation.modelIdentifier,
                                     lc.step, lc.ratio, params, inputs, lc.variables, lc.fmi))
     if exp.order is None:
@@ -988,8 +1110,8 @@ def load_scenario(path, *, fmu_dir=None):
     _check_inputs(components, comps, driven, chk)
     events = _read_events(doc, comps, driven, exp, chk)
     record, decimation = _read_recording(doc, comps, chk)
-    # metrics and figures take numbers: a recorded String is not one of their signals
-    recorded = {f"{c}.{v}" for c, v in record if comps[c].variables[v].type != "String"}
+    # metrics and figures take numbers: a recorded String or Binary is not one of their signals
+    recorded = {f"{c}.{v}" for c, v in record if comps[c].variables[v].type not in ("String", "Binary")}
     metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
     figures = _read_figures(doc, recorded, chk)
     checks = _read_checks(doc, recorded, metric_specs, exp, decimation, chk)
@@ -1019,7 +1141,8 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     import dataclasses
 
     chk = InputChecker(source or scenario.path)
-    comps = {c.name: (None, c.variables) for c in scenario.components}
+    comps = {c.name: _Loaded(None, c.variables, None, c.fmu_path, c.step, c.ratio, c.fmi)
+             for c in scenario.components}
     driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
     new = {c.name: (dict(c.parameters), dict(c.inputs)) for c in scenario.components}
     given = {}

@@ -258,11 +258,13 @@ def test_terminate_simulation_ends_the_run_cleanly(c_fmus3, tmp_path):
     path = write_scenario(tmp_path, scenario_text({"term": table}, signals=["term.x", "term.steps"], stop=0.1))
     result = cosim.run(cosim.load_scenario(path), out_dir=tmp_path / "out", figures=False)
     info = json.loads((tmp_path / "out" / "run.json").read_text())
-    # the step from t = 0.03 s (the 4th) sets terminateSimulation: the run ends at t = 0.03 s
-    assert result.completed and result.steps_done == 3 and info["error"] is None
-    assert info["ended_by"].startswith("term ended the simulation")
-    assert result.signals["term.steps"].tolist() == [0, 1, 2, 3]
-    np.testing.assert_allclose(result.signals["term.x"], [0.0, 0.01, 0.02, 0.03], rtol=1e-15)
+    # the step from t = 0.03 s (the 4th) sets terminateSimulation: its outputs at its
+    # lastSuccessfulTime, 0.04 s, are the last row
+    assert result.completed and result.steps_done == 4 and info["error"] is None
+    assert info["ended_by"].startswith("term ended the simulation at t = 0.04 s")
+    assert result.signals["term.steps"].tolist() == [0, 1, 2, 3, 4]
+    np.testing.assert_allclose(result.signals["term.x"], [0.0, 0.01, 0.02, 0.03, 0.04], rtol=1e-15)
+    np.testing.assert_allclose(result.signals["time"], [0.0, 0.01, 0.02, 0.03, 0.04], rtol=1e-15)
 
 
 def test_a_warning_of_fmi3_do_step_is_kept_and_the_run_goes_on(c_fmus3, tmp_path):
@@ -293,10 +295,6 @@ def _bad(c_fmus3, kind):
         "element out of range (event)": ({"a": a}, [], [(0.01, {"a.s[3]": "x"})],
                                          "unknown variable 's[3]' of component 'a' (array 's' has "
                                          "elements s[1] to s[2])"),
-        "structural-size array": ({"z": {"fmu": c_fmus3["Sized3"]}}, [], [],
-                                  "variable 'w' of {Sized3} is a Float64 array of variable size: expected a "
-                                  "scalar or an array of fixed size of type Float64, Int32, Enumeration, "
-                                  "Boolean, String (FMI 3.0)"),
         "type mismatch Int32 -> Float64": (two, [("a.m[1,1]", "b.u[1]")], [],
                                            "expected both ends of one type, 'a.m[1,1]' is Integer and "
                                            "'b.u[1]' is Real"),
@@ -317,7 +315,7 @@ def _bad(c_fmus3, kind):
 
 
 BAD_KINDS = ["element out of range (connection)", "element out of range (2-D, input)",
-             "element out of range (event)", "structural-size array", "type mismatch Int32 -> Float64",
+             "element out of range (event)", "type mismatch Int32 -> Float64",
              "type mismatch Boolean -> String", "type mismatch String -> Boolean",
              "type mismatch Enumeration -> Int32", "Boolean element set to a number",
              "whole array given too few values"]
@@ -331,4 +329,4 @@ def test_bad_array_scenario_is_a_one_line_scenario_error(c_fmus3, tmp_path, kind
         cosim.load_scenario(path)
     message = str(info.value)
     assert "\n" not in message and message.startswith(f"{path}: ")
-    assert words.format(Sized3=c_fmus3["Sized3"]) in message
+    assert words in message
