@@ -35,6 +35,16 @@ is re-anchored, :math:`\\hat f \\leftarrow \\bar u_k - b_0 u_{k-1}`, so that
 :math:`u^*_k = u_{k-1}`: the output continues without a jump and the observer corrects from
 there. :meth:`LinearADRC.reset` restarts the observer from :math:`[y_k, 0, \\dots, 0]` at the
 next sample (bumpless in :math:`\\hat y`; the output memory of the rate limit is kept).
+
+Retuning in a run. :meth:`LinearADRC.retune` replaces the tunable settings
+(:data:`TUNABLE`: :math:`b_0`, :math:`\\omega_c`, :math:`\\omega_o`, explicit gains and
+the limits) from the next sample on: the observer matrices, the feedback gains and the
+limiter are recomputed from the new design, and the state is kept, namely the observer's
+:math:`\\hat x` with its prediction and input memory, the limiter's last output
+:math:`u_{k-1}` (the rate limit continues from it; the first sample after new magnitude
+limits saturates to them) and the mode flags. So from the retune on the block is exactly a
+block designed with the new values whose state is the old block's state at that sample.
+The structure (order, :math:`T_s`, observer form, error source, feed-forward) is not tunable.
 """
 from __future__ import annotations
 
@@ -46,10 +56,13 @@ from .eso import LinearESO
 from .feedback import controller_gains_from_bandwidth
 from .limits import MagnitudeRateLimiter
 
-__all__ = ["LinearADRCDesign", "LinearADRC", "ERROR_SOURCES"]
+__all__ = ["LinearADRCDesign", "LinearADRC", "ERROR_SOURCES", "TUNABLE"]
 
 #: where the proportional error is taken: ``r - x_hat1`` or ``r - y``
 ERROR_SOURCES = ("estimate", "measurement")
+
+#: the :class:`LinearADRCDesign` fields :meth:`LinearADRC.retune` may change in a run
+TUNABLE = ("b0", "omega_c", "omega_o", "u_min", "u_max", "rate", "feedback_gains")
 
 
 @dataclass(frozen=True)
@@ -143,6 +156,17 @@ class LinearADRC:
     """
 
     def __init__(self, design, *, bumpless_start=True):
+        self._apply_design(design)
+        self._on_measurement = design.error_source == "measurement"
+        self._bumpless_start = bool(bumpless_start)
+        self._enabled = True
+        self._pending_init = self._bumpless_start
+        self._reanchor = False
+        self._reset_level = False
+        self._u_unsat = 0.0
+
+    def _apply_design(self, design):
+        """The gains, observer and limiter of ``design`` (fresh states)."""
         if not isinstance(design, LinearADRCDesign):
             raise ADRCParameterError(f"design must be a LinearADRCDesign, got {type(design).__name__}")
         d = design
@@ -152,13 +176,26 @@ class LinearADRC:
         self._inv_b0 = 1.0 / d.b0
         self._eso = LinearESO(order=d.order, b0=d.b0, Ts=d.Ts, bandwidth=d.omega_o, method=d.method)
         self._limit = MagnitudeRateLimiter(u_min=d.u_min, u_max=d.u_max, rate=d.rate, Ts=d.Ts)
-        self._on_measurement = d.error_source == "measurement"
-        self._bumpless_start = bool(bumpless_start)
-        self._enabled = True
-        self._pending_init = self._bumpless_start
-        self._reanchor = False
-        self._reset_level = False
-        self._u_unsat = 0.0
+
+    def retune(self, design):
+        """Use ``design`` from the next sample on, keeping the state (module docstring).
+
+        Raises
+        ------
+        ADRCParameterError
+            ``design`` changes a field that is not in :data:`TUNABLE` (naming it).
+        """
+        if not isinstance(design, LinearADRCDesign):
+            raise ADRCParameterError(f"design must be a LinearADRCDesign, got {type(design).__name__}")
+        for name in ("order", "Ts", "method", "error_source", "feedforward"):
+            if getattr(design, name) != getattr(self._design, name):
+                raise ADRCParameterError(f"{name} cannot be retuned in a run (tunable: {', '.join(TUNABLE)}), "
+                                         f"got {getattr(design, name)!r} for {getattr(self._design, name)!r}")
+        if design == self._design:
+            return
+        state = self.get_state()
+        self._apply_design(design)
+        self.set_state(state)
 
     @property
     def design(self):

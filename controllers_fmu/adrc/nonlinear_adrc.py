@@ -23,10 +23,26 @@ J. Han, "From PID to Active Disturbance Rejection Control", IEEE Trans. Ind. Ele
   (:math:`0 < \\alpha_1 < 1 < \\alpha_2`), then :math:`u_k = \\operatorname{sat}((u_0 - z_{n+1})/b_0)`,
   fed back to the observer.
 
-With every exponent 1 (:math:`\\mathrm{fal}(e, 1, \\delta) = e`) and the TD bypassed this is
-exactly the linear ADRC with a forward-Euler observer
+Sample order (:data:`SAMPLE_ORDERS`, the design's ``sample_order``):
+
+* ``"control_first"`` (the default, kept for the runs recorded with it): at sample
+  :math:`k` the NLSEF computes :math:`u_k` from :math:`z` as it stood after sample
+  :math:`k-1`, then the observer takes :math:`e = z_1 - y_k` with that :math:`u_k`. So
+  :math:`u_k` does not yet see :math:`y_k`: one sample of measurement delay against Han's
+  listing;
+* ``"han"``: Han's listing (2009, Sec. III, the discrete ADRC: TD, then ESO, then NLSEF):
+  the observer first takes :math:`e = z_1 - y_k` with the previous control
+  :math:`u_{k-1}`, then :math:`u_k` is computed from the updated :math:`z`.
+
+With every exponent 1 (:math:`\\mathrm{fal}(e, 1, \\delta) = e`), the TD bypassed and
+``"control_first"`` this is exactly the linear ADRC with a forward-Euler observer
 (:class:`~controllers_fmu.adrc.linear_adrc.LinearADRC`, ``method="forward_euler"``) with
 :math:`\\beta_i = l_i` and :math:`k_i` its feedback gains.
+
+Retuning in a run: :meth:`NonlinearADRC.retune` takes a new design whose :data:`TUNABLE`
+fields (:math:`b_0`, :math:`\\beta`, :math:`k`, the limits) may differ; the observer state
+:math:`z`, the last control and the TD state are kept, so from the next sample on the block
+is a block of the new design started in the old one's state.
 """
 from __future__ import annotations
 
@@ -35,7 +51,14 @@ from dataclasses import dataclass
 
 from .discretize import ADRCParameterError, _check_Ts, _finite, _positive
 
-__all__ = ["fal", "fhan", "TrackingDifferentiator", "NonlinearADRCDesign", "NonlinearADRC"]
+__all__ = ["fal", "fhan", "TrackingDifferentiator", "NonlinearADRCDesign", "NonlinearADRC", "SAMPLE_ORDERS",
+           "TUNABLE"]
+
+#: the sample orders of :class:`NonlinearADRC` (module docstring)
+SAMPLE_ORDERS = ("control_first", "han")
+
+#: the :class:`NonlinearADRCDesign` fields :meth:`NonlinearADRC.retune` may change in a run
+TUNABLE = ("b0", "beta", "k", "u_min", "u_max")
 
 
 def fal(e, alpha, delta):
@@ -131,6 +154,8 @@ class NonlinearADRCDesign:
         TD acceleration limit; ``inf`` bypasses the TD (:math:`v_1 = r, v_2 = 0`).
     u_min, u_max : float
         Magnitude limits.
+    sample_order : str
+        ``"control_first"`` (default) or ``"han"`` (module docstring).
     """
 
     order: int
@@ -144,6 +169,7 @@ class NonlinearADRCDesign:
     r0: float = math.inf
     u_min: float = -math.inf
     u_max: float = math.inf
+    sample_order: str = "control_first"
 
     def __post_init__(self):
         n = self.order
@@ -164,6 +190,9 @@ class NonlinearADRCDesign:
             raise ADRCParameterError(f"r0 must be > 0 (inf: no TD), got {self.r0!r}")
         if not self.u_min < self.u_max:
             raise ADRCParameterError(f"u_min must be < u_max, got {self.u_min!r}, {self.u_max!r}")
+        if self.sample_order not in SAMPLE_ORDERS:
+            raise ADRCParameterError(f"sample_order: expected one of {', '.join(SAMPLE_ORDERS)}, "
+                                     f"got {self.sample_order!r}")
 
 
 class NonlinearADRC:
@@ -177,22 +206,51 @@ class NonlinearADRC:
         self._td = TrackingDifferentiator(h=d.h, r0=d.r0) if math.isfinite(d.r0) else None
         self.z = [0.0] * (d.order + 1)
         self.u = min(max(0.0, d.u_min), d.u_max)
+        self._han_order = d.sample_order == "han"
 
     def step(self, r, y):
         """The limited control :math:`u_k` for reference ``r`` and measurement ``y``."""
-        d, z, n = self.design, self.z, self.design.order
         v1, v2 = self._td.step(r) if self._td else (r, 0.0)
+        if self._han_order:
+            self._observe(y, self.u)
+            self.u = self._control(v1, v2)
+        else:
+            self.u = self._control(v1, v2)
+            self._observe(y, self.u)
+        return self.u
+
+    def _control(self, v1, v2):
+        """NLSEF and disturbance cancellation from the current :math:`z`, limited."""
+        d, z, n = self.design, self.z, self.design.order
         u0 = d.k[0] * fal(v1 - z[0], d.alpha[0], d.delta)
         if n == 2:
             u0 += d.k[1] * fal(v2 - z[1], d.alpha[1], d.delta)
         u = (u0 - z[n]) / d.b0
-        u = d.u_min if u < d.u_min else (d.u_max if u > d.u_max else u)
+        return d.u_min if u < d.u_min else (d.u_max if u > d.u_max else u)
+
+    def _observe(self, y, u):
+        """One forward-Euler step of the fal ESO with measurement ``y`` and control ``u``."""
+        d, z, n = self.design, self.z, self.design.order
         e = z[0] - y
         corr = [b * fal(e, a, d.delta) for b, a in zip(d.beta, d.observer_alpha)]
         self.z = [z[i] + d.h * ((z[i + 1] if i < n else 0.0) - corr[i] + (d.b0 * u if i == n - 1 else 0.0))
                   for i in range(n + 1)]
-        self.u = u
-        return u
+
+    def retune(self, design):
+        """Use ``design`` from the next sample on, keeping :math:`z`, :math:`u` and the TD state.
+
+        Raises
+        ------
+        ADRCParameterError
+            ``design`` changes a field that is not in :data:`TUNABLE` (naming it).
+        """
+        if not isinstance(design, NonlinearADRCDesign):
+            raise ADRCParameterError(f"design must be a NonlinearADRCDesign, got {type(design).__name__}")
+        for name in ("order", "h", "alpha", "observer_alpha", "delta", "r0", "sample_order"):
+            if getattr(design, name) != getattr(self.design, name):
+                raise ADRCParameterError(f"{name} cannot be retuned in a run (tunable: {', '.join(TUNABLE)}), "
+                                         f"got {getattr(design, name)!r} for {getattr(self.design, name)!r}")
+        self.design = design
 
     @property
     def disturbance(self):

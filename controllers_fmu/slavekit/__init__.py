@@ -9,6 +9,7 @@ from .declarations import (
     INPUT,
     OUTPUT,
     PARAMETER,
+    TUNABLE_PARAMETER,
     Variable,
     choose,
     in_plant_units,
@@ -18,5 +19,5 @@ from .declarations import (
 )
 from .model_slave import ModelSlave
 
-__all__ = ["INPUT", "OUTPUT", "PARAMETER", "ModelSlave", "Variable", "choose", "in_plant_units", "parameter_rows",
+__all__ = ["INPUT", "OUTPUT", "PARAMETER", "TUNABLE_PARAMETER", "ModelSlave", "Variable", "choose", "in_plant_units", "parameter_rows",
            "scalar", "vector"]

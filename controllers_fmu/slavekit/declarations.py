@@ -3,7 +3,8 @@
 A slave's ``VARIABLES`` is a flat sequence of :class:`Variable` rows in value-reference
 order. Each row names the FMI variable, where its value lives on the slave and its
 default there, its description (ending in ``[unit]`` for a Real), its causality,
-variability and initial (:data:`PARAMETER`, :data:`INPUT`, :data:`OUTPUT`), and its FMI
+variability and initial (:data:`PARAMETER`, :data:`TUNABLE_PARAMETER`, :data:`INPUT`,
+:data:`OUTPUT`), and its FMI
 type, taken from the default: ``bool`` -> Boolean, ``int`` -> Integer, ``float`` -> Real.
 
 Storage:
@@ -25,6 +26,10 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Inte
 
 #: a fixed parameter
 PARAMETER = MappingProxyType({"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed})
+
+#: a tunable parameter: a host may set it between steps (a scenario event); the slave
+#: applies it at its next sample
+TUNABLE_PARAMETER = MappingProxyType({"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.tunable})
 
 #: a continuous input
 INPUT = MappingProxyType({"causality": Fmi2Causality.input})

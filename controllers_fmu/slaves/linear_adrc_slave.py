@@ -23,6 +23,15 @@ output unit (and its derivatives), u, u_track and the limits in the actuator's, 
 unit / (s^n . actuator unit). These are the plant's, so the FMU declares no unit on them and
 they connect to any plant; omega_c, omega_o and Ts carry theirs.
 
+Tunable in a run (FMI variability ``tunable``; a scenario event sets them): b0, omega_c,
+omega_o, k_eso and the limits u_min, u_max, rate. The block checks them at each sample and,
+when one changed, recomputes the discrete design before that sample's observer update
+(controllers_fmu/adrc/linear_adrc.py, LinearADRC.retune): the observer state, the limiter's
+last output and the modes are kept. A retune to values the design refuses (b0 = 0,
+u_min >= u_max, ...) fails that step with the reason. The structure (order, Ts, method,
+error_source, feedforward, k1..k3) is fixed. Scheduling from a signal is not offered: the
+gains are parameters, set by events, not inputs a connection could drive.
+
 The whole internal state is saved with the FMI get/set/serialize FMU state functions.
 """
 
@@ -31,7 +40,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from controllers_fmu.adrc.linear_adrc import ERROR_SOURCES, LinearADRC as Block, LinearADRCDesign
 from controllers_fmu.adrc.sampling import run_samples
-from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, in_plant_units, choose, scalar
+from controllers_fmu.slavekit import (INPUT, OUTPUT, PARAMETER, TUNABLE_PARAMETER, ModelSlave, choose,
+                                     in_plant_units, scalar)
 
 METHODS = ("zoh_current", "forward_euler", "backward_euler")
 
@@ -62,10 +72,11 @@ class LinearADRC(ModelSlave):
 
     VARIABLES = in_plant_units((
         scalar("order", 2, "plant order n: 1, 2 or 3", PARAMETER),
-        scalar("b0", 1.0, "input gain estimate b0 of y^(n) = f + b0 u (unit: plant output per s^n per control unit)", PARAMETER),
-        scalar("omega_c", 10.0, "controller bandwidth omega_c: closed loop (s + omega_c)^n [rad/s]", PARAMETER),
-        scalar("omega_o", 0.0, "observer bandwidth omega_o; 0: k_eso * omega_c [rad/s]", PARAMETER),
-        scalar("k_eso", 5.0, "observer-to-controller bandwidth ratio, used when omega_o = 0 [1]", PARAMETER),
+        scalar("b0", 1.0, "input gain estimate b0 of y^(n) = f + b0 u (unit: plant output per s^n per control unit)",
+               TUNABLE_PARAMETER),
+        scalar("omega_c", 10.0, "controller bandwidth omega_c: closed loop (s + omega_c)^n [rad/s]", TUNABLE_PARAMETER),
+        scalar("omega_o", 0.0, "observer bandwidth omega_o; 0: k_eso * omega_c [rad/s]", TUNABLE_PARAMETER),
+        scalar("k_eso", 5.0, "observer-to-controller bandwidth ratio, used when omega_o = 0 [1]", TUNABLE_PARAMETER),
         *(scalar(f"k{i}", 0.0, f"explicit feedback gain k{i} (all 0: from omega_c; unit 1/s^(n-i+1))", PARAMETER)
           for i in (1, 2, 3)),
         scalar("Ts", 0.001, "sample period Ts [s]", PARAMETER),
@@ -73,9 +84,9 @@ class LinearADRC(ModelSlave):
                PARAMETER),
         scalar("error_source", 0, "proportional error on 0: the estimate x_hat1, 1: the measurement y", PARAMETER),
         scalar("feedforward", False, "use the reference derivatives r_dot.. as feed-forward", PARAMETER),
-        scalar("u_min", -1e300, "lower control limit (-1e300: none)", PARAMETER),
-        scalar("u_max", 1e300, "upper control limit (1e300: none)", PARAMETER),
-        scalar("rate", 1e300, "control rate limit |du/dt| (1e300: none)", PARAMETER),
+        scalar("u_min", -1e300, "lower control limit (-1e300: none)", TUNABLE_PARAMETER),
+        scalar("u_max", 1e300, "upper control limit (1e300: none)", TUNABLE_PARAMETER),
+        scalar("rate", 1e300, "control rate limit |du/dt| (1e300: none)", TUNABLE_PARAMETER),
         scalar("r", 0.0, "reference r", INPUT),
         scalar("y", 0.0, "measured plant output y", INPUT),
         scalar("r_dot", 0.0, "reference derivative r' (feed-forward)", INPUT),
@@ -96,15 +107,22 @@ class LinearADRC(ModelSlave):
           for i, d in enumerate(_X_HAT)),
     ), PLANT_UNITS)
 
-    def make_model(self):
-        design = LinearADRCDesign(
+    def _tuning(self):
+        """The tunable parameters' values now."""
+        return self.b0, self.omega_c, self.omega_o, self.k_eso, self.u_min, self.u_max, self.rate
+
+    def _design(self):
+        self._tuned = self._tuning()
+        return LinearADRCDesign(
             order=self.order, b0=self.b0, omega_c=self.omega_c,
             omega_o=self.omega_o if self.omega_o > 0.0 else self.k_eso * self.omega_c, Ts=self.Ts,
             method=choose("method", self.method, METHODS),
             error_source=choose("error_source", self.error_source, ERROR_SOURCES),
             feedforward=self.feedforward, u_min=self.u_min, u_max=self.u_max, rate=self.rate,
             feedback_gains=self._explicit_gains())
-        ctrl = Block(design)
+
+    def make_model(self):
+        ctrl = Block(self._design())
         ctrl.reset_on_rising_edge(self.reset_eso)  # a reset held from the start is no edge
         return ctrl
 
@@ -121,6 +139,8 @@ class LinearADRC(ModelSlave):
 
     def _sample(self):
         ctrl = self.model
+        if self._tuning() != self._tuned:  # an event set a tunable parameter: the new design from here on
+            ctrl.retune(self._design())
         ctrl.reset_on_rising_edge(self.reset_eso)
         ctrl.set_enabled(self.enable)
         self.u = ctrl.step(self.r, self.y, (self.r_dot, self.r_ddot, self.r_dddot), self.u_track)

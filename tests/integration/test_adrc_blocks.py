@@ -59,3 +59,50 @@ def test_manual_mode_and_bumpless_return_through_the_fmu(fmu_dir, write_scenario
     k = np.searchsorted(t, 0.6)
     jumps = np.abs(np.diff(u[k - 2:k + 3]))
     assert jumps.max() < 0.05, jumps  # bumpless: the first automatic sample continues from 5 V
+
+
+def _replayed(rows, design, retune_at, retuned):
+    """The pure LinearADRC fed the run's own measurements: u after each sample, retuned to
+    ``retuned`` at sample ``retune_at`` (what the FMU documents)."""
+    from controllers_fmu.adrc.linear_adrc import LinearADRC, LinearADRCDesign
+
+    block = LinearADRC(LinearADRCDesign(**design))
+    out = []
+    for k, (t, y) in enumerate(zip(rows["time"][:-1], rows["plant.omega"][:-1])):
+        if k == retune_at:
+            block.retune(LinearADRCDesign(**(design | retuned)))
+        out.append(block.step(200.0 if t >= 0.05 - 1e-9 else 0.0, y))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("event, retuned", [
+    ('"controller.omega_c" = 80.0, "controller.k_eso" = 3.0', dict(omega_c=80.0, omega_o=240.0)),
+    ('"controller.omega_o" = 100.0', dict(omega_o=100.0)),
+    ('"controller.b0" = 900.0, "controller.u_max" = 6.0', dict(b0=900.0, u_max=6.0)),
+])
+def test_a_retune_by_event_takes_effect_at_the_next_sample_with_the_state_kept(fmu_dir, write_scenario,
+                                                                               event, retuned):
+    """An event at 0.3 s sets tunable parameters of the DC motor's LinearADRC: the FMU's u
+    equals the pure block fed the same measurements and retuned at that sample (observer
+    state, limiter memory and modes kept; LinearADRC.retune), and differs from no retune."""
+    text = (ROOT / "blocks" / "dc_motor_speed.toml").read_text()
+    text = text.replace('set = { "plant.tau_L" = 0.01 }',
+                        f'set = {{ "plant.tau_L" = 0.01 }}\n[[events]]\nat = 0.3\nset = {{ {event} }}')
+    rows = cosim.run(cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir)).signals
+    design = dict(order=1, b0=1250.0, omega_c=40.0, omega_o=200.0, Ts=0.001, u_min=-24.0, u_max=24.0)
+    k_event = int(np.searchsorted(rows["time"], 0.3 - 1e-9))
+    replay = _replayed(rows, design, k_event, retuned)
+    np.testing.assert_allclose(rows["controller.u"][1:], replay, rtol=0, atol=1e-9)
+    unretuned = _replayed(rows, design, -1, {})
+    assert np.max(np.abs(replay[k_event:] - unretuned[k_event:])) > 1e-3
+    assert np.array_equal(replay[:k_event], unretuned[:k_event])
+
+
+def test_a_retune_the_design_refuses_fails_the_step_naming_it(fmu_dir, write_scenario):
+    text = (ROOT / "blocks" / "dc_motor_speed.toml").read_text()
+    text = text.replace('set = { "plant.tau_L" = 0.01 }',
+                        'set = { "plant.tau_L" = 0.01 }\n[[events]]\nat = 0.3\nset = { "controller.b0" = 0.0 }')
+    from cosim.errors import RunFault
+
+    with pytest.raises(RunFault, match=r"t = 0\.3 s .*controller: .*b0 must be nonzero"):
+        cosim.run(cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir))

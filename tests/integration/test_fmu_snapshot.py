@@ -11,6 +11,13 @@ earlier variables, whose records are unchanged), and AgvPlant's outputs when its
 was made passive (issue 14: ``max(0, 1 + a sigma)``; its variables are unchanged, V moves by
 up to 1.3e-4 m/s over the 50 steps). The run drives the FMU directly and ends at the first
 failed step, as the stock layer's runs ended.
+
+LinearADRC and NonlinearADRC were added to the snapshot when their tuning parameters became
+tunable (issue 21), recorded from the FMUs of that commit; against the FMUs built from the
+commit before, their records differ exactly in those variables' variability (fixed ->
+tunable: LinearADRC b0, omega_c, omega_o, k_eso, u_min, u_max, rate; NonlinearADRC b0,
+beta1..3, k1, k2, u_min, u_max) and in NonlinearADRC's new last variable sample_order; the
+50-step outputs are the same.
 """
 from __future__ import annotations
 

@@ -125,3 +125,61 @@ def test_bad_design_is_refused_naming_the_setting(bad, match):
     settings = dict(order=2, b0=1.0, omega_c=5.0, omega_o=25.0, Ts=0.01) | bad
     with pytest.raises(ADRCParameterError, match=match):
         LinearADRCDesign(**settings)
+
+
+def _lin_design(**change):
+    return LinearADRCDesign(**(dict(order=2, b0=2.0, omega_c=10.0, omega_o=50.0, Ts=0.001, u_min=-20.0,
+                                    u_max=20.0, rate=2000.0) | change))
+
+
+@pytest.mark.parametrize("change", [dict(b0=3.0), dict(omega_c=20.0), dict(omega_o=120.0), dict(u_min=-0.1),
+                                    dict(rate=1.0), dict(feedback_gains=(300.0, 30.0))])
+@pytest.mark.parametrize("method", ["zoh_current", "forward_euler", "backward_euler"])
+def test_retune_continues_as_a_block_of_the_new_design_in_the_old_state(change, method):
+    """Retuned at sample 1500: from there it equals a block built with the new values whose
+    observer state, limiter memory and modes are the old block's at that sample (what
+    LinearADRC.retune keeps); before it, and without it, nothing changes."""
+    def run(block, k0, k1, plant, y):
+        us = []
+        for k in range(k0, k1):
+            us.append(block.step(1.0, y))
+            y = plant(us[-1], 0.5 if k > 2000 else 0.0)
+        return us, y
+
+    runs = []
+    for mode in ("retune", "fresh", "none"):
+        plant, block = _plant(2, 2.5, 0.001), LinearADRC(_lin_design(method=method))
+        before, y = run(block, 0, 1500, plant, 0.0)
+        if mode == "retune":
+            block.retune(_lin_design(method=method, **change))
+        elif mode == "fresh":
+            state = block.get_state()
+            block = LinearADRC(_lin_design(method=method, **change))
+            block.set_state(state)
+        runs.append(before + run(block, 1500, 3000, plant, y)[0])
+    retuned, fresh, untouched = map(np.array, runs)
+    assert np.array_equal(retuned, fresh)
+    assert np.array_equal(retuned[:1500], untouched[:1500])
+    assert np.max(np.abs(retuned[1500:] - untouched[1500:])) > 1e-6
+    if "u_min" in change:
+        assert retuned[1500:].min() >= -0.1
+
+
+def test_retune_to_the_same_values_changes_nothing():
+    plant_a, plant_b = _plant(2, 2.5, 0.001), _plant(2, 2.5, 0.001)
+    a, b = LinearADRC(_lin_design()), LinearADRC(_lin_design())
+    ya = yb = 0.0
+    for k in range(2000):
+        if k == 700:
+            b.retune(_lin_design())
+        ua, ub = a.step(1.0, ya), b.step(1.0, yb)
+        assert ua == ub
+        ya, yb = plant_a(ua, 0.0), plant_b(ub, 0.0)
+
+
+@pytest.mark.parametrize("change", [dict(order=1), dict(Ts=0.002), dict(method="forward_euler"),
+                                    dict(error_source="measurement"), dict(feedforward=True)])
+def test_retune_refuses_a_structural_change(change):
+    block = LinearADRC(_lin_design())
+    with pytest.raises(ADRCParameterError, match="cannot be retuned"):
+        block.retune(_lin_design(**change))

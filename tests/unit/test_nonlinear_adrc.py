@@ -79,3 +79,104 @@ def test_bad_design_is_refused_naming_the_setting(bad, match):
     settings = dict(order=2, b0=1.0, h=0.01, beta=(30.0, 300.0, 1000.0), k=(10.0, 5.0)) | bad
     with pytest.raises(ADRCParameterError, match=match):
         NonlinearADRCDesign(**settings)
+
+
+def _han_listing(n_samples, r, plant, *, b0, h, beta, k, alpha, delta, r0, u_max):
+    """Han (2009), Sec. III's discrete ADRC of a second-order plant, written out as printed:
+    per sample the TD, then the ESO with the new measurement y and the control u of the last
+    sample, then the NLSEF from the updated z (our own listing, not the block's code)."""
+    def fal_(e, a):
+        return e / delta ** (1.0 - a) if abs(e) <= delta else abs(e) ** a * (1.0 if e > 0 else -1.0)
+
+    def fhan_(x1, x2):
+        d = r0 * h * h  # h0 = h, as the block's TD
+        a0 = h * x2
+        yy = x1 + a0
+        a1 = math.sqrt(d * (d + 8.0 * abs(yy)))
+        sgn = (lambda x: (x > 0) - (x < 0))
+        a2 = a0 + sgn(yy) * (a1 - d) / 2.0
+        sy = (sgn(yy + d) - sgn(yy - d)) / 2.0
+        a = (a0 + yy - a2) * sy + a2
+        sa = (sgn(a + d) - sgn(a - d)) / 2.0
+        return -r0 * (a / d - sgn(a)) * sa - r0 * sgn(a)
+
+    v1 = v2 = z1 = z2 = z3 = u = y = 0.0
+    us = []
+    for _ in range(n_samples):
+        fh = fhan_(v1 - r, v2)                           # TD
+        v1, v2 = v1 + h * v2, v2 + h * fh
+        e = z1 - y                                       # ESO: y_k with u_(k-1)
+        z1, z2, z3 = (z1 + h * (z2 - beta[0] * e),
+                      z2 + h * (z3 - beta[1] * fal_(e, 0.5) + b0 * u),
+                      z3 + h * (-beta[2] * fal_(e, 0.25)))
+        u0 = k[0] * fal_(v1 - z1, alpha[0]) + k[1] * fal_(v2 - z2, alpha[1])  # NLSEF
+        u = min(max((u0 - z3) / b0, -u_max), u_max)
+        us.append(u)
+        y = plant(u)
+    return np.array(us)
+
+
+def test_han_sample_order_equals_a_listing_of_hans_algorithm():
+    settings = dict(b0=2.0, h=0.001, beta=(100.0, 300.0, 1000.0), k=(20.0, 6.0), alpha=(0.75, 1.5),
+                    delta=0.05, r0=5.0, u_max=3.0)
+    n, b_true = 4000, 1.6
+
+    def block_run(order):
+        nl = NonlinearADRC(NonlinearADRCDesign(order=2, u_min=-3.0, sample_order=order,
+                                               **{k: v for k, v in settings.items() if k != "u_max"},
+                                               u_max=3.0))
+        plant, y, us = _plant(2, b_true, settings["h"]), 0.0, []
+        for k in range(n):
+            us.append(nl.step(1.0, y))
+            y = plant(us[-1], 0.5 if k > n // 2 else 0.0)
+        return np.array(us)
+
+    plant = _plant(2, b_true, settings["h"])
+    count = iter(range(n))
+    listing = _han_listing(n, 1.0, lambda u: plant(u, 0.5 if next(count) > n // 2 else 0.0), **settings)
+    han = block_run("han")
+    np.testing.assert_allclose(han, listing, rtol=0, atol=1e-12)
+    first = block_run("control_first")
+    assert np.max(np.abs(first - listing)) > 1e-3 * np.max(np.abs(listing))  # the option matters
+
+
+def _nl_design(**change):
+    return NonlinearADRCDesign(**(dict(order=2, b0=1.0, h=0.001, beta=(100.0, 300.0, 1000.0), k=(20.0, 6.0),
+                                       delta=0.05, r0=5.0, u_min=-5.0, u_max=5.0) | change))
+
+
+@pytest.mark.parametrize("change", [dict(b0=1.5), dict(beta=(200.0, 1200.0, 8000.0)), dict(k=(40.0, 9.0)),
+                                    dict(u_max=1.0)])
+def test_retune_continues_as_a_block_of_the_new_design_in_the_old_state(change):
+    """Retuned at sample 1500: from there it equals a block built with the new values whose z,
+    u and TD state are the old block's at that sample; and it differs from no retune."""
+    def run(block, k0, k1, plant, y):
+        us = []
+        for k in range(k0, k1):
+            us.append(block.step(1.0, y))
+            y = plant(us[-1], 0.5 if k > 2000 else 0.0)
+        return us, y
+
+    runs = []
+    for mode in ("retune", "fresh", "none"):
+        plant, block = _plant(2, 1.0, 0.001), NonlinearADRC(_nl_design())
+        before, y = run(block, 0, 1500, plant, 0.0)
+        if mode == "retune":
+            block.retune(_nl_design(**change))
+        elif mode == "fresh":
+            state = block.get_state()
+            block = NonlinearADRC(_nl_design(**change))
+            block.set_state(state)
+        runs.append(before + run(block, 1500, 3000, plant, y)[0])
+    retuned, fresh, untouched = map(np.array, runs)
+    assert np.array_equal(retuned, fresh)
+    assert np.max(np.abs(retuned[1500:] - untouched[1500:])) > 1e-6
+    assert np.array_equal(retuned[:1500], untouched[:1500])
+
+
+@pytest.mark.parametrize("change", [dict(order=1, beta=(1.0, 2.0), k=(1.0,)), dict(h=0.002), dict(delta=0.1),
+                                    dict(sample_order="han"), dict(r0=1.0)])
+def test_retune_refuses_a_structural_change(change):
+    block = NonlinearADRC(_nl_design())
+    with pytest.raises(ADRCParameterError, match="cannot be retuned"):
+        block.retune(_nl_design(**change))
