@@ -12,7 +12,9 @@ DC motor (permanent magnet, armature voltage :math:`V`, load torque :math:`\\tau
     J \\dot\\omega = K_t i - c\\,\\omega - \\tau_L,\\qquad \\dot\\theta = \\omega .
 
 For ADRC the speed loop is order 1 with :math:`b = K_t/(J R_a)` when the electrical time
-constant :math:`L_a/R_a` is small against the mechanical one (here 1 ms against 0.26 s):
+constant :math:`L_a/R_a` is small against the mechanical one (here 1 ms against 14.8 ms: the
+:math:`(\\omega, i)` dynamics have the eigenvalues -67.5 and -933 1/s, and 1/67.5 1/s =
+14.8 ms; tests/unit/test_linear_plants.py measures them):
 :math:`\\dot\\omega \\approx -\\tfrac{c + K_t K_e/R_a}{J}\\omega + \\tfrac{K_t}{J R_a} V - \\tfrac{\\tau_L}{J}`.
 
 Mass-spring-damper (force :math:`F`, disturbance force :math:`F_d`):
@@ -37,7 +39,7 @@ __all__ = ["DCMotorParameters", "MassSpringDamperParameters", "ZohLinearPlant", 
 
 @dataclass(frozen=True)
 class DCMotorParameters:
-    """A small permanent-magnet DC motor (about 20 W, 24 V class: the Maxon RE 25 range)."""
+    """A small permanent-magnet DC motor of the 24 V class (no-load speed V/K_e = 480 rad/s at 24 V)."""
 
     R_a: float = parameter(2.0, "Ohm", "chosen", "Armature resistance; small 24 V brushed motors: 1-3 Ohm.")
     L_a: float = parameter(2.0e-3, "H", "chosen", "Armature inductance; L/R = 1 ms, typical of this size.")

@@ -30,19 +30,39 @@ def test_linear_adrc_in_place_of_joint_adrc_gives_the_same_run(fmu_dir):
     assert np.ptp(runs["block"]["joint1.u"]) > 1.0  # the arm moved
 
 
-@pytest.mark.parametrize("scenario, settle_max, disturbance_final", [
-    ("dc_motor_speed", 0.25, 2e-3),             # rad/s: 1e-5 of the 200 rad/s set point
-    ("mass_spring_damper_position", 1.5, 1e-4),  # m
-])
-def test_blocks_settle_and_reject_a_disturbance_on_plants_no_paper_covers(scenario, settle_max, disturbance_final,
-                                                                          fmu_dir):
+#: what the README ("A worked example") and the scenarios' comments say, at their precision:
+#: (metric, value as printed, digits after the point it is printed with)
+DOCUMENTED = {
+    "dc_motor_speed": [("settling_s", 0.17, 2), ("settling_s", 0.173, 3),  # "settles ... in 0.17 s"
+                       ("load_error_peak", 2.7, 1),                         # "costs 2.7 rad/s for a moment"
+                       ("load_error_final", 5e-4, 4)],                      # "nothing 0.4 s later (5e-4 rad/s)"
+    "mass_spring_damper_position": [("settling_s", 1.035, 3),                          # "settles ... in 1.035 s"
+                                    ("disturbance_error_peak_m", 0.012, 3),             # "costs 12 mm"
+                                    ("disturbance_error_final_m", 1e-5, 5)],            # "removed to 1e-5 m"
+}
+
+
+@pytest.mark.parametrize("scenario", sorted(DOCUMENTED))
+def test_blocks_on_plants_no_paper_covers_give_the_documented_numbers(scenario, fmu_dir):
     res = cosim.run(cosim.load_scenario(ROOT / "blocks" / f"{scenario}.toml", fmu_dir=fmu_dir))
-    m = res.metrics
     assert res.completed
-    assert m["settling_s"] is not None and m["settling_s"] < settle_max
-    final = m.get("load_error_final", m.get("disturbance_error_final_m"))
-    peak = m.get("load_error_peak", m.get("disturbance_error_peak_m"))
-    assert final < disturbance_final < peak  # the disturbance was felt, then removed
+    for name, value, digits in DOCUMENTED[scenario]:
+        assert round(res.metrics[name], digits) == pytest.approx(value), (name, res.metrics[name])
+    final = res.metrics.get("load_error_final", res.metrics.get("disturbance_error_final_m"))
+    peak = res.metrics.get("load_error_peak", res.metrics.get("disturbance_error_peak_m"))
+    assert final < 1e-3 * peak  # the disturbance was felt, then removed
+
+
+def test_the_nominal_settling_times_of_the_docs_are_4_and_6_over_omega_c():
+    """README: "2 % settling takes about 4/omega_c (order 1) or 6/omega_c (order 2)" of the
+    ideal loop (s + omega_c)^n; measured on its step response (3.91 and 5.83 exactly)."""
+    from scipy.signal import lti, step
+
+    for n, nominal in ((1, 4.0), (2, 6.0)):
+        t = np.linspace(0.0, 20.0, 200001)
+        _, y = step(lti([1.0], np.poly([-1.0] * n)), T=t)
+        outside = np.nonzero(np.abs(y - 1.0) > 0.02)[0]
+        assert round(t[outside[-1] + 1]) == nominal
 
 
 def test_manual_mode_and_bumpless_return_through_the_fmu(fmu_dir, write_scenario):
