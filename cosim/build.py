@@ -948,7 +948,7 @@ def _postprocess(src, dest, doc, slave):
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
             zout.writestr(info, data)
-        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), _standalone_doc(doc, entries), rows))
 
 
 def _postprocess_fmi3(src, dest, doc, slave):
@@ -987,7 +987,7 @@ def _postprocess_fmi3(src, dest, doc, slave):
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
             zout.writestr(info, data)
-        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), _standalone_doc(doc, entries), rows))
 
 
 def fmi3_binary():
@@ -1087,6 +1087,32 @@ def _export_layer_record(path, edition="2.0"):
     with zipfile.ZipFile(path) as z:
         version = z.read(MARKER).decode().splitlines()[0].strip()
     return {"export_layer": version, "export_layer_key": _export_layer_key(edition)}
+
+
+_SOURCE_REFERENCE = re.compile(r"\b(?:controllers_fmu|plants_fmu|cosim|benchmarks|tests)/[\w/]+\.py\b")
+
+
+def _standalone_doc(doc, entries):
+    """``doc`` with every project source file it names (``controllers_fmu/...py``) replaced by
+    that file's path inside the FMU, and the file's module docstring appended, so the page
+    needs nothing outside the FMU; a file the FMU does not bundle is named as not bundled."""
+    members = {info.filename if hasattr(info, "filename") else info: data for info, data in entries}
+    appended = []
+
+    def inside(match):
+        ref = match.group(0)
+        member = next((m for m in members if m.startswith("resources/") and m.endswith("_" + ref)), None)
+        if member is None:
+            return f"{ref} (a project file, not bundled in this FMU)"
+        if member not in appended:
+            appended.append(member)
+        return member
+
+    text = _SOURCE_REFERENCE.sub(inside, doc)
+    for member in appended:  # grows while the appended docstrings name more bundled files
+        module_doc = _SOURCE_REFERENCE.sub(inside, ast.get_docstring(ast.parse(members[member])) or "")
+        text += f"\n\n--- {member} ---\n\n{module_doc}"
+    return text
 
 
 def _doc_html(name, doc, rows):

@@ -13,7 +13,7 @@ Control: LQ gain K from Q = diag(q1, q2), R = r on A0 = [[1, T], [0, 1]], B0 = [
 PI acts on the reference: theta_ref_eff = theta_ref + pi_kp e + pi_ki sum(T e), e = theta_ref
 - theta (paper Fig. 10). The communication step must equal Ts. Outputs x_hat are the
 prediction x_hat(k+1) (they describe the next sample), poles and L those used in the last
-step. Equations and reasons: controllers_fmu/adrc/agv_control.py, variable_eso.py.
+step. Equations and reasons: controllers_fmu/adrc/agv_control.py, controllers_fmu/adrc/variable_eso.py.
 """
 
 from pythonfmu.default_experiment import DefaultExperiment

@@ -19,7 +19,7 @@ with the inputs held):
 
 Inputs: q_d, qd_dot (reference from the IK), q (measured joint angle). Outputs: u (V),
 the total-disturbance estimate f_hat = x_hat3, the observer states and the tracking error.
-Algorithms: controllers_fmu/adrc/eso.py (LinearESO), controller.py (ADRCController).
+Algorithms: controllers_fmu/adrc/eso.py (LinearESO), controllers_fmu/adrc/controller.py (ADRCController).
 
 The whole internal state (observer, output memory) is saved with the FMI
 get/set/serialize FMU state functions.

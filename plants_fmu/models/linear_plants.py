@@ -14,7 +14,7 @@ DC motor (permanent magnet, armature voltage :math:`V`, load torque :math:`\\tau
 For ADRC the speed loop is order 1 with :math:`b = K_t/(J R_a)` when the electrical time
 constant :math:`L_a/R_a` is small against the mechanical one (here 1 ms against 14.8 ms: the
 :math:`(\\omega, i)` dynamics have the eigenvalues -67.5 and -933 1/s, and 1/67.5 1/s =
-14.8 ms; tests/unit/test_linear_plants.py measures them):
+14.8 ms; the tests measure them):
 :math:`\\dot\\omega \\approx -\\tfrac{c + K_t K_e/R_a}{J}\\omega + \\tfrac{K_t}{J R_a} V - \\tfrac{\\tau_L}{J}`.
 
 Mass-spring-damper (force :math:`F`, disturbance force :math:`F_d`):
