@@ -27,6 +27,12 @@ def _path(text):
     return Path(text)
 
 
+def _path_text(text):
+    """A path argument kept as written (a trailing ``/`` says the user meant a folder)."""
+    _path(text)
+    return text
+
+
 def _parser():
     p = _Parser(
         prog="cosim",
@@ -78,7 +84,7 @@ def _parser():
                                    "checked), the FMUs under resources/, parameter bindings, connections, "
                                    "the default experiment; timed events become a Schedule component.")
     e.add_argument("scenario", type=_path, help="the scenario TOML file")
-    e.add_argument("--out", type=_path, required=True, help="the .ssp file to write")
+    e.add_argument("--out", type=_path_text, required=True, help="the .ssp file to write (not a folder or a link)")
     fmu_dir(e)
 
     sw = sub.add_parser("sweep", help="run a parameter sweep on dask (LocalCluster or a scheduler)",
@@ -243,10 +249,13 @@ def _main(args):
         return 0
     if args.verb == "export-ssp":
         from .scenario import load_scenario
-        from .ssp import export_ssp
+        from .ssp import export_ssp, fmpy_note
 
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
         print(export_ssp(scenario, args.out, fmu_dir=args.fmu_dir))
+        note = fmpy_note(scenario)
+        if note:
+            print(note)
         return 0
     if args.verb == "sweep":
         from .locations import default_results_dir

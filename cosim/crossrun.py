@@ -95,21 +95,13 @@ def _ecos(ssp_path, exp, signals):
     return rows
 
 
-class _Param:
-    def __init__(self, name, value):
-        self.name, self.value = name, value
-
-
-class _ParamSet:
-    def __init__(self, items):
-        self.parameters = [_Param(k, v) for k, v in items.items()]
-
-
 def _fmpy(ssp_path, exp, signals):
     from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
 
+    bindings = ParameterSet(parameters=[Parameter(name=k, value=v) for k, v in exp["parameters"].items()])
     res = simulate_ssp(str(ssp_path), start_time=exp["start"], stop_time=exp["stop"],
-                       step_size=exp["base_step"], parameter_set=_ParamSet(exp["parameters"]))
+                       step_size=exp["base_step"], parameter_set=bindings)
     n = min(len(res), exp["n_steps"])
     rows = np.empty((n, len(signals) + 1))
     rows[:, 0] = _times(exp, n)

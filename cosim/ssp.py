@@ -4,7 +4,11 @@ The archive holds
 
 * every component as an ``ssd:Component`` whose ``source`` is ``resources/<Class>.fmu``
   (a byte copy of the built FMU), with a connector for each connected, recorded or bound
-  parameter variable;
+  parameter variable; a Real connector carries its variable's unit (``ssc:Real unit=``),
+  defined once in the document's ``ssd:Units`` with the BaseUnit (SI exponents, factor,
+  offset) of the FMU's own ``UnitDefinitions`` (SSP 1.0, ``ssc:TUnit``); a unit the FMU
+  declares without a definition is left off its connector (SSP 1.0 requires every unit
+  named to be defined, and the FMU gives nothing to define it with);
 * every parameter value and unconnected-input start of the scenario as an inline
   ``ssd:ParameterBinding`` (``ssv:ParameterSet``);
 * the connections;
@@ -141,8 +145,57 @@ SSP_TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Bo
              "String": "String"}
 
 
-def _type_element(var):
-    return ET.Element(_q("ssc", SSP_TYPES[var.type]))
+def _type_element(var, units):
+    """The connector's type; a Real with a defined unit names it (``units``: name -> BaseUnit)."""
+    attrs = {"unit": var.unit} if var.type == "Real" and var.unit and var.unit in units else {}
+    return ET.Element(_q("ssc", SSP_TYPES[var.type]), attrs)
+
+
+_BASE_EXPONENTS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def _unit_definitions(fmu_paths):
+    """``{unit name: fmpy BaseUnit or None}`` from the ``UnitDefinitions`` of the FMUs.
+
+    Raises
+    ------
+    CosimError
+        Two FMUs define one unit name with different BaseUnits (naming both).
+    """
+    from fmpy import read_model_description
+
+    units, where = {}, {}
+    for path in fmu_paths:
+        for unit in read_model_description(str(path), validate=False).unitDefinitions:
+            key = _base_key(unit.baseUnit)
+            if unit.name in units and _base_key(units[unit.name]) != key:
+                raise CosimError(f"unit '{unit.name}' has different BaseUnits in {where[unit.name]} and {path}")
+            units.setdefault(unit.name, unit.baseUnit)
+            where.setdefault(unit.name, path)
+    return units
+
+
+def _base_key(base):
+    if base is None:
+        return None
+    return tuple(getattr(base, k) for k in _BASE_EXPONENTS) + (base.factor, base.offset)
+
+
+def _units_element(used, units):
+    """``ssd:Units``: one ``ssc:Unit`` per unit name in ``used`` (a unit without a BaseUnit,
+    such as ``1``, is dimensionless: every exponent 0)."""
+    el = ET.Element(_q("ssd", "Units"))
+    for name in sorted(used):
+        unit = ET.SubElement(el, _q("ssc", "Unit"), {"name": name})
+        base, attrs = units[name], {}
+        if base is not None:
+            attrs = {k: str(getattr(base, k)) for k in _BASE_EXPONENTS if getattr(base, k)}
+            if base.factor != 1.0:
+                attrs["factor"] = _fmt(float(base.factor))
+            if base.offset != 0.0:
+                attrs["offset"] = _fmt(float(base.offset))
+        ET.SubElement(unit, _q("ssc", "BaseUnit"), attrs)
+    return el
 
 
 def _step_annotation(comp_el, step):
@@ -154,13 +207,13 @@ def _step_annotation(comp_el, step):
     ET.SubElement(ann, _q("osp", "StepSizeHint"), {"value": _fmt(float(step))})
 
 
-def _component_element(name, fmu_name, connectors, parameters):
+def _component_element(name, fmu_name, connectors, parameters, units):
     comp = ET.Element(_q("ssd", "Component"), {
         "name": name, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{fmu_name}"})
     cons = ET.SubElement(comp, _q("ssd", "Connectors")) if connectors else None  # never empty
     for vname, kind, var in connectors:
         c = ET.SubElement(cons, _q("ssd", "Connector"), {"name": vname, "kind": kind})
-        c.append(_type_element(var))
+        c.append(_type_element(var, units))
     if parameters:
         pbs = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
         pb = ET.SubElement(pbs, _q("ssd", "ParameterBinding"))
@@ -182,6 +235,7 @@ def build_ssd(scenario, schedule_fmu=None):
     elements = ET.SubElement(system, _q("ssd", "Elements"))
     sources = {}
     connectors = {c.name: {} for c in scenario.components}
+    units = _unit_definitions(sorted({c.fmu_path for c in scenario.components}))
 
     def need(comp, vname, kind):
         connectors[comp][vname] = kind
@@ -208,7 +262,7 @@ def build_ssd(scenario, schedule_fmu=None):
         cons = [(v, k, c.variables[v]) for v, k in connectors[c.name].items()]
         fmu_name = c.fmu_path.name
         sources[fmu_name] = c.fmu_path
-        comp_el = _component_element(c.name, fmu_name, cons, params)
+        comp_el = _component_element(c.name, fmu_name, cons, params, units)
         if c.ratio != 1:  # a multi-rate component: its own step (the others step at the base step)
             _step_annotation(comp_el, c.step)
         elements.append(comp_el)
@@ -223,9 +277,12 @@ def build_ssd(scenario, schedule_fmu=None):
         cons += [(p, "parameter", svars[p]) for p in sched_params]
         params = {p: (svars[p], v) for p, v in sched_params.items()}
         sources[Path(schedule_fmu).name] = Path(schedule_fmu)
-        elements.append(_component_element(SCHEDULE_NAME, Path(schedule_fmu).name, cons, params))
+        elements.append(_component_element(SCHEDULE_NAME, Path(schedule_fmu).name, cons, params, {}))
     if scenario.connections or sched_conns:  # optional in SSP 1.0, but never empty
         _connections_element(system, scenario, sched_conns)
+    used = {t.get("unit") for t in root.iter(_q("ssc", "Real")) if t.get("unit")}
+    if used:  # optional in SSP 1.0, but never empty
+        root.append(_units_element(used, units))
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
                         {"startTime": _fmt(scenario.start), "stopTime": _fmt(scenario.stop)})
     anns = ET.SubElement(exp, _q("ssd", "Annotations"))
@@ -279,11 +336,19 @@ def _written_by_cosim(path):
 
 
 def _check_ssp_target(out):
+    """The ``--out`` path, or a one-line refusal: a folder (existing, or named with a trailing
+    ``/``: ``Path`` would drop it and write a file of the folder's name), a symbolic link (a
+    replace would put a file in the link's place), a file cosim did not write."""
     from .outdir import OutputConflict, OutputError, check_path
 
+    text = os.fspath(out)
     out = check_path(out, "--out")
-    if out.is_dir():
-        raise OutputError(f"{out}: expected the path of an .ssp file, this is a folder")
+    if out.is_dir() or text.endswith(("/", os.sep)):
+        raise OutputError(f"{text}: expected the path of an .ssp file, this is a folder "
+                          f"(write e.g. --out {out / 'system.ssp'})")
+    if out.is_symlink():
+        raise OutputConflict(f"{out}: is a symbolic link (to {os.readlink(out)}); cosim export-ssp never "
+                             "replaces a link: give the path of a file")
     if out.exists() and not _written_by_cosim(out):
         raise OutputConflict(f"{out}: exists and was not written by cosim export-ssp; choose another "
                              "--out or move the file away (cosim never overwrites a file it did not write)")
@@ -302,9 +367,9 @@ def export_ssp(scenario, out, *, fmu_dir=None):
     Raises
     ------
     OutputConflict
-        ``out`` is a file cosim did not write.
+        ``out`` is a file cosim did not write, or a symbolic link.
     OutputError
-        ``out`` is a folder, or it cannot be written (one line naming the path).
+        ``out`` is a folder (or ends in ``/``), or it cannot be written (one line naming the path).
     """
     from .build import default_fmu_dir
     from .outdir import OutputError, describe_os_error
@@ -356,8 +421,8 @@ def _create_temporary(out):
 
 
 def parameter_set(scenario, *, schedule_fmu=None):
-    """``{"component.variable": value}`` of every binding, for ``fmpy.ssp.simulate_ssp``
-    (which ignores the ParameterBindings of the ``.ssd``)."""
+    """``{"component.variable": value}`` of every binding of the export: the scenario's
+    parameters and unconnected-input starts and the Schedule component's event table."""
     out = {}
     for c in scenario.components:
         for k, v in {**c.parameters, **c.inputs}.items():
@@ -366,3 +431,28 @@ def parameter_set(scenario, *, schedule_fmu=None):
     for k, v in sched.items():
         out[f"{SCHEDULE_NAME}.{k}"] = v
     return out
+
+
+def fmpy_parameter_set(scenario):
+    """The bindings of :func:`parameter_set` as the ``parameter_set`` argument of
+    ``fmpy.ssp.simulation.simulate_ssp`` (an ``fmpy.ssp.ssd.ParameterSet``).
+
+    fmpy 0.3's ``simulate_ssp`` ignores the ``.ssd``'s ParameterBindings: without this every
+    parameter keeps its FMU default and the Schedule component holds no events (issue 21: every
+    column 0). docs/ssp_handoff.md shows the call.
+    """
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    return ParameterSet(name=scenario.name, parameters=[Parameter(name=k, value=v)
+                                                        for k, v in parameter_set(scenario).items()])
+
+
+def fmpy_note(scenario):
+    """The one line ``cosim export-ssp`` prints when fmpy's ``simulate_ssp`` would ignore the
+    archive's bindings (always, when it has any), or None."""
+    bindings = parameter_set(scenario)
+    if not bindings:
+        return None
+    events = f", {len(scenario.events)} of them the Schedule's events" if scenario.events else ""
+    return (f"note: fmpy's simulate_ssp ignores the {len(bindings)} parameter bindings of this archive{events}; "
+            "pass parameter_set=cosim.ssp.fmpy_parameter_set(scenario) (see docs/ssp_handoff.md)")

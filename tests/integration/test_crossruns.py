@@ -120,3 +120,112 @@ def test_export_ssp_cli(fmu_dir, tmp_path):
                  "--fmu-dir", str(fmu_dir)]) == 0
     with zipfile.ZipFile(out) as z:
         assert "SystemStructure.ssd" in z.namelist()
+
+
+DOC = Path(__file__).resolve().parents[2] / "docs" / "ssp_handoff.md"
+
+
+def _run_in_child(code, tmp_path, fmu_dir):
+    """Run ``code`` in its own process (fmpy unloads the FMUs it ran: see cosim/crossrun.py)."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "snippet.py"
+    script.write_text(code)
+    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                          env={**os.environ, "COSIM_FMU_DIR": str(fmu_dir)}, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def _docs_fmpy_block():
+    text = DOC.read_text()
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
+    return block.replace('"scenarios/', f'"{SCENARIOS}/')
+
+
+def test_the_docs_fmpy_example_agrees_with_cosim_run(fmu_dir, tmp_path):
+    """docs/ssp_handoff.md's block, run as written: simulate_ssp with parameter_set equals
+    cosim run --coupling jacobi (fmpy's row k is cosim's row k + 1)."""
+    code = _docs_fmpy_block() + "\nimport numpy\nnumpy.save('fmpy.npy', result)\n"
+    out = _run_in_child(code, tmp_path, fmu_dir)
+    got = np.load(tmp_path / "fmpy.npy")
+    ref = cosim.run(cosim.load_scenario(SCENARIOS / "blocks" / "dc_motor_speed.toml", fmu_dir=fmu_dir),
+                    coupling="jacobi").signals
+    n = len(ref) - 1
+    assert len(got) >= n
+    for name in ("plant.omega", "controller.u", "controller.f_hat"):
+        np.testing.assert_allclose(got[name][:n], ref[name][1:], rtol=0, atol=1e-9 * max(1.0, np.ptp(ref[name])))
+    assert abs(float(out.split()[-1]) - 200.0) < 1e-3  # the block's printed line, "200.0 rad/s"
+
+
+def test_without_the_parameter_set_fmpy_gives_every_column_zero(fmu_dir, tmp_path):
+    """What the export's note warns of: the ParameterBindings ignored, the Schedule empty."""
+    code = _docs_fmpy_block().replace(", parameter_set=fmpy_parameter_set(scenario)", "")
+    code += "\nimport numpy\nnumpy.save('fmpy.npy', result)\n"
+    _run_in_child(code, tmp_path, fmu_dir)
+    got = np.load(tmp_path / "fmpy.npy")
+    assert all(np.all(got[n] == 0) for n in got.dtype.names if n != "time")
+
+
+def test_export_ssp_says_when_fmpy_would_ignore_its_bindings(fmu_dir, tmp_path, capsys):
+    from cosim.cli import main
+
+    out = tmp_path / "dc.ssp"
+    assert main(["export-ssp", str(SCENARIOS / "blocks" / "dc_motor_speed.toml"), "--out", str(out),
+                 "--fmu-dir", str(fmu_dir)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [str(out), "note: fmpy's simulate_ssp ignores the 15 parameter bindings of this archive, 2 of "
+                     "them the Schedule's events; pass parameter_set=cosim.ssp.fmpy_parameter_set(scenario) "
+                     "(see docs/ssp_handoff.md)"]
+    assert lines[1] in DOC.read_text()
+
+
+def test_connectors_carry_units_defined_by_the_fmus_base_units(exported):
+    import xml.etree.ElementTree as ET
+
+    from fmpy import read_model_description
+
+    from cosim.ssp import NS
+
+    scn, ssp, _, _ = exported
+    root = ET.fromstring(zipfile.ZipFile(ssp).read("SystemStructure.ssd"))
+    defined = {u.get("name"): u.find("ssc:BaseUnit", NS).attrib for u in root.iterfind("ssd:Units/ssc:Unit", NS)}
+    checked = 0
+    for comp in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
+        if comp.get("name") == "schedule":
+            continue
+        c = scn.component(comp.get("name"))
+        fmu_units = {u.name: u.baseUnit for u in read_model_description(str(c.fmu_path)).unitDefinitions}
+        for con in comp.iterfind("ssd:Connectors/ssd:Connector", NS):
+            var, real = c.variables[con.get("name")], con.find("ssc:Real", NS)
+            if real is None:
+                continue
+            assert real.get("unit") == (var.unit if var.unit in fmu_units else None), con.get("name")
+            if real.get("unit"):
+                base = fmu_units[var.unit]
+                want = {} if base is None else {k: str(getattr(base, k)) for k in
+                                                ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if getattr(base, k)}
+                assert {k: v for k, v in defined[var.unit].items() if k not in ("factor", "offset")} == want
+                checked += 1
+    assert checked > 0 or not any(v.unit for c in scn.components for v in c.variables.values())
+
+
+def test_export_ssp_refuses_a_folder_path_and_a_symlink_and_writes_nothing(fmu_dir, tmp_path, capsys):
+    from cosim.cli import main
+
+    scenario = str(SCENARIOS / "blocks" / "dc_motor_speed.toml")
+    assert main(["export-ssp", scenario, "--out", f"{tmp_path}/exports/", "--fmu-dir", str(fmu_dir)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exports/: expected the path of an .ssp file, this is a folder" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no file named "exports"
+    target = tmp_path / "mine.ssp"
+    target.write_bytes(b"the user's")
+    link = tmp_path / "link.ssp"
+    link.symlink_to(target)
+    assert main(["export-ssp", scenario, "--out", str(link), "--fmu-dir", str(fmu_dir)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is a symbolic link" in err[0]
+    assert link.is_symlink() and target.read_bytes() == b"the user's"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.ssp", "mine.ssp"]
