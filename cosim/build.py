@@ -660,7 +660,7 @@ def stale_slaves(fmu_dir=None):
     ]
 
 
-def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
+def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",), only=None):
     """Build every slave whose FMU is missing, stale or damaged.
 
     The FMI 2.0 editions go to the folder itself; with ``"3.0"`` in ``editions`` the FMI 3.0
@@ -678,11 +678,14 @@ def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
         did not write.
     log : callable, optional
         Called with one line per FMU built (and why) and per notice.
+    only : collection of str, optional
+        Build only these classes (the pytest plugin builds what a test uses); the manifest
+        keeps the others' records.
 
     Returns
     -------
     list of (class_name, path, rebuilt)
-        Every edition's FMUs, FMI 2.0 first.
+        Every edition's FMUs (of ``only``), FMI 2.0 first.
 
     Raises
     ------
@@ -701,16 +704,16 @@ def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
         folder = folder if edition == "2.0" else fmu_folder(folder / FMI3_FOLDER, create=True)
         try:
             with _build_lock(folder, log):
-                out += _build_locked(folder, force, log, built, edition)
+                out += _build_locked(folder, force, log, built, edition, only)
         except KeyboardInterrupt:
             raise BuildInterrupted(folder, built) from None
     return out
 
 
-def _build_locked(folder, force, log, built, edition="2.0"):
+def _build_locked(folder, force, log, built, edition="2.0", only=None):
     """:func:`build_all` once the folder is locked; appends each class built to ``built``."""
     entries, note = _read_manifest(folder, force=force)  # refused before anything is written
-    slaves = discover_slaves()
+    slaves = [s for s in discover_slaves() if only is None or s.class_name in only]
     _remove_leftover_temps(folder, slaves)
     if note:
         log(f"{folder / MANIFEST_NAME} is {note}: its FMUs are rebuilt")

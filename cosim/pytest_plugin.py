@@ -1,8 +1,10 @@
 """pytest plugin: orchestrated runs as tests (registered through the ``pytest11`` entry point).
 
 With the project installed, pytest loads this module in every session; it costs nothing
-until a test uses :func:`cosim_run` or ``--cosim-scenarios`` collects a scenario (only then
-are the FMUs built).
+until a test uses :func:`cosim_run` or ``--cosim-scenarios`` collects a scenario. Only the
+FMUs a scenario names are built, when it is first collected or run (so a scenario file's
+collection error, a bad key in a check, comes after building its two or three FMUs at most,
+at once when they are up to date); the ``cosim_fmu_dir`` fixture builds every FMU.
 
 Fixtures
 --------
@@ -31,7 +33,16 @@ Options
     Keep each run's folder, with its figures (under pytest's base temp, kept for the last
     three sessions, or the ``--basetemp`` you give); a failure names it.
 ``--cosim-fmu-dir DIR``
-    Build (and update) the FMUs in DIR instead of a session folder.
+    Build (and update) the FMUs in DIR instead of a session folder. pytest takes the rootdir
+    from its arguments before it loads this plugin, so it would read DIR as a test path (and
+    a DIR inside the project would make the project the rootdir: items named
+    ``../../p/motor.toml::check``); the plugin determines the rootdir again without DIR
+    (:func:`pytest_load_initial_conftests`). Options the wrongly found ini file added
+    (``addopts``) cannot be taken back: ``--cosim-fmu-dir=DIR`` avoids that.
+
+A check's measured values are printed with the units of the signals they come from (a
+metric: the unit of its signals for ``max_abs``, ``rms`` and ``mean``, ``s`` for a settling
+time or lag; none for the other kinds, whose unit the metric does not declare).
 """
 from __future__ import annotations
 
@@ -47,6 +58,7 @@ import pytest
 _FMU_DIR = pytest.StashKey[Path]()
 _DIRS = pytest.StashKey[list]()
 _ITEM_RUNS = pytest.StashKey[list]()
+_BUILT = pytest.StashKey[set]()
 
 
 @dataclass(frozen=True)
@@ -118,23 +130,83 @@ def pytest_configure(config):
         config.args = list(config.args) + [d for d in given if d not in config.args]
 
 
-def session_fmu_dir(config):
-    """The session's FMU folder, built on first use (see the module docstring)."""
-    if _FMU_DIR in config.stash:
-        return config.stash[_FMU_DIR]
-    from .build import build_all
-
+def _fmu_folder(config):
+    """The session's FMU folder (see the module docstring), not built."""
     given = config.getoption("cosim_fmu_dir")
     if given:
-        folder = Path(given).expanduser().resolve()
-    else:
-        base = config._tmp_path_factory.getbasetemp()
-        if hasattr(config, "workerinput"):  # a pytest-xdist worker
-            base = base.parent  # shared by the workers of this session
-        folder = base / "cosim-fmus"
-    build_all(folder)
+        return Path(given).expanduser().resolve()
+    base = config._tmp_path_factory.getbasetemp()
+    if hasattr(config, "workerinput"):  # a pytest-xdist worker
+        base = base.parent  # shared by the workers of this session
+    return base / "cosim-fmus"
+
+
+def fmus_of(path):
+    """``{(class, edition)}`` of the project FMUs a scenario file names by class
+    (``fmu = "LinearADRC"``, ``fmi = "3.0"``), or None when the file cannot be read (its
+    loading then says why)."""
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+        return None
+    comps = doc.get("components")
+    if not isinstance(comps, dict):
+        return None
+    return {(c["fmu"], str(c.get("fmi", "2.0"))) for c in comps.values()
+            if isinstance(c, dict) and isinstance(c.get("fmu"), str) and c["fmu"].isidentifier()}
+
+
+def session_fmu_dir(config, fmus=None):
+    """The session's FMU folder with ``fmus`` (``{(class, edition)}``; None: every FMU) built,
+    each at most once per session."""
+    from .build import build_all
+
+    folder = _fmu_folder(config)
+    built = config.stash.setdefault(_BUILT, set())
+    if ("*", "2.0") in built:
+        return folder
+    if fmus is None:
+        build_all(folder)
+        built.add(("*", "2.0"))
+    for edition in sorted({e for _, e in fmus or ()}):
+        wanted = {c for c, e in fmus if e == edition and (c, e) not in built}
+        if wanted:
+            build_all(folder, editions=(edition,), only=wanted)
+            built.update((c, edition) for c in wanted)
     config.stash[_FMU_DIR] = folder
     return folder
+
+
+def _fmu_dir_for(config, scenario_path):
+    """The FMU folder with what ``scenario_path`` needs built (every FMU if that is unknown)."""
+    fmus = fmus_of(scenario_path)
+    return session_fmu_dir(config, fmus if fmus is not None else None)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_load_initial_conftests(early_config, parser, args):
+    """The rootdir and ini file again, without ``--cosim-fmu-dir``'s value among the test
+    paths (see the module docstring)."""
+    ns = early_config.known_args_namespace
+    given = getattr(ns, "cosim_fmu_dir", None)
+    if not given or getattr(ns, "rootdir", None):
+        return
+    try:
+        from _pytest.config.findpaths import determine_setup
+
+        setup = determine_setup(inifile=ns.inifilename, override_ini=ns.override_ini, args=ns.file_or_dir,
+                                rootdir_cmd_arg=None, invocation_dir=early_config.invocation_params.dir)
+    except (ImportError, TypeError):  # another pytest's internals: leave its rootdir
+        return
+    rootpath, inipath, inicfg = setup[:3]
+    if rootpath == early_config.rootpath:
+        return
+    wrong_ini = early_config.inipath
+    early_config._rootpath, early_config._inipath, early_config._inicfg = rootpath, inipath, inicfg
+    early_config._inicache.clear()
+    early_config._parser.extra_info.update(rootdir=str(rootpath), inifile=str(inipath))
+    if wrong_ini is not None and ns.confcutdir == str(wrong_ini.parent):
+        ns.confcutdir = str(inipath.parent if inipath is not None else rootpath)
 
 
 def _run_folder(config, name):
@@ -224,7 +296,7 @@ def cosim_run(request, pytestconfig):
 
     def _cosim_run(scenario, *, set=None, coupling=None):  # noqa: A002 - the documented keyword
         if not hasattr(scenario, "components"):
-            scenario = load_scenario(scenario, fmu_dir=request.getfixturevalue("cosim_fmu_dir"))
+            scenario = load_scenario(scenario, fmu_dir=_fmu_dir_for(pytestconfig, scenario))
         if set:
             scenario = with_values(scenario, set, key="set")
         return _run(pytestconfig, scenario, coupling=coupling, made=runs)
@@ -272,6 +344,49 @@ def _has_flock():
     return True
 
 
+#: metric kinds whose value is in the unit of their signals, and those in seconds
+_SIGNAL_UNIT_METRICS = frozenset({"max_abs", "rms", "mean"})
+_SECONDS_METRICS = frozenset({"settling_time", "lag"})
+
+
+def unit_of(scenario, signal):
+    """The unit of ``component.variable`` in ``scenario`` to print after a value (None: none,
+    unknown, or ``1``, a dimensionless value, printed bare)."""
+    comp, _, var = signal.partition(".")
+    try:
+        unit = scenario.component(comp).variables[var].unit
+    except (KeyError, ValueError, AttributeError):
+        return None
+    return unit if unit and unit != "1" else None
+
+
+def _metric_unit(scenario, name):
+    spec = next((m for m in scenario.metrics if m.get("name") == name), None)
+    if spec is None:
+        return None
+    if spec.get("kind") in _SECONDS_METRICS:
+        return "s"
+    units = {unit_of(scenario, s) for s in spec.get("signals", ())}
+    return units.pop() if spec.get("kind") in _SIGNAL_UNIT_METRICS and len(units) == 1 else None
+
+
+def with_units(measured, spec, scenario):
+    """``measured`` (a check outcome's text) with each value followed by its unit: a signal
+    bound's ``min 0.01 (sig at t = ...)`` becomes ``min 0.01 N.m (sig ...)``; a metric
+    check's ``name = value`` gets the metric's unit (:func:`_metric_unit`)."""
+    import re
+
+    if spec.get("kind") == "metric":
+        unit = _metric_unit(scenario, spec["metric"])
+        return f"{measured} {unit}" if unit and not measured.endswith("None") else measured
+
+    def tagged(match):
+        unit = unit_of(scenario, match.group(3))
+        return f"{match.group(1)} {match.group(2)}{' ' + unit if unit else ''} ({match.group(3)}"
+
+    return re.sub(r"\b(min|max) (\S+) \((\S+)", tagged, measured)
+
+
 class CheckFailed(AssertionError):
     """A check did not hold; the message is the report."""
 
@@ -282,7 +397,7 @@ class ScenarioFile(pytest.File):
     def collect(self):
         from .scenario import load_scenario
 
-        self.scenario = load_scenario(self.path, fmu_dir=session_fmu_dir(self.config))
+        self.scenario = load_scenario(self.path, fmu_dir=_fmu_dir_for(self.config, self.path))
         self._run = None
         for spec in self.scenario.checks:
             yield CheckItem.from_parent(self, name=spec["name"], spec=spec)
@@ -331,7 +446,7 @@ class CheckItem(pytest.Item):
         outcome = evaluate(self.spec, done.result)
         if not outcome.passed:
             lines = [f"check {self.name!r} ({self.spec['kind']} check) does not hold",
-                     f"  measured: {outcome.measured}",
+                     f"  measured: {with_units(outcome.measured, self.spec, self.parent.scenario)}",
                      f"  bound:    {outcome.bound}",
                      f"  window:   {outcome.window}",
                      f"  scenario: {self.path}"]

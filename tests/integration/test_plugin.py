@@ -93,8 +93,8 @@ def test_a_failing_check_names_value_bound_window_file_and_kept_folder(tmp_path)
     assert "2 failed" in out and "passed" in out  # the file's own checks pass
     assert re.search(r"measured: error = 0\.004\d+\n  bound:    value <= 0\.001\n"
                      r"  window:   \[10, 25\] s\n", out), out  # the metric's window
-    assert re.search(r"measured: min -?[\d.e-]+ \(controller\.tau\[2\] at t = [\d.]+ s\), max 0\.0[1-9]\d* "
-                     r"\(controller\.tau\[2\] at t = 1\d(\.\d+)? s\)", out), out
+    assert re.search(r"measured: min -?[\d.e-]+ N\.m \(controller\.tau\[2\] at t = [\d.]+ s\), max 0\.0[1-9]\d* N\.m "
+                     r"\(controller\.tau\[2\] at t = 1\d(\.\d+)? s\)", out), out  # with the signal's unit
     assert f"scenario: {scenario}" in out
     kept = {Path(p) for p in re.findall(r"run kept in: (\S+)", out)}
     assert len(kept) == 1  # the file's checks share one run
@@ -119,12 +119,32 @@ def test_xdist_workers_share_each_scenario_run(tmp_path):
 
 
 def test_a_bad_check_is_a_one_line_collection_error(tmp_path):
+    """... reported after building only the two FMUs the scenario names (issue 21: every FMU
+    was built first, 42 s)."""
     _write(tmp_path, "mine/bad.toml", TRANSITION.read_text() + '\n[[checks]]\nmetric = "error"\nmaxx = 1.0\n')
     proc = _pytest(tmp_path, "--cosim-scenarios", "mine")
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert re.search(re.escape(f"{tmp_path / 'mine' / 'bad.toml'}: checks[") + r"\d+" +
                      re.escape("].maxx: unknown key (expected one of: max, metric, min, name)\n"), proc.stdout)
     assert "Traceback" not in proc.stdout + proc.stderr
+    built = sorted(p.name for p in (tmp_path / "basetemp" / "cosim-fmus").glob("*.fmu"))
+    assert built == ["AuvAttitudeController.fmu", "AuvPlant.fmu"]
+
+
+def test_cosim_fmu_dir_leaves_the_rootdir_alone(tmp_path):
+    """An FMU folder inside a project with its own pytest configuration: the user's items are
+    still named from the user's folder, and the project's ini file is not used."""
+    project = tmp_path / "project"
+    _write(tmp_path, "project/pyproject.toml", '[tool.pytest.ini_options]\ntestpaths = ["tests"]\n')
+    (project / "fmus").mkdir()  # pytest reads an existing folder among the arguments as a test path
+    user = tmp_path / "user"
+    _write(user, "p/transition.toml", TRANSITION.read_text())
+    proc = _pytest(user, "--cosim-scenarios", "p", "--cosim-fmu-dir", str(project / "fmus"), "--collect-only")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    ids = [line for line in proc.stdout.splitlines() if "::" in line]
+    # before: the rootdir was the project (its ini file), the items ../user/p/transition.toml::...
+    assert ids == ["p/transition.toml::error", "p/transition.toml::torque_bounded"], proc.stdout
+    assert sorted(p.name for p in (project / "fmus").glob("*.fmu")) == ["AuvAttitudeController.fmu", "AuvPlant.fmu"]
 
 
 def test_a_missing_scenario_folder_is_a_usage_error(tmp_path):
