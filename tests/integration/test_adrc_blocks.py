@@ -126,3 +126,37 @@ def test_a_retune_the_design_refuses_fails_the_step_naming_it(fmu_dir, write_sce
 
     with pytest.raises(RunFault, match=r"t = 0\.3 s .*controller: .*b0 must be nonzero"):
         cosim.run(cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir))
+
+
+@pytest.mark.parametrize("sample_order, retune", [(0, False), (1, False), (1, True)])
+def test_nonlinear_adrc_fmu_runs_the_sample_order_and_retune_it_documents(fmu_dir, write_scenario,
+                                                                          sample_order, retune):
+    """NonlinearADRC (order 1) on the DC motor: the FMU's u equals the pure block fed the run's
+    own measurements, in the sample order its parameter names (1: Han's), retuned (b0, beta,
+    k1) by an event at 0.3 s at that sample."""
+    from controllers_fmu.adrc.nonlinear_adrc import NonlinearADRC, NonlinearADRCDesign
+
+    settings = dict(order=1, b0=1250.0, h=0.001, beta=(400.0, 40000.0), k=(40.0,), alpha=(0.75,),
+                    delta=0.5, u_min=-24.0, u_max=24.0)
+    text = (ROOT / "blocks" / "dc_motor_speed.toml").read_text().replace(
+        'fmu = "LinearADRC"', 'fmu = "NonlinearADRC"').replace(
+        "parameters = { order = 1, b0 = 1250.0, omega_c = 40.0, k_eso = 5.0, Ts = 0.001, u_min = -24.0, u_max = 24.0 }",
+        "parameters = { order = 1, b0 = 1250.0, Ts = 0.001, beta1 = 400.0, beta2 = 40000.0, k1 = 40.0, alpha1 = 0.75, "
+        f"delta = 0.5, u_min = -24.0, u_max = 24.0, sample_order = {sample_order} }}")
+    text = text.replace('signals = ["plant.omega", "plant.i", "controller.u", "controller.e", "controller.f_hat"]',
+                        'signals = ["plant.omega", "controller.u"]').split("[[metrics]]")[0]
+    if retune:
+        text = text.replace('set = { "plant.tau_L" = 0.01 }', 'set = { "plant.tau_L" = 0.01 }\n[[events]]\nat = 0.3\n'
+                            'set = { "controller.b0" = 900.0, "controller.beta1" = 300.0, "controller.k1" = 60.0 }')
+    rows = cosim.run(cosim.load_scenario(write_scenario(text), fmu_dir=fmu_dir)).signals
+    order = ("control_first", "han")[sample_order]
+    block = NonlinearADRC(NonlinearADRCDesign(sample_order=order, **settings))
+    k_event = int(np.searchsorted(rows["time"], 0.3 - 1e-9))
+    replay = []
+    for k, (t, y) in enumerate(zip(rows["time"][:-1], rows["plant.omega"][:-1])):
+        if retune and k == k_event:
+            block.retune(NonlinearADRCDesign(sample_order=order, **(settings | dict(b0=900.0, beta=(300.0, 40000.0),
+                                                                                   k=(60.0,)))))
+        replay.append(block.step(200.0 if t >= 0.05 - 1e-9 else 0.0, y))
+    np.testing.assert_allclose(rows["controller.u"][1:], replay, rtol=0, atol=1e-9)
+    assert np.ptp(rows["plant.omega"]) > 100.0  # the motor ran
