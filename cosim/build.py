@@ -629,7 +629,7 @@ def stale_slaves(fmu_dir=None):
     ]
 
 
-def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
+def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",), only=None):
     """Build every slave whose FMU is missing, stale or damaged.
 
     The FMI 2.0 editions go to the folder itself; with ``"3.0"`` in ``editions`` the FMI 3.0
@@ -647,11 +647,14 @@ def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
         did not write.
     log : callable, optional
         Called with one line per FMU built (and why) and per notice.
+    only : collection of str, optional
+        Build only these classes (the pytest plugin builds what a test uses); the manifest
+        keeps the others' records.
 
     Returns
     -------
     list of (class_name, path, rebuilt)
-        Every edition's FMUs, FMI 2.0 first.
+        Every edition's FMUs (of ``only``), FMI 2.0 first.
 
     Raises
     ------
@@ -670,16 +673,16 @@ def build_all(fmu_dir=None, *, force=False, log=None, editions=("2.0",)):
         folder = folder if edition == "2.0" else fmu_folder(folder / FMI3_FOLDER, create=True)
         try:
             with _build_lock(folder, log):
-                out += _build_locked(folder, force, log, built, edition)
+                out += _build_locked(folder, force, log, built, edition, only)
         except KeyboardInterrupt:
             raise BuildInterrupted(folder, built) from None
     return out
 
 
-def _build_locked(folder, force, log, built, edition="2.0"):
+def _build_locked(folder, force, log, built, edition="2.0", only=None):
     """:func:`build_all` once the folder is locked; appends each class built to ``built``."""
     entries, note = _read_manifest(folder, force=force)  # refused before anything is written
-    slaves = discover_slaves()
+    slaves = [s for s in discover_slaves() if only is None or s.class_name in only]
     _remove_leftover_temps(folder, slaves)
     if note:
         log(f"{folder / MANIFEST_NAME} is {note}: its FMUs are rebuilt")
@@ -917,7 +920,7 @@ def _postprocess(src, dest, doc, slave):
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
             zout.writestr(info, data)
-        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), _standalone_doc(doc, entries), rows))
 
 
 def _postprocess_fmi3(src, dest, doc, slave):
@@ -956,7 +959,7 @@ def _postprocess_fmi3(src, dest, doc, slave):
         zout.writestr("modelDescription.xml", xml)
         for info, data in entries:
             zout.writestr(info, data)
-        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), doc, rows))
+        zout.writestr("documentation/index.html", _doc_html(md.get("modelName"), _standalone_doc(doc, entries), rows))
 
 
 def fmi3_binary():
@@ -1056,6 +1059,32 @@ def _export_layer_record(path, edition="2.0"):
     with zipfile.ZipFile(path) as z:
         version = z.read(MARKER).decode().splitlines()[0].strip()
     return {"export_layer": version, "export_layer_key": _export_layer_key(edition)}
+
+
+_SOURCE_REFERENCE = re.compile(r"\b(?:controllers_fmu|plants_fmu|cosim|benchmarks|tests)/[\w/]+\.py\b")
+
+
+def _standalone_doc(doc, entries):
+    """``doc`` with every project source file it names (``controllers_fmu/...py``) replaced by
+    that file's path inside the FMU, and the file's module docstring appended, so the page
+    needs nothing outside the FMU; a file the FMU does not bundle is named as not bundled."""
+    members = {info.filename if hasattr(info, "filename") else info: data for info, data in entries}
+    appended = []
+
+    def inside(match):
+        ref = match.group(0)
+        member = next((m for m in members if m.startswith("resources/") and m.endswith("_" + ref)), None)
+        if member is None:
+            return f"{ref} (a project file, not bundled in this FMU)"
+        if member not in appended:
+            appended.append(member)
+        return member
+
+    text = _SOURCE_REFERENCE.sub(inside, doc)
+    for member in appended:  # grows while the appended docstrings name more bundled files
+        module_doc = _SOURCE_REFERENCE.sub(inside, ast.get_docstring(ast.parse(members[member])) or "")
+        text += f"\n\n--- {member} ---\n\n{module_doc}"
+    return text
 
 
 def _doc_html(name, doc, rows):
