@@ -801,7 +801,10 @@ def _export_layers(scenario):
 def _run_info(scenario, coupling, types):
     """``run.json`` as written when the run begins (it says the run did not end);
     ``types``: the recorded columns' FMI types (``signal_types``, read by
-    :func:`cosim.results.read_signals`)."""
+    :func:`cosim.results.read_signals`); ``fmu_sha256`` and ``cosim`` say what ran."""
+    from .reuse import engine_fingerprint
+    from .sweep import file_digest
+
     return {
         "scenario": str(Path(scenario.path).resolve()),
         "name": scenario.name,
@@ -811,6 +814,8 @@ def _run_info(scenario, coupling, types):
         "base_step": scenario.base_step,
         "steps": scenario.n_steps,
         "fmus": {c.name: str(Path(c.fmu_path).resolve()) for c in scenario.components},
+        "fmu_sha256": {c.name: file_digest(c.fmu_path) for c in scenario.components},
+        "cosim": engine_fingerprint(),
         "export_layer": _export_layers(scenario),
         "seeds": _seeds(scenario),
         "versions": versions(),

@@ -47,6 +47,15 @@ def _engine_digest():
     return h.hexdigest()
 
 
+def engine_fingerprint():
+    """What a sweep worker must share with the client to give the client's results: the
+    installed adrc-cosim version (0.1.0 at every commit, so not enough alone) and
+    :func:`_engine_digest` (the cosim sources, Python's and numpy's versions)."""
+    from .results import versions
+
+    return {"version": versions()["adrc-cosim"], "sources": _engine_digest()}
+
+
 def digest(scenario):
     """sha256 of everything that fixes the scenario's result (see the module docstring)."""
     h = hashlib.sha256(_engine_digest().encode())

@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -92,8 +93,6 @@ _SUMMARY_COLUMNS = ("run_id", "series", "run_status", "run_error")
 #: runs submitted at a time per worker thread (and at least MIN_IN_FLIGHT)
 IN_FLIGHT_PER_THREAD = 4
 MIN_IN_FLIGHT = 8
-#: how often the number of worker threads (and so the runs in flight) is looked up again
-_REFRESH_IN_FLIGHT_S = 5.0
 #: seconds to wait for a scheduler given with --scheduler
 SCHEDULER_TIMEOUT_S = 5
 #: seconds a LocalCluster is given to shut down
@@ -145,7 +144,9 @@ class Sweep:
     """A validated sweep file: see the module docstring.
 
     ``series_keys`` maps each series label to the digest of its content (scenario bytes
-    and FMUs), ``scenario_digests`` to the sha256 of its scenario file.
+    and FMUs), ``scenario_digests`` to the sha256 of its scenario file, ``scenarios`` to
+    the scenario as loaded (what a worker runs) and ``fmu_sha256`` to ``{component:
+    sha256 of its FMU}``.
     """
 
     path: Path
@@ -157,6 +158,16 @@ class Sweep:
     mode: str
     series_keys: dict = field(default_factory=dict, hash=False)
     scenario_digests: dict = field(default_factory=dict, hash=False)
+    scenarios: dict = field(default_factory=dict, hash=False, repr=False)
+    fmu_sha256: dict = field(default_factory=dict, hash=False)
+
+    @property
+    def n_runs(self):
+        """The number of runs (series times the axis lengths' product, or their common
+        length for ``zip``), without listing them."""
+        lengths = [len(a.values) for a in self.axes]
+        per_series = (lengths[0] if lengths else 0) if self.mode == "zip" else math.prod(lengths)
+        return len(self.series) * per_series
 
     def combinations(self):
         """The value tuples, one per run of a series, in a fixed order."""
@@ -165,14 +176,12 @@ class Sweep:
         return itertools.product(*(a.values for a in self.axes))
 
     def runs(self):
-        """Every run, in a fixed order."""
-        out = []
+        """Every run, in a fixed order: an iterator (a million runs are never listed)."""
         for label, scenario in self.series.items():
             content = self.series_keys[label]
             for combo in self.combinations():
                 values = {a.target: v for a, v in zip(self.axes, combo)}
-                out.append(RunSpec(run_id(content, label, values), label, scenario, values))
-        return out
+                yield RunSpec(run_id(content, label, values), label, scenario, values)
 
 
 def run_id(content_key, label, values):
@@ -321,7 +330,7 @@ def _series_paths(table, path, chk):
             chk.fail(key, f"scenario file not found: {p}")
         if not stat.S_ISREG(st.st_mode):
             chk.fail(key, f"expected a scenario file, {p} is not a regular file")
-        series[label] = p
+        series[label] = Path(os.path.abspath(p))  # resolved at the client: no worker reads it
     if not series:
         chk.fail("sweep.series", "expected at least one scenario")
     return series
@@ -393,8 +402,8 @@ def _check_series(scn_path, metrics, axes, kinds, chk, fmu_dir):
 
     Returns
     -------
-    (str, str)
-        The sha256 of the scenario file and the series' content key.
+    (str, str, Scenario)
+        The sha256 of the scenario file, the series' content key and the scenario.
     """
     from .scenario import _Checker, load_scenario, read_input_file
 
@@ -408,7 +417,7 @@ def _check_series(scn_path, metrics, axes, kinds, chk, fmu_dir):
     for i, (a, kind) in enumerate(zip(axes, kinds)):
         _check_target(scn, a, f"parameters[{i}].target", chk)
         _check_values(scn, a, f"parameters[{i}].{kind}", chk)
-    return hashlib.sha256(raw).hexdigest(), content_key(raw, scn)
+    return hashlib.sha256(raw).hexdigest(), content_key(raw, scn), scn
 
 
 def load_sweep(path, *, fmu_dir=None):
@@ -431,95 +440,125 @@ def load_sweep(path, *, fmu_dir=None):
     series = _series_paths(sw["series"], path, chk)
     axes, kinds = _axes(doc["parameters"], len(series), mode, chk)
     _check_distinct(axes, mode, kinds, chk)
-    keys, digests = {}, {}
+    keys, digests, scenarios = {}, {}, {}
     for label, scn_path in series.items():
-        digests[label], keys[label] = _check_series(scn_path, metrics, axes, kinds, chk, fmu_dir)
-    return Sweep(path, name, description, series, tuple(axes), metrics, mode, keys, digests)
+        digests[label], keys[label], scenarios[label] = _check_series(scn_path, metrics, axes, kinds, chk,
+                                                                      fmu_dir)
+    fmus = {label: {c.name: file_digest(c.fmu_path) for c in scn.components} for label, scn in scenarios.items()}
+    return Sweep(path, name, description, series, tuple(axes), metrics, mode, keys, digests, scenarios, fmus)
 
 
-# --- one run, on a worker -------------------------------------------------------------
+# --- runs on disk ---------------------------------------------------------------------
 
-_SCENARIO_CACHE = {}
-def _scenario_for(scenario_path, fmu_dir, scenario_sha256):
-    """The scenario, read once per worker process and content (a long-lived worker of a
-    remote cluster sees the edited file, not its cached copy).
-
-    Raises
-    ------
-    CosimError
-        The file's content is not the one the sweep was loaded with.
-    """
-    from .scenario import load_scenario
-
-    key = (str(scenario_path), str(fmu_dir), scenario_sha256)
-    if key not in _SCENARIO_CACHE:
-        if scenario_sha256 is not None:
-            with open(scenario_path, "rb") as f:
-                if hashlib.sha256(f.read()).hexdigest() != scenario_sha256:
-                    raise CosimError(f"{scenario_path}: the scenario file changed since the sweep "
-                                     "was loaded (or differs on this worker); run the sweep again")
-        _SCENARIO_CACHE[key] = load_scenario(scenario_path, fmu_dir=fmu_dir)
-    return _SCENARIO_CACHE[key]
+#: a file name a worker may send back for a run folder
+_PLAIN_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
 
 
-def run_one(scenario_path, values, out_dir, fmu_dir=None, scenario_sha256=None):
-    """Run one sweep point; returns a JSON-able record (never raises for a run's fault).
-
-    Used as the dask task: the scenario is read once per worker process and content.
-
-    Parameters
-    ----------
-    scenario_sha256 : str, optional
-        The sha256 of the scenario file the sweep was loaded with; a different file is a
-        failed run.
-    """
-    from .master import run
-    from .scenario import with_values
-
-    t0 = time.perf_counter()
-    out_dir = Path(out_dir)
-    record = {"status": "failed", "metrics": {}, "error": None, "wall_s": None}
-    try:
-        scn = with_values(_scenario_for(scenario_path, fmu_dir, scenario_sha256), values)
-        res = run(scn, out_dir=out_dir, figures=False, keep_signals=False)
-        record.update(status="completed", metrics=clean_json(res.metrics))
-    except CosimError as exc:
-        record["error"] = str(exc)
-    except Exception as exc:  # a bug must not stop the sweep: record it
-        record["error"] = f"{type(exc).__name__}: {exc}"
-    record["wall_s"] = round(time.perf_counter() - t0, 4)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_json(out_dir / "sweep_run.json", {**record, "values": values, "scenario": str(scenario_path)})
-    return record
-
-
-def _done(run_dir):
-    """The record of a run completed on disk (``sweep_run.json`` says so), else None."""
+def _disk_record(run_dir):
+    """The record in ``run_dir/sweep_run.json`` (a dict), or None."""
     try:
         rec = json.loads((Path(run_dir) / "sweep_run.json").read_text())
     except (OSError, ValueError):
         return None
-    return rec if isinstance(rec, dict) and rec.get("status") == "completed" else None
+    return rec if isinstance(rec, dict) else None
 
 
-def _interrupted(why="sweep interrupted before this run finished"):
+def _done(run_dir):
+    """The record of a run completed on disk (``sweep_run.json`` says so), else None."""
+    rec = _disk_record(run_dir)
+    return rec if rec is not None and rec.get("status") == "completed" else None
+
+
+def _not_run(why="the sweep stopped before this run finished"):
     return {"status": "interrupted", "metrics": {}, "wall_s": None, "error": why}
 
 
-class _Progress:
-    def __init__(self, total, enabled):
-        self.total, self.done = total, 0
-        self.enabled = enabled and sys.stderr.isatty()
+def _client_run_info(data, scenario):
+    """``run.json`` as the worker wrote it, with the client's paths of the scenario and the
+    FMUs (the worker ran copies of them, by content: ``fmu_sha256`` says which)."""
+    info = json.loads(data)
+    info["scenario"] = str(Path(scenario.path).resolve())
+    info["fmus"] = {c.name: str(Path(c.fmu_path).resolve()) for c in scenario.components}
+    return info
 
-    def tick(self):
-        self.done += 1
-        if self.enabled:
-            bar = "#" * int(30 * self.done / max(1, self.total))
-            sys.stderr.write(f"\r[{bar:<30}] {self.done}/{self.total} runs")
-            sys.stderr.flush()
+
+def store_run(out_dir, run, scenario, record):
+    """Write a run's record and the files its worker sent back into ``OUT/runs/<id>/``
+    (through an :class:`~cosim.outdir.OutputFolder`: a rerun replaces only cosim's files);
+    ``sweep_run.json`` is written last: it marks the run as done.
+
+    Returns
+    -------
+    dict
+        The record as written (without the files).
+    """
+    files = record.pop("files", None) or {}
+    bad = [n for n in files if not _PLAIN_NAME.fullmatch(n)]
+    if bad:
+        files = {}
+        record = {**record, "status": "failed", "error": f"the worker sent a file named {bad[0]!r}"}
+    doc = {**record, "values": run.values, "scenario": str(scenario.path)}
+    with OutputFolder(out_dir / "runs" / run.run_id, expected=[*files, "sweep_run.json"], kind="run") as folder:
+        for name, data in files.items():
+            if name == "run.json":
+                write_json(folder.staging / name, _client_run_info(data, scenario))
+            else:
+                (folder.staging / name).write_bytes(data)
+        write_json(folder.staging / "sweep_run.json", doc)
+    return doc
+
+
+@dataclass
+class SweepTally:
+    """What happened in one sweep, said on the terminal and in ``sweep.json``.
+
+    Attributes
+    ----------
+    runs : int
+        Runs of the sweep.
+    reused : int
+        Runs completed by an earlier sweep into the same folder, not run again.
+    completed, failed : int
+        Runs completed, and failed, by this sweep.
+    lost_workers : list of str
+        Workers that left the cluster while they could take runs (crashed, killed).
+    refused_workers : dict
+        ``{address: why}``: workers never given a run (no cosim, or another cosim).
+    """
+
+    runs: int
+    reused: int = 0
+    completed: int = 0
+    failed: int = 0
+    lost_workers: list = field(default_factory=list)
+    refused_workers: dict = field(default_factory=dict)
+
+    def as_json(self):
+        return {"reused": self.reused, "completed_now": self.completed, "failed_now": self.failed,
+                "lost_workers": list(self.lost_workers), "refused_workers": dict(self.refused_workers)}
+
+
+class _Progress:
+    """A plain progress line on a terminal: runs done, reused, failed, workers lost."""
+
+    def __init__(self, tally, enabled):
+        self.tally = tally
+        self.enabled = enabled and sys.stderr.isatty()
+        self._last = 0.0
+
+    def tick(self, force=False):
+        if not self.enabled or (not force and time.monotonic() - self._last < 0.2):
+            return
+        t = self.tally
+        done = t.reused + t.completed + t.failed
+        sys.stderr.write(f"\r{done}/{t.runs} runs: {t.reused} reused, {t.failed} failed, "
+                         f"{len(t.lost_workers)} workers lost ")
+        sys.stderr.flush()
+        self._last = time.monotonic()
 
     def close(self):
         if self.enabled:
+            self.tick(force=True)
             sys.stderr.write("\n")
 
 
@@ -677,14 +716,6 @@ def _close_cluster(client, cluster):
         psutil.wait_procs(procs, timeout=_CLOSE_TIMEOUT_S)
 
 
-def _in_flight_limit(client):
-    try:
-        threads = sum(client.nthreads().values())
-    except Exception:
-        threads = 0
-    return max(MIN_IN_FLIGHT, IN_FLIGHT_PER_THREAD * threads)
-
-
 class _StopSignals:
     """While a sweep runs: SIGINT and SIGTERM record a stop request and wake the collector,
     instead of raising ``KeyboardInterrupt`` somewhere in dask's client (main thread only;
@@ -720,52 +751,233 @@ class _LostScheduler(Exception):
     """dask cancelled a run the sweep did not cancel: the scheduler connection is gone."""
 
 
+class _NoWorkers(Exception):
+    """No worker could take runs for :attr:`SweepSettings.worker_wait_s`."""
+
+
 _WAKE = object()
+#: the dask task of a run, named so that the scheduler needs nothing of cosim to read it
+_RUN_POINT = "cosim.sweep_worker:run_point"
+
+
+def _refusal(answer, mine):
+    """Why a worker whose :func:`~cosim.reuse.engine_fingerprint` is ``answer`` (or the
+    exception it raised) cannot take runs of this client, or None when it can."""
+    if isinstance(answer, BaseException):
+        detail = str(answer).splitlines()[0] if str(answer) else type(answer).__name__
+        return f"it cannot load cosim ({detail}): install this project's version there"
+    if not isinstance(answer, dict) or "sources" not in answer:
+        return f"it answered {answer!r} instead of its cosim version"
+    if answer != mine:
+        return (f"it runs cosim {answer.get('version')} with sources {str(answer['sources'])[:12]}, "
+                f"this client cosim {mine['version']} with sources {mine['sources'][:12]}")
+    return None
+
+
+class _WorkerPool:
+    """The workers a sweep gives runs to: those running the client's cosim.
+
+    Each new worker runs :func:`cosim.reuse.engine_fingerprint` (``client.run``, which the
+    scheduler passes on without reading it); one without cosim, or with another cosim, is
+    refused in one line and never given a run. A worker that leaves the cluster is lost
+    (one line); its runs go to the others (dask reruns them).
+    """
+
+    def __init__(self, client, tally, log):
+        self.client, self.tally, self.log = client, tally, log
+        self.fingerprint = _engine_fingerprint()
+        self.accepted = {}  # address -> threads
+        self.seen = set()
+
+    def refresh(self):
+        """Look at the cluster's workers again; True when the usable ones changed."""
+        current = self.client.nthreads()
+        changed = False
+        for addr in [a for a in self.accepted if a not in current]:
+            del self.accepted[addr]
+            self.tally.lost_workers.append(addr)
+            self._say(f"lost worker {addr} (it left the cluster); its runs go to the other workers")
+            changed = True
+        new = [a for a in current if a not in self.seen]
+        if new:
+            changed |= self._check(new, current)
+        return changed
+
+    def _check(self, new, current):
+        try:
+            answers = self.client.run(_engine_fingerprint, workers=new, on_error="return")
+        except Exception:  # a worker left while asked: the others are asked on the next refresh
+            return False
+        accepted = False
+        for addr in new:
+            if addr not in answers:
+                continue
+            self.seen.add(addr)
+            why = _refusal(answers[addr], self.fingerprint)
+            if why is None:
+                self.accepted[addr] = current[addr]
+                accepted = True
+            else:
+                self.tally.refused_workers[addr] = why
+                self._say(f"refused worker {addr}: {why}")
+        return accepted
+
+    def _say(self, line):
+        if self.log is not None:
+            self.log(line)
+
+    @property
+    def usable(self):
+        return sorted(self.accepted)
+
+    @property
+    def threads(self):
+        return sum(self.accepted.values())
+
+    def no_worker_reason(self, waited):
+        connected = len(self.seen)
+        return (f"no worker can take runs ({connected} connected, {len(self.tally.refused_workers)} refused, "
+                f"{len(self.tally.lost_workers)} lost, none usable for {waited:g} s)")
+
+
+def _engine_fingerprint():
+    from .reuse import engine_fingerprint
+
+    return engine_fingerprint()
+
+
+class _Shipped:
+    """Each series' inputs scattered to the usable workers, once per content: its
+    :class:`~cosim.sweep_worker.SeriesInput` and each FMU's bytes (key
+    ``cosim-fmu-<sha256>``); scattered again when dask lost them (their worker died)."""
+
+    def __init__(self, client, sweep):
+        self.client, self.sweep = client, sweep
+        self.series, self.fmus = {}, {}
+
+    def args(self, label, workers):
+        """(series future, FMU futures in the order of ``SeriesInput.digests``)."""
+        from .sweep_worker import SeriesInput
+
+        series = SeriesInput(self.sweep.scenarios[label], self.sweep.fmu_sha256[label])
+        for c in series.scenario.components:
+            sha = series.fmu_sha256[c.name]
+            if sha not in self.fmus or self.fmus[sha].status != "finished":
+                self.fmus[sha] = self._scatter(f"cosim-fmu-{sha}", _fmu_bytes(c.fmu_path, sha), workers)
+        fut = self.series.get(label)
+        if fut is None or fut.status != "finished":
+            key = f"cosim-series-{self.sweep.series_keys[label][:RUN_ID_CHARS]}-{label}"
+            fut = self.series[label] = self._scatter(key, series, workers)
+        return fut, [self.fmus[sha] for sha in series.digests]
+
+    def lost(self):
+        """True when dask lost one of the scattered inputs."""
+        return any(f.status != "finished" for f in [*self.series.values(), *self.fmus.values()])
+
+    def _scatter(self, key, data, workers):
+        return self.client.scatter({key: data}, workers=workers, hash=False)[key]
+
+
+def _fmu_bytes(path, sha256):
+    """The bytes of the FMU at ``path``, which must still have the digest the sweep was
+    loaded with."""
+    data = Path(path).read_bytes()
+    if hashlib.sha256(data).hexdigest() != sha256:
+        raise CosimError(f"{path}: the FMU changed since the sweep was loaded; run the sweep again")
+    return data
+
+
+def _run_task(series, fmus, values, fingerprint, key, workers):
+    """The delayed task of one run: ``run_point`` found by name on the worker
+    (``pkgutil.resolve_name``), so that the graph the scheduler reads holds only the
+    standard library's functions and data."""
+    import operator
+    import pkgutil
+
+    from dask import delayed
+
+    name = "cosim-run-point-" + hashlib.sha256(" ".join(workers).encode()).hexdigest()[:12]
+    fn = delayed(pkgutil.resolve_name, pure=True)(_RUN_POINT, dask_key_name=name)
+    return delayed(operator.call, pure=False)(fn, series, fmus, values, fingerprint, dask_key_name=key)
 
 
 class _Collector:
-    """Submit the runs a few at a time, collect their records, stop on request."""
+    """Submit the runs a bounded window at a time, store each result as it comes, stop on
+    request, on a lost scheduler, or when no worker can take runs."""
 
-    def __init__(self, sweep, todo, out_dir, fmu_dir, records, bar):
-        self.client, self.sweep, self.out_dir, self.fmu_dir = None, sweep, out_dir, fmu_dir
-        self.records, self.bar = records, bar
-        self.pending = iter(todo)
-        self.exhausted = not todo
-        self.in_flight = {}
+    #: resubmissions of a run whose inputs dask lost
+    MAX_RESUBMITS = 3
+
+    def __init__(self, sweep, pending, out_dir, tally, bar, settings):
+        self.client, self.sweep, self.out_dir = None, sweep, out_dir
+        self.tally, self.bar, self.settings = tally, bar, settings
+        self.pending = pending
+        self.exhausted = False
+        self.in_flight = {}  # future -> (RunSpec, workers, attempt)
         self.done = queue.SimpleQueue()  # finished futures (and _WAKE), put from other threads
+        self.pool = self.shipped = None
 
     def wake(self):
         """Wake the collector (callable from a signal handler: SimpleQueue.put is reentrant)."""
         self.done.put(_WAKE)
 
-    def _submit_one(self):
-        r = next(self.pending, None)
-        if r is None:
-            self.exhausted = True
-            return False
-        fut = self.client.submit(run_one, str(r.scenario), r.values, str(self.out_dir / "runs" / r.run_id),
-                                 self.fmu_dir, self.sweep.scenario_digests.get(r.series),
-                                 key=f"run-{r.run_id}", pure=False)
-        self.in_flight[fut] = r
+    def _submit(self, r, attempt=0):
+        ws = self.pool.usable
+        series, fmus = self.shipped.args(r.series, ws)
+        task = _run_task(series, fmus, r.values, self.pool.fingerprint, f"run-{r.run_id}-{attempt}", ws)
+        fut = self.client.compute(task, workers=ws, allow_other_workers=False)
+        self.in_flight[fut] = (r, frozenset(ws), attempt)
         fut.add_done_callback(self.done.put)
-        return True
 
-    def _fill(self, limit):
-        while len(self.in_flight) < limit and self._submit_one():
-            pass
+    def _fill(self):
+        limit = max(MIN_IN_FLIGHT, IN_FLIGHT_PER_THREAD * self.pool.threads)
+        while not self.exhausted and len(self.in_flight) < limit:
+            r = next(self.pending, None)
+            if r is None:
+                self.exhausted = True
+            else:
+                self._submit(r)
 
-    def _record(self, fut):
-        """The run's record; raises :class:`_LostScheduler` for a run dask cancelled."""
-        if fut.status == "cancelled":
+    def _refresh(self):
+        """Workers joined, left or were refused: runs bound to workers that are all gone
+        are submitted again to the usable ones."""
+        try:
+            changed = self.pool.refresh()
+        except Exception as exc:
+            raise _LostScheduler(f"cannot reach the scheduler ({type(exc).__name__})") from None
+        usable = set(self.pool.usable)
+        if changed and usable:
+            for fut, (r, ws, attempt) in list(self.in_flight.items()):
+                if not ws & usable:
+                    del self.in_flight[fut]
+                    fut.cancel()
+                    self._submit(r, attempt + 1)
+
+    def _collect(self, fut):
+        r, _, attempt = self.in_flight.pop(fut)
+        if fut.status == "cancelled" or fut.status == "lost":
+            if self.client.status == "running" and self.shipped.lost() and attempt < self.MAX_RESUBMITS:
+                self._submit(r, attempt + 1)  # a worker holding its inputs died: ship them again
+                return
             raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)")
         try:
-            return fut.result()
+            record = fut.result()
         except CancelledError:
             raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)") \
                 from None
-        except Exception as exc:  # a worker died twice, or the task could not run
-            return {"status": "failed", "metrics": {}, "wall_s": None,
-                    "error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"}
+        except Exception as exc:  # a worker died with it too often, or the task could not run
+            record = {"status": "failed", "metrics": {}, "wall_s": None,
+                      "error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"}
+        try:
+            doc = store_run(self.out_dir, r, self.sweep.scenarios[r.series], record)
+        except CosimError as exc:
+            doc = {"status": "failed"}
+            self.pool._say(f"run {r.run_id}: cannot store its results: {exc}")
+        if doc.get("status") == "completed":
+            self.tally.completed += 1
+        else:
+            self.tally.failed += 1
+        self.bar.tick()
 
     def run(self, client, stop):
         """Collect every run on ``client``, or stop early when ``stop.requested`` (runs in
@@ -774,26 +986,33 @@ class _Collector:
         Raises
         ------
         _LostScheduler
-            dask cancelled a run itself.
+            The scheduler is gone.
+        _NoWorkers
+            No worker could take runs for ``settings.worker_wait_s``.
         """
         self.client = client
-        limit, refreshed = _in_flight_limit(client), time.monotonic()
-        if not stop.requested:
-            self._fill(limit)
+        self.pool = _WorkerPool(client, self.tally, self.settings.log)
+        self.shipped = _Shipped(client, self.sweep)
+        refreshed, idle_since = -math.inf, time.monotonic()
         try:
-            while self.in_flight and not stop.requested:
+            while not stop.requested and not (self.exhausted and not self.in_flight):
+                now = time.monotonic()
+                if now - refreshed >= self.settings.refresh_s:
+                    self._refresh()
+                    refreshed = now
+                if self.pool.usable:
+                    idle_since = None
+                    self._fill()
+                elif idle_since is None:
+                    idle_since = now
+                elif now - idle_since > self.settings.worker_wait_s:
+                    raise _NoWorkers(self.pool.no_worker_reason(self.settings.worker_wait_s))
                 try:
-                    fut = self.done.get(timeout=1.0)
+                    fut = self.done.get(timeout=0.2)
                 except queue.Empty:
                     continue
-                if fut is _WAKE or fut not in self.in_flight or stop.requested:
-                    continue
-                r = self.in_flight.pop(fut)
-                self.records[r.run_id] = self._record(fut)
-                self.bar.tick()
-                if time.monotonic() - refreshed > _REFRESH_IN_FLIGHT_S:
-                    limit, refreshed = _in_flight_limit(self.client), time.monotonic()
-                self._fill(limit)
+                if fut is not _WAKE and fut in self.in_flight and not stop.requested:
+                    self._collect(fut)
         finally:
             if self.in_flight:
                 with contextlib.suppress(Exception):
@@ -803,6 +1022,26 @@ class _Collector:
 
 # --- the sweep ------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class SweepSettings:
+    """How a sweep uses its cluster.
+
+    Attributes
+    ----------
+    worker_wait_s : float
+        Seconds the sweep waits while no worker can take runs (none connected yet, all
+        refused, all lost) before it stops with exit code 1.
+    refresh_s : float
+        How often the cluster's workers are looked at (joined, left).
+    log : callable, optional
+        Called with a one-line note (a refused or lost worker, capped ``workers``).
+    """
+
+    worker_wait_s: float = 20.0
+    refresh_s: float = 1.0
+    log: object = None
+
+
 def status_counts(rows):
     """``{"completed": n, "failed": n, "interrupted": n}`` of summary rows."""
     counts = {"completed": 0, "failed": 0, "interrupted": 0}
@@ -811,17 +1050,53 @@ def status_counts(rows):
     return counts
 
 
-def _from_disk(runs, out_dir, records):
-    """Every run whose folder holds a completed ``sweep_run.json`` is completed (also one
-    whose result dask could not deliver); a run without a record is interrupted. After an
-    interruption the workers are gone by now, so this is what a rerun will find."""
-    for r in runs:
-        rec = records.get(r.run_id)
-        if rec is None or rec.get("status") != "completed":
-            records[r.run_id] = _done(out_dir / "runs" / r.run_id) or rec or _interrupted()
+class SweepRows:
+    """The summary rows of a sweep (as in ``summary.csv``), read from its run folders
+    each time they are iterated: a sweep of a million runs does not hold them.
+
+    Attributes
+    ----------
+    tally : SweepTally
+        What happened in the sweep.
+    counts : dict
+        :func:`status_counts` from disk, as written to ``sweep.json``.
+    """
+
+    def __init__(self, sweep, out_dir, tally, counts=None):
+        self.sweep, self.out_dir, self.tally, self.counts = sweep, Path(out_dir), tally, counts
+
+    def __len__(self):
+        return self.sweep.n_runs
+
+    def __iter__(self):
+        for r in self.sweep.runs():
+            yield _summary_row(self.sweep, r, _disk_record(self.out_dir / "runs" / r.run_id) or _not_run())
 
 
-def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progress=False, log=None):
+def _summary_row(sweep, r, rec):
+    row = {"run_id": r.run_id, "series": r.series}
+    for a in sweep.axes:
+        row[a.target] = r.values[a.target]
+    metrics = rec.get("metrics") if isinstance(rec.get("metrics"), dict) else {}
+    for m in sweep.metrics:
+        row[m] = metrics.get(m)
+    row["run_status"] = rec.get("status")
+    row["run_error"] = rec.get("error") or ""
+    return row
+
+
+def _pending(sweep, out_dir, tally, bar):
+    """The runs not completed on disk, in order; the others are counted as reused."""
+    for r in sweep.runs():
+        if _done(out_dir / "runs" / r.run_id) is not None:
+            tally.reused += 1
+            bar.tick()
+        else:
+            yield r
+
+
+def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progress=False, log=None,
+              settings=None):
     """Run every point of ``sweep`` not yet complete under ``out_dir``; write the summary.
 
     Parameters
@@ -833,68 +1108,64 @@ def run_sweep(sweep, out_dir, *, workers=1, scheduler=None, fmu_dir=None, progre
     scheduler : str, optional
         Address of a running dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
     log : callable, optional
-        Called with a one-line note (e.g. when ``workers`` is capped).
+        Called with a one-line note (capped ``workers``, a refused or lost worker).
+    settings : SweepSettings, optional
 
     Returns
     -------
-    list of dict
-        The summary rows (as in ``summary.csv``).
+    SweepRows
+        The summary rows (as in ``summary.csv``), with the tally and the counts.
 
     Raises
     ------
     SweepOptionError
         A bad ``workers``, ``scheduler`` or ``out_dir`` (exit code 2).
     CosimError
-        No connection to the scheduler, or it was lost (exit code 1).
+        No connection to the scheduler, or it was lost, or no worker could take runs
+        (exit code 1); the summary is written.
     SweepInterrupted
         SIGINT or SIGTERM stopped the sweep; the summary is written.
     """
-    from .build import default_fmu_dir
-
     workers, note = cap_workers(workers, check_scheduler(scheduler))
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, fmu_dir=fmu_dir)
-    out_dir = prepare_out_dir(out_dir)
-    # the folder is locked for the sweep and its summary staged; the runs go straight to
-    # OUT/runs/<id>/ (each a run folder of its own), where a rerun finds them
+    settings = settings or SweepSettings()
+    if log is not None and settings.log is None:
+        settings = dataclasses.replace(settings, log=log)
+    out_dir = prepare_out_dir(Path(os.path.abspath(out_dir)))  # resolved at the client
+    # the folder is locked for the sweep and its summary staged; the client writes each
+    # run into OUT/runs/<id>/ (a run folder of its own), where a rerun finds it
     with OutputFolder(out_dir, kind="sweep", expected=summary_files(sweep)) as folder:
-        return _run_sweep(sweep, folder, workers, note, scheduler,
-                          str(Path(fmu_dir or default_fmu_dir()).resolve()), progress, log)
+        return _run_sweep(sweep, folder, workers, note, scheduler, progress, settings)
 
 
-def _run_sweep(sweep, folder, workers, note, scheduler, fmu_dir, progress, log):
+def _run_sweep(sweep, folder, workers, note, scheduler, progress, settings):
     """:func:`run_sweep` once its arguments are checked and its :class:`OutputFolder` is
     locked: runs under ``folder.path``, summary into ``folder.staging``."""
     out_dir = folder.path
-    runs = sweep.runs()
-    records = {}
-    for r in runs:
-        rec = _done(out_dir / "runs" / r.run_id)
-        if rec is not None:
-            records[r.run_id] = {**rec, "skipped": True}
-    todo = [r for r in runs if r.run_id not in records]
-    bar = _Progress(len(runs), progress)
-    for _ in records:
-        bar.tick()
-    used = None if scheduler else min(workers, len(todo))
-    if note and log is not None and todo:
-        log(note)
-    collector = _Collector(sweep, todo, out_dir, fmu_dir, records, bar)
+    tally = SweepTally(sweep.n_runs)
+    bar = _Progress(tally, progress)
+    pending = _pending(sweep, out_dir, tally, bar)
+    first = next(pending, None)
+    used = None if scheduler else workers
+    if note and settings.log is not None and first is not None:
+        settings.log(note)
+    collector = _Collector(sweep, itertools.chain([first], pending), out_dir, tally, bar, settings)
     # dask's log lines stay off stderr until the cluster is shut down (also while the
     # summary is written and the cluster closes in the background)
     with _StopSignals(collector.wake) as stop, _quiet_dask_logging():
-        closer, lost = _run_on_cluster(collector, scheduler, used, stop) if todo else (None, None)
+        closer, stopped = _run_on_cluster(collector, scheduler, used, stop) if first else (None, None)
         interrupted = stop.requested  # a signal from here on does not stop the summary
         bar.close()
-        _from_disk(runs, out_dir, records)
-        rows = _summary_rows(sweep, runs, records)
-        _write_summary(sweep, folder.staging, rows, completed=not interrupted and lost is None,
-                       workers=used, scheduler=scheduler)
+        rows = SweepRows(sweep, out_dir, tally)
+        rows.counts = _write_summary(sweep, folder.staging, rows, completed=not interrupted and stopped is None,
+                                     workers=used, scheduler=scheduler, tally=tally, log=settings.log)
         if closer is not None:
             closer.join()
-    if lost is not None:
-        c = status_counts(rows)
-        raise CosimError(f"sweep stopped: {lost}; {c['completed']} of {len(rows)} runs completed, "
+    if stopped is not None:
+        c = rows.counts
+        raise CosimError(f"sweep stopped: {stopped}; {c['completed']} of {len(rows)} runs completed "
+                         f"({tally.reused} reused), {c['failed']} failed, {c['interrupted']} not run; "
                          "a rerun does the rest")
     if interrupted:
         raise SweepInterrupted(rows)
@@ -908,24 +1179,24 @@ def _run_on_cluster(collector, scheduler, workers, stop):
     -------
     (threading.Thread, str or None)
         The thread that shuts the cluster down (already joined unless every run was
-        collected: the summary may then be written meanwhile), and why dask gave up on
-        the runs, if it did.
+        collected: the summary may then be written meanwhile), and why the sweep stopped
+        early (lost scheduler, no worker), if it did.
     """
     from .plots import preload_in_background
 
     preload_in_background()  # the summary plots need it; the main process waits anyway
     client, cluster = _connect(scheduler, workers)
-    finished, lost = False, None
+    finished, stopped = False, None
     try:
         finished = collector.run(client, stop)
-    except _LostScheduler as exc:
-        lost = str(exc)
+    except (_LostScheduler, _NoWorkers) as exc:
+        stopped = str(exc)
     finally:
         closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
         closer.start()
-        if not finished:  # the counts come from disk: the workers must be gone first
+        if not finished:
             closer.join()
-    return closer, lost
+    return closer, stopped
 
 
 @contextlib.contextmanager
@@ -951,41 +1222,40 @@ def _quiet_dask_logging():
             handler.setLevel(level)
 
 
-def _summary_rows(sweep, runs, records):
-    rows = []
-    for r in runs:
-        rec = records[r.run_id]
-        row = {"run_id": r.run_id, "series": r.series}
-        for a in sweep.axes:
-            row[a.target] = r.values[a.target]
-        for m in sweep.metrics:
-            row[m] = rec.get("metrics", {}).get(m)
-        row["run_status"] = rec.get("status")
-        row["run_error"] = rec.get("error") or ""
-        rows.append(row)
-    return rows
+#: the most runs plotted into <metric>.png (a sweep's summary.csv holds them all)
+PLOT_MAX_RUNS = 10_000
 
 
-def _write_summary(sweep, out_dir, rows, completed=True, workers=None, scheduler=None):
+def _write_summary(sweep, out_dir, rows, completed=True, workers=None, scheduler=None, tally=None, log=None):
+    """``summary.csv`` streamed from ``rows``, ``sweep.json`` with the counts (from disk)
+    and what happened, and the plots (up to :data:`PLOT_MAX_RUNS` runs); the counts."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    cols = list(rows[0]) if rows else []
+    counts = {"completed": 0, "failed": 0, "interrupted": 0}
+    plotted = [] if completed and len(rows) <= PLOT_MAX_RUNS else None
     tmp = out_dir / "summary.csv.tmp"
     with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
+        w = None
         for row in rows:
+            if w is None:
+                w = csv.DictWriter(f, fieldnames=list(row))
+                w.writeheader()
             w.writerow({k: ("" if v is None else (json.dumps(v) if isinstance(v, list) else v))
                         for k, v in row.items()})
+            counts[row["run_status"] if row["run_status"] in counts else "failed"] += 1
+            if plotted is not None:
+                plotted.append(row)
     tmp.replace(out_dir / "summary.csv")
-    counts = status_counts(rows)
-    write_json(out_dir / "sweep.json", {"name": sweep.name, "file": str(sweep.path),
-                                        "runs": len(rows), "completed": completed,
-                                        "completed_runs": counts["completed"],
-                                        "failed": counts["failed"],
-                                        "interrupted": counts["interrupted"],
-                                        "workers": workers, "scheduler": scheduler})
-    if completed:
-        plot_summary(sweep, rows, out_dir)
+    doc = {"name": sweep.name, "file": str(sweep.path), "runs": len(rows), "completed": completed,
+           "completed_runs": counts["completed"], "failed": counts["failed"],
+           "interrupted": counts["interrupted"], "workers": workers, "scheduler": scheduler,
+           **(tally.as_json() if tally is not None else {}),
+           "plots": plotted is not None}
+    write_json(out_dir / "sweep.json", doc)
+    if plotted is not None:
+        plot_summary(sweep, plotted, out_dir)
+    elif completed and log is not None:
+        log(f"{len(rows)} runs: no plots (at most {PLOT_MAX_RUNS}); summary.csv has every run")
+    return counts
 
 
 def plot_summary(sweep, rows, out_dir):
