@@ -93,7 +93,10 @@ def _parser():
     sw.add_argument("--workers", default="2", metavar="N",  # checked by the sweep: a one-line error
                     help="worker processes of the LocalCluster (default 2; at most the number of cores)")
     sw.add_argument("--scheduler", default=None,
-                    help="address of a running dask scheduler, tcp://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
+                    help="address of a running dask scheduler, tcp://HOST:PORT (e.g. tcp://10.0.0.5:8786); "
+                         "its workers need this project's cosim, nothing else of the client's")
+    sw.add_argument("--worker-wait", default="20", metavar="S",
+                    help="seconds to wait while no worker can take runs before stopping (default 20)")
     fmu_dir(sw)
 
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
@@ -250,27 +253,35 @@ def _main(args):
         return 0
     if args.verb == "sweep":
         from .locations import default_results_dir
-        from .sweep import SweepInterrupted, check_scheduler, load_sweep, parse_workers, run_sweep, status_counts
+        from .sweep import SweepInterrupted, SweepSettings, check_scheduler, load_sweep, parse_seconds, \
+            parse_workers, run_sweep, status_counts
 
         workers = parse_workers(args.workers)
+        settings = SweepSettings(worker_wait_s=parse_seconds(args.worker_wait, "--worker-wait"),
+                                 log=lambda note: print(f"cosim: note: {note}", file=sys.stderr, flush=True))
         check_scheduler(args.scheduler)
         _build(args.fmu_dir)
         sweep = load_sweep(args.sweep, fmu_dir=args.fmu_dir)
         out = args.out or default_results_dir() / "sweeps" / sweep.name
 
         def summary_line(rows):
-            c = status_counts(rows)
-            return (f"{sweep.name}: {len(rows)} runs: {c['completed']} completed, {c['failed']} failed, "
-                    f"{c['interrupted']} interrupted -> {out / 'summary.csv'}")
+            c = rows.counts or status_counts(rows)
+            t = rows.tally
+            return (f"{sweep.name}: {len(rows)} runs: {c['completed']} completed ({t.reused} reused), "
+                    f"{c['failed']} failed, {c['interrupted']} interrupted; {len(t.lost_workers)} workers lost, "
+                    f"{len(t.refused_workers)} refused -> {out / 'summary.csv'}")
 
         try:
             rows = run_sweep(sweep, out, workers=workers, scheduler=args.scheduler,
-                             fmu_dir=args.fmu_dir, progress=True,
-                             log=lambda note: print(f"cosim: note: {note}", file=sys.stderr))
+                             fmu_dir=args.fmu_dir, progress=True, settings=settings)
         except SweepInterrupted as exc:
             print(summary_line(exc.rows), flush=True)
             raise
         print(summary_line(rows))
+        if rows.counts["failed"]:
+            print(f"cosim: error: {rows.counts['failed']} of {len(rows)} runs failed (their errors are in "
+                  f"{out / 'summary.csv'})", file=sys.stderr)
+            return 1
         return 0
     if args.verb == "reproduce":
         from .report import reproduce

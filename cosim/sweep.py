@@ -588,6 +588,17 @@ def parse_workers(text):
     return check_workers(workers)
 
 
+def parse_seconds(text, option):
+    """A positive number of seconds as typed for ``option`` (one-line error else)."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise SweepOptionError(f"{option}: expected a positive number of seconds, got {text!r}")
+    return value
+
+
 def cap_workers(workers, scheduler=None, cores=None):
     """The worker processes to start on this machine, and a note when that is fewer.
 
@@ -765,6 +776,9 @@ def _refusal(answer, mine):
     exception it raised) cannot take runs of this client, or None when it can."""
     if isinstance(answer, BaseException):
         detail = str(answer).splitlines()[0] if str(answer) else type(answer).__name__
+        wrapped = re.fullmatch(r"(\w+)\((['\"])(.*)\2\)", detail)  # dask's Exception('Error("text")')
+        if wrapped:
+            detail = f"{wrapped[1]}: {wrapped[3]}"
         return f"it cannot load cosim ({detail}): install this project's version there"
     if not isinstance(answer, dict) or "sources" not in answer:
         return f"it answered {answer!r} instead of its cosim version"
@@ -857,10 +871,8 @@ class _Shipped:
 
     def args(self, label, workers):
         """(series future, FMU futures in the order of ``SeriesInput.digests``)."""
-        from .sweep_worker import SeriesInput
-
-        series = SeriesInput(self.sweep.scenarios[label], self.sweep.fmu_sha256[label])
-        for c in series.scenario.components:
+        series = series_input(self.sweep, label)
+        for c in self.sweep.scenarios[label].components:
             sha = series.fmu_sha256[c.name]
             if sha not in self.fmus or self.fmus[sha].status != "finished":
                 self.fmus[sha] = self._scatter(f"cosim-fmu-{sha}", _fmu_bytes(c.fmu_path, sha), workers)
@@ -876,6 +888,17 @@ class _Shipped:
 
     def _scatter(self, key, data, workers):
         return self.client.scatter({key: data}, workers=workers, hash=False)[key]
+
+
+def series_input(sweep, label):
+    """The :class:`~cosim.sweep_worker.SeriesInput` a worker gets for the series ``label``:
+    the scenario as loaded, with no path of the client in it (the scenario is named by its
+    file name, each FMU by its sha256; the worker puts its cached copy there)."""
+    from .sweep_worker import SeriesInput
+
+    scn, shas = sweep.scenarios[label], sweep.fmu_sha256[label]
+    comps = tuple(dataclasses.replace(c, fmu_path=Path(f"{shas[c.name]}.fmu")) for c in scn.components)
+    return SeriesInput(dataclasses.replace(scn, path=Path(scn.path.name), components=comps), shas)
 
 
 def _fmu_bytes(path, sha256):
@@ -1147,7 +1170,7 @@ def _run_sweep(sweep, folder, workers, note, scheduler, progress, settings):
     bar = _Progress(tally, progress)
     pending = _pending(sweep, out_dir, tally, bar)
     first = next(pending, None)
-    used = None if scheduler else workers
+    used = None if scheduler else (workers if first is not None else 0)
     if note and settings.log is not None and first is not None:
         settings.log(note)
     collector = _Collector(sweep, itertools.chain([first], pending), out_dir, tally, bar, settings)
@@ -1189,7 +1212,7 @@ def _run_on_cluster(collector, scheduler, workers, stop):
     finished, stopped = False, None
     try:
         finished = collector.run(client, stop)
-    except (_LostScheduler, _NoWorkers) as exc:
+    except (_LostScheduler, _NoWorkers, CosimError) as exc:  # CosimError: an FMU changed meanwhile
         stopped = str(exc)
     finally:
         closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import json
 import os
 import re
@@ -127,14 +128,29 @@ def test_a_changed_fmu_changes_the_run_ids(write_sweep, fmu_dir, tmp_path):
     assert not {r.run_id for r in after.runs()} & {r.run_id for r in before.runs()}
 
 
-def test_a_worker_refuses_a_scenario_edited_after_loading(write_sweep, scenario, fmu_dir, tmp_path):
-    from cosim.sweep import run_one
-
+def test_a_scenario_edited_after_loading_runs_as_loaded(write_sweep, scenario, fmu_dir, tmp_path):
+    """The scenario travels as the sweep loaded it (its run ids hash those bytes): editing
+    the file meanwhile changes nothing of the runs."""
     sweep = load_sweep(write_sweep(), fmu_dir=fmu_dir)
-    scenario.write_text(scenario.read_text() + "\n# edited\n")
-    rec = run_one(str(scenario), {"controller.omega_o": 1.0}, tmp_path / "r", fmu_dir,
-                  sweep.scenario_digests["leso"])
-    assert rec["status"] == "failed" and "changed since the sweep was loaded" in rec["error"]
+    first = list(run_sweep(sweep, tmp_path / "a", workers=1, fmu_dir=fmu_dir))
+    scenario.write_text(scenario.read_text().replace("d_hang = [0.08, 0.08, 0.0]", "d_hang = [0.3, 0.3, 0.0]"))
+    again = list(run_sweep(sweep, tmp_path / "b", workers=1, fmu_dir=fmu_dir))
+    assert [r["error_leso_on"] for r in again] == [r["error_leso_on"] for r in first]
+    edited = list(run_sweep(load_sweep(scenario.parent / "sw.toml", fmu_dir=fmu_dir), tmp_path / "c",
+                            workers=1, fmu_dir=fmu_dir))
+    assert [r["error_leso_on"] for r in edited] != [r["error_leso_on"] for r in first]  # the edit matters
+
+
+def test_a_worker_checks_the_fmu_bytes_it_caches(tmp_path):
+    from cosim.errors import CosimError
+    from cosim.sweep_worker import cached_fmu
+
+    data = b"PK not an fmu"
+    good = hashlib.sha256(data).hexdigest()
+    assert cached_fmu(tmp_path, good, data).read_bytes() == data
+    with pytest.raises(CosimError, match="another digest"):
+        cached_fmu(tmp_path, "0" * 64, data)
+    assert not (tmp_path / "fmus" / ("0" * 64 + ".fmu")).exists()
 
 
 # 2. names that become paths ---------------------------------------------------------
@@ -348,8 +364,8 @@ def test_losing_the_scheduler_mid_sweep_is_one_line_exit_1(write_sweep, fmu_dir,
     info = json.loads((out / "sweep.json").read_text())
     assert info["completed"] is False and info["completed_runs"] >= 5
     assert info["completed_runs"] + info["interrupted"] == 2000 and info["failed"] == 0
-    # the worker may have finished the run it had while the summary was written
-    assert info["completed_runs"] <= completed_on_disk(out) <= info["completed_runs"] + 1
+    # the client writes every run: what sweep.json counts is what is on disk
+    assert info["completed_runs"] == completed_on_disk(out)
 
 
 # 7. careless input: one line, exit code 2 -------------------------------------------
