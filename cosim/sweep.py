@@ -57,6 +57,7 @@ interrupted; the summary is written with ``completed: false`` and
 """
 from __future__ import annotations
 
+import collections
 import contextlib
 import csv
 import dataclasses
@@ -937,6 +938,8 @@ class _Collector:
         self.pending = pending
         self.exhausted = False
         self.in_flight = {}  # future -> (RunSpec, workers, attempt)
+        self.retry = collections.deque()  # (RunSpec, attempt) whose submission failed
+        self.stale = False  # a submission failed: look at the workers again at once
         self.done = queue.SimpleQueue()  # finished futures (and _WAKE), put from other threads
         self.pool = self.shipped = None
 
@@ -952,14 +955,34 @@ class _Collector:
         self.in_flight[fut] = (r, frozenset(ws), attempt)
         fut.add_done_callback(self.done.put)
 
+    def _try_submit(self, r, attempt=0):
+        """Submit ``r``; False (and ``r`` kept for later) when dask refused it, e.g. because a
+        worker left between the last look at the cluster and this submission."""
+        try:
+            self._submit(r, attempt)
+            return True
+        except CosimError:
+            raise
+        except Exception:
+            self.retry.appendleft((r, attempt))
+            self.stale = True
+            return False
+
     def _fill(self):
         limit = max(MIN_IN_FLIGHT, IN_FLIGHT_PER_THREAD * self.pool.threads)
-        while not self.exhausted and len(self.in_flight) < limit:
-            r = next(self.pending, None)
-            if r is None:
-                self.exhausted = True
+        while len(self.in_flight) < limit and not self.stale:
+            if self.retry:
+                r, attempt = self.retry.popleft()
             else:
-                self._submit(r)
+                r, attempt = next(self.pending, None), 0
+                if r is None:
+                    self.exhausted = True
+                    return
+            self._try_submit(r, attempt)
+
+    @property
+    def finished(self):
+        return self.exhausted and not self.in_flight and not self.retry
 
     def _refresh(self):
         """Workers joined, left or were refused: runs bound to workers that are all gone
@@ -974,13 +997,13 @@ class _Collector:
                 if not ws & usable:
                     del self.in_flight[fut]
                     fut.cancel()
-                    self._submit(r, attempt + 1)
+                    self.retry.append((r, attempt + 1))
 
     def _collect(self, fut):
         r, _, attempt = self.in_flight.pop(fut)
         if fut.status == "cancelled" or fut.status == "lost":
             if self.client.status == "running" and self.shipped.lost() and attempt < self.MAX_RESUBMITS:
-                self._submit(r, attempt + 1)  # a worker holding its inputs died: ship them again
+                self.retry.append((r, attempt + 1))  # a worker holding its inputs died: ship them again
                 return
             raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)")
         try:
@@ -1018,11 +1041,11 @@ class _Collector:
         self.shipped = _Shipped(client, self.sweep)
         refreshed, idle_since = -math.inf, time.monotonic()
         try:
-            while not stop.requested and not (self.exhausted and not self.in_flight):
+            while not stop.requested and not self.finished:
                 now = time.monotonic()
-                if now - refreshed >= self.settings.refresh_s:
+                if self.stale or now - refreshed >= self.settings.refresh_s:
                     self._refresh()
-                    refreshed = now
+                    refreshed, self.stale = now, False
                 if self.pool.usable:
                     idle_since = None
                     self._fill()
@@ -1040,7 +1063,7 @@ class _Collector:
             if self.in_flight:
                 with contextlib.suppress(Exception):
                     self.client.cancel(list(self.in_flight), force=True)
-        return self.exhausted and not self.in_flight
+        return self.finished
 
 
 # --- the sweep ------------------------------------------------------------------------
@@ -1214,6 +1237,8 @@ def _run_on_cluster(collector, scheduler, workers, stop):
         finished = collector.run(client, stop)
     except (_LostScheduler, _NoWorkers, CosimError) as exc:  # CosimError: an FMU changed meanwhile
         stopped = str(exc)
+    except Exception as exc:  # dask failed in a way not foreseen: stop, keep what is on disk
+        stopped = f"dask failed ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
     finally:
         closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
         closer.start()
