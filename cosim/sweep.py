@@ -32,21 +32,31 @@ Each run is (series, one value per parameter). Its id is a hash of what determin
 result: the bytes of the scenario file, the sha256 of every FMU the scenario's components
 use, the series label and the values; its files go to ``OUT/runs/<id>/`` (as for
 ``cosim run``, plus ``sweep_run.json``). A run whose ``sweep_run.json`` says it completed
-is skipped when the sweep is run again, so editing the scenario or rebuilding an FMU
-redoes the runs it affects, and nothing else. A failed run is recorded with its error and
-does not stop the sweep. At the end ``OUT/summary.csv`` (one row per run: id, series, the
-values, the metrics, ``run_status``, ``run_error``), ``OUT/sweep.json`` (the counts of
-completed, failed and interrupted runs) and ``OUT/<metric>.png`` (the metric against the
-first parameter, one line per series and value of the other parameters) are written.
+is reused (not run again) when the sweep is run again, so editing the scenario or
+rebuilding an FMU redoes the runs it affects, and nothing else. A failed run is recorded
+with its error and does not stop the sweep. At the end ``OUT/summary.csv`` (one row per
+run: id, series, the values, the metrics, ``run_status``, ``run_error``), ``OUT/sweep.json``
+(the counts, read from the run folders, and what happened: runs reused, workers lost and
+refused) and ``OUT/<metric>.png`` (the metric against the first parameter, one line per
+series and value of the other parameters; for at most :data:`PLOT_MAX_RUNS` runs) are
+written.
 
 Runs go to a ``dask.distributed`` cluster: a ``LocalCluster`` of ``workers`` processes
 (one thread each; at most one per core, see :func:`cap_workers`) by default, or the
 scheduler at ``scheduler`` (``dask scheduler`` on one machine, ``dask worker
-tcp://HOST:8786`` on each of the others; every worker needs this project installed and the
-FMUs built). Each worker process loads an FMU once and reuses its instances across runs
-(see ``cosim.master``). At most a few runs per worker thread are submitted at a time
-(:data:`IN_FLIGHT_PER_THREAD`), so a sweep of a million runs costs no more memory on the
-scheduler than one of a hundred.
+tcp://HOST:8786`` on each of the others). The machines share nothing but the scheduler
+(:mod:`cosim.sweep_worker`): every path is resolved here, a run's inputs travel with it
+(the scenario as loaded here, the FMUs' bytes scattered once per sha256 and cached by each
+worker in its own folder), its results come back and are written here under ``OUT``. A
+worker needs this project's cosim (the same version and sources: each new worker is
+checked with ``client.run`` before it gets a run, and refused in one line otherwise); the
+scheduler needs only dask (a run's task is ``operator.call`` of ``run_point`` found by
+name on the worker). The run list is generated as it is consumed, and at most a few runs
+per usable worker thread are in flight (:data:`IN_FLIGHT_PER_THREAD`); nothing is kept
+per run in memory, so a sweep of a million runs starts at once and costs no more memory
+than one of a hundred. When no worker can take runs for
+:attr:`SweepSettings.worker_wait_s` (none connected, all refused, all lost) the sweep
+stops with one line; so does a lost scheduler. The counts then come from the run folders.
 
 Interrupting (SIGINT or SIGTERM to the sweep's process, or Ctrl-C to its process group)
 stops the submission, cancels the runs in flight and shuts the cluster down; the worker
