@@ -91,7 +91,7 @@ import numpy as np
 
 from .errors import CosimError
 from .outdir import OutputFolder
-from .results import clean_json, write_json
+from .results import write_json
 
 _SWEEP_KEYS = {"name", "description", "metrics", "mode", "series"}
 _PARAM_KEYS = {"target", "values", "linspace", "random"}
