@@ -121,7 +121,8 @@ class Cluster:
         site = _site(home / "site", kind)
         mounts = [f"mount -t tmpfs cosim-hidden {shlex.quote(p)}" for p in self.hidden]
         if shadow_fmus is not None:
-            mounts.append(f"cp -r {shlex.quote(str(shadow_fmus[1]))}/. {shlex.quote(str(shadow_fmus[0]))}/")
+            target = shlex.quote(str(shadow_fmus[0]))  # may lie in a hidden folder: made in its tmpfs
+            mounts.append(f"mkdir -p {target} && cp -r {shlex.quote(str(shadow_fmus[1]))}/. {target}/")
         cmd = [DASK, "worker", self.address, "--nthreads", "1", "--no-dashboard",
                "--local-directory", str(home / "dask"), *([] if nanny else ["--no-nanny"])]
         return self._start(cmd, site, home, " && ".join(mounts))
