@@ -1000,7 +1000,7 @@ class _Collector:
         try:
             changed = self.pool.refresh()
         except Exception as exc:
-            raise _LostScheduler(f"cannot reach the scheduler ({type(exc).__name__})") from None
+            raise _LostScheduler(f"lost the scheduler ({type(exc).__name__})") from None
         usable = set(self.pool.usable)
         if changed and usable:
             for fut, (r, ws, attempt) in list(self.in_flight.items()):
@@ -1015,11 +1015,11 @@ class _Collector:
             if self.client.status == "running" and self.shipped.lost() and attempt < self.MAX_RESUBMITS:
                 self.retry.append((r, attempt + 1))  # a worker holding its inputs died: ship them again
                 return
-            raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)")
+            raise _LostScheduler(f"lost the scheduler (dask cancelled run {fut.key})")
         try:
             record = fut.result()
         except CancelledError:
-            raise _LostScheduler(f"dask cancelled run {fut.key} (the connection to the scheduler was lost?)") \
+            raise _LostScheduler(f"lost the scheduler (dask cancelled run {fut.key})") \
                 from None
         except Exception as exc:  # a worker died with it too often, or the task could not run
             record = {"status": "failed", "metrics": {}, "wall_s": None,

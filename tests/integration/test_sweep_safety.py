@@ -360,7 +360,7 @@ def test_losing_the_scheduler_mid_sweep_is_one_line_exit_1(write_sweep, fmu_dir,
             d.wait(timeout=30)
     err = stderr.strip().splitlines()
     assert proc.returncode == 1 and len(err) == 1, stderr
-    assert err[0].startswith("cosim: error: sweep stopped: dask cancelled run ") and "a rerun does the rest" in err[0]
+    assert err[0].startswith("cosim: error: sweep stopped: lost the scheduler (") and "a rerun does the rest" in err[0]
     info = json.loads((out / "sweep.json").read_text())
     assert info["completed"] is False and info["completed_runs"] >= 5
     assert info["completed_runs"] + info["interrupted"] == 2000 and info["failed"] == 0
