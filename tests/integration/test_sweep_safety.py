@@ -212,7 +212,7 @@ def test_workers_1000_start_at_most_the_cores(write_sweep, fmu_dir, tmp_path, ca
     assert started == [1]
     assert "cosim: note: --workers 1000 capped at 1 (the number of cores); use --scheduler for more" in err
     assert json.loads((out / "sweep.json").read_text())["workers"] == 1
-    assert "2 runs: 2 completed, 0 failed, 0 interrupted" in stdout
+    assert "2 runs: 2 completed (0 reused), 0 failed, 0 interrupted" in stdout
 
 
 # 4. sizes refused at load, before allocating ----------------------------------------
@@ -270,7 +270,7 @@ def test_ctrl_c_on_a_big_sweep(write_sweep, fmu_dir, tmp_path):
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
     assert elapsed < 10, elapsed
-    m = re.search(r"safety: 2000 runs: (\d+) completed, (\d+) failed, (\d+) interrupted", stdout)
+    m = re.search(r"safety: 2000 runs: (\d+) completed \(0 reused\), (\d+) failed, (\d+) interrupted", stdout)
     assert m, stdout
     done, failed, interrupted = map(int, m.groups())
     assert done >= 10 and failed == 0 and done + interrupted == 2000
