@@ -715,10 +715,11 @@ def _connect(scheduler, workers):
                          f"({detail})") from None
 
 
-def _close_cluster(client, cluster):
+def _close_cluster(client, cluster, stopped=False):
     """Close the client and the LocalCluster (if any), then kill a worker process that
-    outlived the close (one busy in a long run): after this nothing writes into the sweep's
-    folder, so the counts read from disk are final. Errors while closing are ignored."""
+    outlived the close (one busy in a long run). A ``stopped`` sweep kills its LocalCluster's
+    worker processes first: their runs in progress would never be stored (the client writes
+    the results), and they write only to their own cache. Errors while closing are ignored."""
     import psutil  # a dependency of distributed
 
     if client is not None:
@@ -729,6 +730,9 @@ def _close_cluster(client, cluster):
     procs = []
     with contextlib.suppress(Exception):
         procs = [psutil.Process(w.pid) for w in list(cluster.workers.values()) if w.pid]
+    for proc in procs if stopped else ():
+        with contextlib.suppress(psutil.Error):
+            proc.kill()
     with contextlib.suppress(Exception):
         cluster.close(timeout=_CLOSE_TIMEOUT_S)
     for proc in procs:  # psutil checks the pid was not reused
@@ -1250,7 +1254,7 @@ def _run_on_cluster(collector, scheduler, workers, stop):
     except Exception as exc:  # dask failed in a way not foreseen: stop, keep what is on disk
         stopped = f"dask failed ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
     finally:
-        closer = threading.Thread(target=_close_cluster, args=(client, cluster), daemon=True)
+        closer = threading.Thread(target=_close_cluster, args=(client, cluster, not finished), daemon=True)
         closer.start()
         if not finished:
             closer.join()
