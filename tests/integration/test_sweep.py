@@ -156,6 +156,6 @@ def test_interrupted_sweep_keeps_results_and_marks_incomplete(sweep_file, fmu_di
     with open(out / "summary.csv") as f:
         statuses = [r["run_status"] for r in csv.DictReader(f)]
     assert "interrupted" in statuses and "completed" in statuses
-    assert elapsed < 1.0, elapsed  # seen: 0.22 s
+    assert elapsed < 5.0, elapsed  # seen: 0.22 s idle, 1.4-1.7 s at a load of 20 on 2 cores (README: "within seconds")
     rows = run_sweep(load_sweep(sweep_file, fmu_dir=fmu_dir), out, workers=1, fmu_dir=fmu_dir)
     assert all(r["run_status"] == "completed" for r in rows)
