@@ -1026,6 +1026,9 @@ class _Collector:
             raise _LostScheduler(f"lost the scheduler (dask cancelled run {fut.key})") \
                 from None
         except Exception as exc:  # a worker died with it too often, or the task could not run
+            if self.client.status != "running" or type(exc).__name__ in ("CommClosedError", "FutureCancelledError"):
+                # not the run's fault: the scheduler went away with it (the run is not run)
+                raise _LostScheduler(f"lost the scheduler ({type(exc).__name__} for run {fut.key})") from None
             record = {"status": "failed", "metrics": {}, "wall_s": None,
                       "error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"}
         try:
