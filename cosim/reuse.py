@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import _sha256 as file_sha256
+from .digests import file_sha256, source_digest
 from .outdir import OWNED, read_owned
 from .results import RESULT_FILES, RunResult
 
@@ -37,14 +37,8 @@ _FORMAT = 1
 
 @lru_cache(maxsize=1)
 def _engine_digest():
-    """sha256 of the ``cosim`` package's Python and C sources, the Python and numpy versions."""
-    h = hashlib.sha256(f"{sys.version}|{np.__version__}|{_FORMAT}".encode())
-    root = Path(__file__).parent
-    for p in sorted(root.rglob("*")):
-        if p.suffix in (".py", ".c") and "__pycache__" not in p.parts:
-            h.update(p.relative_to(root).as_posix().encode())
-            h.update(p.read_bytes())
-    return h.hexdigest()
+    """:func:`cosim.digests.source_digest` and this module's format."""
+    return hashlib.sha256(f"{source_digest()}|{_FORMAT}".encode()).hexdigest()
 
 
 def digest(scenario):
