@@ -277,6 +277,25 @@ def _parameter_lines(results):
     return lines
 
 
+#: the three observers of the ESO test and the step runs: tag in the signal names, label
+_OBSERVERS = (("vpp", "VPPESO"), ("fix", "fixed poles"), ("vg", "VGESO"))
+#: how each observer is drawn: VPPESO and the fixed-pole ESO can coincide, so one is a
+#: thick solid line and the other dashed with markers on top of it
+_OBSERVER_STYLES = {"vpp": {"linewidth": 2.4, "alpha": 0.6},
+                    "fix": {"linestyle": "--", "marker": "o", "markersize": 4, "markevery": 0.08},
+                    "vg": {"linestyle": "-."}}
+
+
+def _observer_series(t, values):
+    """``overlay`` series of the three observers' ``values`` (a dict by tag), told apart by
+    line style and markers; the fixed-pole label gives its largest distance from VPPESO."""
+    import numpy as np
+
+    gap = float(np.max(np.abs(values["fix"] - values["vpp"])))
+    labels = {"vpp": "VPPESO", "fix": f"fixed poles (max |fixed - VPPESO| = {gap:.2g})", "vg": "VGESO"}
+    return [(labels[tag], t, values[tag], _OBSERVER_STYLES[tag]) for tag, _ in _OBSERVERS]
+
+
 def _figures(out_dir, results):
     from ..plots import overlay
 
@@ -287,35 +306,37 @@ def _figures(out_dir, results):
         t = s["time"]
         overlay([(f"P{i}", t[1:], s[f"ctrl_vpp.poles[{i}]"][1:]) for i in (1, 2, 3)],
                 out_dir / "agv_vppeso_poles.png", title="VPPESO poles during the ESO test (Fig. 4)",
-                ylabel="pole [1]")
+                ylabel="pole [1]", options={"legend": "outside"})
         overlay([("l2", t[1:], s["ctrl_vpp.L[2]"][1:])], out_dir / "agv_vppeso_gain.png",
                 title="VPPESO gain l2 during the ESO test (Fig. 5)", ylabel="l2 [1/s]")
         lines += ["## AGV: VPPESO pole and gain variation (ESO test)", "",
                   "![poles](agv_vppeso_poles.png)", "", "![gain](agv_vppeso_gain.png)", ""]
         names = (("theta", "x1 [rad]"), ("omega", "x2 [rad/s]"), ("f_total", "x3 [rad/s2]"))
         for i, (ref, label) in enumerate(names, 1):
-            series = [(obs, t, s[f"ctrl_{tag}.x_hat[{i}]"] - s[f"plant_{tag}.{ref}"])
-                      for tag, obs in (("vpp", "VPPESO"), ("fix", "fixed poles"), ("vg", "VGESO"))]
-            overlay(series, out_dir / f"agv_eso_error_x{i}.png",
-                    title=f"ESO test: estimation error of x{i} (Figs. 6-8)", ylabel=label)
+            errors = {tag: s[f"ctrl_{tag}.x_hat[{i}]"] - s[f"plant_{tag}.{ref}"] for tag, _ in _OBSERVERS}
+            overlay(_observer_series(t, errors), out_dir / f"agv_eso_error_x{i}.png",
+                    title=f"ESO test: estimation error of x{i} (Figs. 6-8)", ylabel=f"error of {label}",
+                    options={"legend": "outside"})
         lines += ["## AGV: estimation errors in the ESO test", ""] + \
                  [f"![x{i}](agv_eso_error_x{i}.png)" for i in (1, 2, 3)] + [""]
     if "agv/step" in results:
         s = results["agv/step"].signals
-        overlay([(obs, s["time"], s[f"plant_{tag}.theta"])
-                 for tag, obs in (("vpp", "VPPESO"), ("fix", "fixed poles"), ("vg", "VGESO"))],
+        overlay(_observer_series(s["time"], {tag: s[f"plant_{tag}.theta"] for tag, _ in _OBSERVERS}),
                 out_dir / "agv_step_compare.png",
-                title="Steering ADRC unit step response (Figs. 9, 11)", ylabel="theta [rad]")
+                title="Steering ADRC unit step response (Figs. 9, 11)", ylabel="theta [rad]",
+                options={"legend": "outside"})
         lines += ["## AGV: step responses", "", "![step](agv_step_compare.png)", ""]
     if TRK in results:
         s = results[TRK].signals
-        series = [("target", s["guidance.X_d"], s["guidance.Y_d"]),
-                  ("paper's model (b0 = 100)", s["plant.X"], s["plant.Y"])]
+        series = [("paper's model (b0 = 100)", s["plant.X"], s["plant.Y"], {"color": "C1"})]
         if VEH in results:
             s2 = results[VEH].signals
-            series.append(("vehicle, b0 = its 0.352 (beyond the paper)", s2["plant.X"], s2["plant.Y"]))
-        overlay(series, out_dir / "agv_xy.png", title="Trajectory tracking in the plane (Fig. 12)",
-                ylabel="Y [m]", xlabel="X [m]")
+            series.append(("vehicle, b0 = its 0.352 (beyond the paper)", s2["plant.X"], s2["plant.Y"],
+                           {"color": "C2", "linestyle": "-."}))
+        series.append(("target (drawn on top, dashed)", s["guidance.X_d"], s["guidance.Y_d"],
+                       {"color": "k", "linestyle": "--", "linewidth": 1.2, "zorder": 3}))
+        overlay(series, out_dir / "agv_xy.png", title="Trajectory tracking in the plane (Fig. 12), equal axes",
+                ylabel="Y [m]", xlabel="X [m]", options={"equal": True, "legend": "outside"})
         lines += ["## AGV: trajectory in the plane", "", "![xy](agv_xy.png)", ""]
     return lines
 

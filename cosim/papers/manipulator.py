@@ -360,16 +360,19 @@ def _experiment_figures(out_dir, exp, runs):
         fig.savefig(Path(out_dir) / names[-1], dpi=110)
         plt.close(fig)
 
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.0), sharex=True)
-    for j, ax in enumerate(axes, 1):
-        for label, s in runs:
-            ax.plot(s["t"], s[f"u{j}"], linewidth=0.6, label=label)
+    fig, axes = plt.subplots(2 * len(runs), 1, figsize=(8, 1.9 * 2 * len(runs) + 0.6), sharex=True)
+    for ax, (j, (k, (label, s))) in zip(axes, ((j, r) for j in (1, 2) for r in enumerate(runs))):
+        ax.plot(s["t"], s[f"u{j}"], linewidth=0.6, color=f"C{k}", label=f"u_{j}, {label}")
+        for limit in (12.0, -12.0):
+            ax.axhline(limit, color="r", linestyle=":", linewidth=1.0,
+                       label="+-12 V limit" if limit > 0 else None)
         ax.set_ylabel(f"u_{j} [V]")
-        ax.set_ylim(-13.0, 13.0)
+        ax.set_ylim(-13.5, 13.5)
         ax.grid(True, linewidth=0.3)
-        ax.legend(fontsize=8, loc="upper right")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[-1].set_xlabel("time [s]")
-    axes[0].set_title(f"{exp.upper()}: motor voltages, limit +-12 V (paper Fig. {n[4]})", fontsize=9)
+    axes[0].set_title(f"{exp.upper()}: motor voltages, one panel per motor and controller, limit "
+                      f"+-12 V dotted (paper Fig. {n[4]})", fontsize=9)
     fig.tight_layout()
     names.append(f"manipulator_{exp}_voltages.png")
     fig.savefig(Path(out_dir) / names[-1], dpi=110)
