@@ -15,11 +15,12 @@ def _figure(scenario, name):
 
 def test_hover_tells_x_from_y_and_labels_the_switch(fmu_dir):
     sc = load_scenario(SCENARIOS / "auv" / "hover.toml", fmu_dir=fmu_dir)
-    for name in ("attitude", "torque"):
-        fig = _figure(sc, name)
-        assert fig["mark_labels"] == ["LESO switched on (30 s)"]
-        panel = fig["panels"][0]
-        assert panel["styles"][:2] == ["-", "--"] and panel["markers"][0] == "o"
+    for name in ("attitude", "torque", "disturbance"):
+        assert _figure(sc, name)["mark_labels"] == ["LESO switched on (30 s)"]
+    attitude = _figure(sc, "attitude")["panels"][0]
+    assert attitude["styles"][:2] == ["-", "--"] and attitude["markers"][0] == "o"
+    torque = _figure(sc, "torque")["panels"]
+    assert [p["signals"] for p in torque] == [[f"controller.tau[{i}]"] for i in (1, 2, 3)]
 
 
 @pytest.mark.parametrize("stem", ["e1_adrc", "e1_pid", "e2_adrc", "e2_pid"])
