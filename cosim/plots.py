@@ -96,6 +96,8 @@ MARKERS = ("", "o", "s", "^", "v", "D", "x", "+", ".", "*")
 LEGEND_LOCATIONS = ("best", "upper right", "upper left", "lower left", "lower right", "right",
                     "center left", "center right", "lower center", "upper center", "center",
                     "outside", "none")
+#: the line styles of a figure's marks, in turn (two labelled marks must not look alike)
+MARK_STYLES = ("--", "-.", (0, (1, 1)))
 #: the spacing of a marked line's markers, as matplotlib's ``markevery`` float: a fraction
 #: of the axes' diagonal on screen, so a zoomed panel (``xlim``) keeps its markers and a
 #: line of many samples is not hidden under one marker per sample
@@ -292,8 +294,9 @@ def _draw_marks(ax, panel, spec):
     """The figure's ``marks`` (on time axes only) and the panel's reference ``lines``."""
     mark_labels = spec.get("mark_labels", [None] * len(spec.get("marks", [])))
     if "x" not in panel:
-        for m, label in zip(spec.get("marks", []), mark_labels):
-            ax.axvline(m, color="k", linestyle="--", linewidth=0.8, label=label)
+        for k, (m, label) in enumerate(zip(spec.get("marks", []), mark_labels)):
+            ax.axvline(m, color="k", linestyle=MARK_STYLES[k % len(MARK_STYLES)], linewidth=0.8,
+                       label=label)
     for k, line in enumerate(panel.get("lines", [])):
         draw = ax.axvline if "x" in line else ax.axhline
         draw(line.get("x", line.get("y")), color="r" if k == 0 else "0.35", linestyle=":",
@@ -335,8 +338,8 @@ def _overlay(plt, series, path, *, title, ylabel, marks, xlabel, options):
         kw = {"linewidth": 1.0, **(style[0] if style else {})}
         ax.plot(np.asarray(t), np.asarray(y), label=label, **kw)
     mark_labels = options.get("mark_labels", [None] * len(marks))
-    for m, label in zip(marks, mark_labels):
-        ax.axvline(m, color="k", linestyle="--", linewidth=0.8, label=label)
+    for k, (m, label) in enumerate(zip(marks, mark_labels)):
+        ax.axvline(m, color="k", linestyle=MARK_STYLES[k % len(MARK_STYLES)], linewidth=0.8, label=label)
     for k, (axis, value, label) in enumerate(options.get("lines", ())):
         draw = ax.axvline if axis == "x" else ax.axhline
         draw(value, color="r" if k == 0 else "0.35", linestyle=":", linewidth=1.0, label=label)

@@ -163,10 +163,14 @@ def report_section(out_dir, results, metrics):
         for stem, label in (("auv/transition_leso_off", "LESO off"), ("auv/transition_leso_on", "LESO on")):
             s = results[stem].signals
             for ax, name in ((1, "x"), (2, "y")):
-                series.append((f"xi_{name}, {label}", s["time"], s[f"plant.xi_true[{ax}]"]))
+                style = {"linestyle": "-" if label == "LESO on" else "--", "color": f"C{ax - 1}",
+                         "marker": "o" if name == "x" else None, "markevery": 0.08, "markersize": 3}
+                series.append((f"xi_{name}, {label}", s["time"], s[f"plant.xi_true[{ax}]"], style))
         overlay(series, out_dir / "auv_transition_compare.png",
                 title="Transition mode (rotor tilt 0-60 deg during 10-20 s): attitude with and without the LESO",
-                ylabel="Rodrigues parameter [1]", marks=(10.0, 20.0))
+                ylabel="Rodrigues parameter [1]", marks=(10.0, 20.0),
+                options={"mark_labels": ["rotor tilt starts (10 s)", "rotor tilt ends (20 s)"],
+                         "legend": "outside"})
         lines += ["## AUV transition mode: LESO on against off", "",
                   "![transition compare](auv_transition_compare.png)", ""]
     for stem, res in results.items():

@@ -178,3 +178,9 @@ def test_overlay_options_reach_the_axes(tmp_path, monkeypatch):
     assert list(by_label["switch"].get_xdata()) == [0.5, 0.5]
     assert ax.get_aspect() == 1.0
     assert (tmp_path / "o.png").stat().st_size > 0
+
+
+def test_two_marks_do_not_look_alike(drawn):
+    (ax,) = drawn(_spec({"marks": [0.2, 0.6], "mark_labels": ["start", "end"]}))
+    by_label = {line.get_label(): line for line in ax.get_lines()}
+    assert by_label["start"].get_linestyle() != by_label["end"].get_linestyle()
