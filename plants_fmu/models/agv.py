@@ -80,7 +80,7 @@ Disturbances (uneven road, load change; seeded, deterministic)
 --------------------------------------------------------------
 * Rolling resistance of each wheel (casters lumped in):
   :math:`f_i = c_{rr,i}(s_i)\,N\,\tanh(v_i/v_s)`, :math:`N = (M + 2m + m_p(t))\,g/2`,
-  with an uneven floor :math:`c_{rr,i}(s) = c_{rr,0}\max(0, 1 + a_{road}\,\rho_i(s))`,
+  with an uneven floor :math:`c_{rr,i}(s) = c_{rr,0}\,\ell(a_{road}, \rho_i(s))`,
   :math:`\rho_i(s) = \sqrt{2/n}\sum_{k=1}^{n}\sin(2\pi s/\lambda_{ik} + \varphi_{ik})` (unit
   RMS), wavelengths :math:`\lambda_{ik}` log-uniform in ``[road_lambda_min,
   road_lambda_max]`` and phases uniform, drawn independently for each wheel from
@@ -90,16 +90,26 @@ Disturbances (uneven road, load change; seeded, deterministic)
   the load change acts through friction and load torque: the payload's inertia is
   neglected).
 * Motor load torque (drive train, load handling), a passive drag:
-  :math:`T_{load,i}(t) = T_{load,0}\,\max(0,\ 1 + a_{load}\,\sigma_i(t))\tanh(\omega_i r/v_s)` with
+  :math:`T_{load,i}(t) = T_{load,0}\,\ell(a_{load}, \sigma_i(t))\tanh(\omega_i r/v_s)` with
   :math:`\sigma_i(t) = \sqrt{2/n}\sum_k \sin(2\pi \nu_{ik} t + \psi_{ik})`, frequencies
-  log-uniform in ``[load_freq_min, load_freq_max]`` (same generator). The clip at 0 keeps
-  it a drag: :math:`T_{load,i}\,\omega_i \ge 0`, so it never delivers power to a wheel
-  (without it, :math:`1 + a_{load}\sigma_i` is negative about 2 % of the time with the
-  defaults and the "drag" pushed, up to +0.077 W).
+  log-uniform in ``[load_freq_min, load_freq_max]`` (same generator).
+* The level of both fluctuations is log-normal, :func:`lognormal_level`
+  :math:`\ell(a, \sigma) = \exp(a\sigma - a^2/2)` (dimensionless): strictly positive and
+  analytic, so the drag is passive, :math:`T_{load,i}\,\omega_i \ge 0` (it never delivers
+  power to a wheel), and the right-hand side stays smooth. It replaces the earlier
+  ``max(0, 1 + a sigma)``, whose kink where :math:`1 + a\sigma` crosses 0 (about 2 % of the
+  time for the load with the defaults) cut the fixed-step RK4 error ratio of a halved step
+  from 16 to 7-11 (tests/unit/test_plant_rk4_order.py). Mean 1 for a Gaussian sigma,
+  relative RMS :math:`\sqrt{e^{a^2} - 1}` = 0.31 (road, a = 0.3) and 0.53 (load, a = 0.5),
+  equal to :math:`1 + a\sigma` to first order.
 * Bearing drag :math:`c_b\,\omega_i` and the inputs ``F_ext``, ``f_ext``.
+* The rolled path length grows at :func:`rolled_speed` :math:`v_i\tanh(v_i/v_s)` (m/s),
+  :math:`|v_i|` made smooth at a wheel's reversal (within :math:`0.28\,v_s` = 2.8 mm/s of it,
+  and to 4e-10 m/s once :math:`|v_i| > 10 v_s`).
 
-All of them are smooth functions of time and state (tanh-regularised Coulomb friction with
-``v_s`` = 0.01 m/s), evaluated inside the right-hand side; the random draws happen once, at
+Every term is a smooth function of time and state (tanh-regularised Coulomb friction with
+``v_s`` = 0.01 m/s; the voltage saturation acts on the inputs, which are held over a
+step), evaluated inside the right-hand side; the random draws happen once, at
 construction, so the model has no random state to save.
 
 Numerics
@@ -223,8 +233,9 @@ class AgvParameters:
                      "industrial concrete floor (0.01-0.02), casters lumped in: 1.6 N per "
                      "wheel unloaded.")
     road_amplitude: float = _p(0.3, "-", "chosen",
-                               "RMS relative fluctuation of c_rr along the floor (joints, "
-                               "patches, debris): uneven road.")
+                               "Log-scale a of the log-normal level exp(a rho - a^2/2) of c_rr "
+                               "along the floor (joints, patches, debris): uneven road; "
+                               "relative RMS sqrt(e^(a^2) - 1) = 0.31.")
     road_lambda_min: float = _p(0.2, "m", "chosen",
                                 "Shortest wavelength of the floor profile (about a wheel "
                                 "circumference).")
@@ -235,7 +246,9 @@ class AgvParameters:
                             "Mean motor load torque (drive-train and load-handling drag), "
                             "0.5 N at the wheel.")
     load_amplitude: float = _p(0.5, "-", "chosen",
-                               "RMS relative fluctuation of the motor load torque.")
+                               "Log-scale a of the log-normal level exp(a sigma - a^2/2) of the "
+                               "motor load torque; relative RMS sqrt(e^(a^2) - 1) = 0.53, "
+                               "positive (a passive drag) and smooth.")
     load_freq_min: float = _p(0.05, "Hz", "chosen", "Lowest frequency of the load fluctuation.")
     load_freq_max: float = _p(0.5, "Hz", "chosen", "Highest frequency of the load fluctuation.")
     load_components: int = _p(4, "-", "chosen", "Sinusoids per wheel in the load fluctuation.")
@@ -329,6 +342,26 @@ def _sinusoids(rng, n, lo, hi):
     return tuple(float(v) for v in vals), tuple(float(p) for p in phases)
 
 
+def lognormal_level(a: float, sigma: float) -> float:
+    r"""Smooth positive level :math:`\exp(a\sigma - a^2/2)` of a unit-RMS fluctuation sigma.
+
+    Strictly positive and analytic in sigma (so a drag built on it stays passive and the
+    right-hand side stays smooth), mean 1 for a Gaussian sigma, relative RMS
+    :math:`\sqrt{e^{a^2} - 1}` (0.31 at a = 0.3, 0.53 at a = 0.5), and
+    :math:`1 + a\sigma` to first order for small :math:`a\sigma`.
+    """
+    return math.exp(a * sigma - 0.5 * a * a)
+
+
+def rolled_speed(v: float, v_s: float) -> float:
+    r"""Rate of the rolled path length, :math:`v\tanh(v/v_s)` (m/s): :math:`|v|` made smooth.
+
+    Differs from :math:`|v|` by less than :math:`0.28\,v_s` (at :math:`|v| \approx 0.8 v_s`)
+    and by less than :math:`5\cdot10^{-8}\,v_s` once :math:`|v| > 10 v_s`.
+    """
+    return v * math.tanh(v / v_s)
+
+
 def _finite_arg(name: str, v) -> float:
     if isinstance(v, (bool, np.bool_)):
         raise ValueError(f"{name} must be a real number, got {v!r}")
@@ -403,13 +436,14 @@ class AgvPlant:
         return self._load_norm * sum(math.sin(a * t + b) for a, b in zip(w, ph))
 
     def load_torque_on(self, wheel: int, t: float, v: float) -> float:
-        """Motor load torque T_load = T0 max(0, 1 + a sigma(t)) tanh(v/v_s), N*m, at wheel speed v (m/s).
+        """Motor load torque T_load = T0 exp(a sigma(t) - a^2/2) tanh(v/v_s), N*m, at wheel speed v (m/s).
 
-        Passive: ``T_load * v >= 0`` for every t, so the drag never delivers power.
+        Passive and smooth: ``T_load * v >= 0`` for every t (the level is positive), so the
+        drag never delivers power, and it has no kink (see :func:`lognormal_level`).
         """
         p = self._p
-        level = max(0.0, 1.0 + p.load_amplitude * self.load_factor(wheel, t))
-        return p.load_torque * level * math.tanh(v / p.v_s)
+        return p.load_torque * lognormal_level(p.load_amplitude, self.load_factor(wheel, t)) \
+            * math.tanh(v / p.v_s)
 
     def _forces(self, t, s, uL, uR):
         """Net drive forces (G_L, G_R) of the wheels, N."""
@@ -424,7 +458,7 @@ class AgvPlant:
             w = v / p.r
             tm = self._kv * u - self._kw * w
             th = math.tanh(v / p.v_s)
-            crr = p.c_rr * max(0.0, 1.0 + p.road_amplitude * self.road_factor(i, sw))
+            crr = p.c_rr * lognormal_level(p.road_amplitude, self.road_factor(i, sw))
             tload = self.load_torque_on(i, t, v)
             out.append((tm - tload - p.bearing_drag * w) / p.r - crr * N * th)
         return out[0], out[1]
@@ -439,8 +473,8 @@ class AgvPlant:
             om,
             (GL + GR + F_ext) / self._meff,
             h * (GR - GL) / self._jzeff + f_ext,
-            abs(V - h * om),
-            abs(V + h * om),
+            rolled_speed(V - h * om, self._p.v_s),
+            rolled_speed(V + h * om, self._p.v_s),
         ])
 
     def applied_voltages(self, u_V, u_theta):

@@ -9,7 +9,10 @@ start, unit, description), the default experiment, the FMU-state capabilities an
 rewritten when it gained its Integer channels (i0[1..4], i[1..4], appended after its
 earlier variables, whose records are unchanged), and AgvPlant's outputs when its load drag
 was made passive (issue 14: ``max(0, 1 + a sigma)``; its variables are unchanged, V moves by
-up to 1.3e-4 m/s over the 50 steps). The run drives the FMU directly and ends at the first
+up to 1.3e-4 m/s over the 50 steps) and again when both fluctuation levels were made
+smooth (issue 23: ``exp(a sigma - a^2/2)``, the kink of the clip had cut RK4's order; the
+descriptions of ``road_amplitude`` and ``load_amplitude`` say so, V moves by up to 1.0e-3
+m/s and f_theta by 0.012 rad/s^2 over the 50 steps). The run drives the FMU directly and ends at the first
 failed step, as the stock layer's runs ended.
 """
 from __future__ import annotations
