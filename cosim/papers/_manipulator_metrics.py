@@ -49,6 +49,11 @@ Metric kinds
 ``control_energy``
     ``signals = [u_1, ...]``, ``window``: :math:`\int \sum_i u_i^2\,dt` (V^2 s), the sum
     over the samples times their spacing (the inputs are held over each sample).
+``step_overshoot``
+    ``signals = [s_1, ...]``, ``step = [a_1, ...]`` (one step size per signal, the signal
+    starting at 0), ``window``: :math:`\max_i (\max_t s_i(t) - a_i)/a_i` over the window,
+    the largest relative overshoot (negative when a signal stays below its step). The
+    paper's "not more than 10 % output signal overshoot" test of its tuning (Sec. 6.1).
 """
 from __future__ import annotations
 
@@ -273,6 +278,24 @@ def _energy(spec, data):
     return control_energy(data["time"][sel], np.stack([data[s][sel] for s in spec["signals"]], axis=1))
 
 
+def _check_step(spec, key, chk):
+    steps = spec.get("step")
+    if not isinstance(steps, list) or len(steps) != len(spec["signals"]):
+        chk.fail(f"{key}.step", f"expected a list of one step size per signal ({len(spec['signals'])})")
+    for i, a in enumerate(steps):
+        chk.number(a, f"{key}.step[{i}]")
+        if a == 0:
+            chk.fail(f"{key}.step[{i}]", "expected a nonzero step size")
+
+
+def _step_overshoot(spec, data):
+    sel = _window(data, spec["window"])
+    if not np.any(sel):
+        return None
+    return float(max((np.max(data[s][sel] * np.sign(a)) - abs(a)) / abs(a)
+                     for s, a in zip(spec["signals"], spec["step"])))
+
+
 register_kind("point_distance", required={"signals", "reference", "window"},
               optional={"statistic"}, compute=_distance, check=_check_distance)
 register_kind("control_energy", required={"signals", "window"}, compute=_energy)
@@ -282,3 +305,5 @@ register_kind("polar_error", required={"signals", "reference", "centre", "window
               optional={"component", "statistic"}, compute=_polar, check=_check_polar)
 register_kind("saturation_fraction", required={"signals", "window"},
               optional={"limit", "tolerance"}, compute=_saturation, check=_check_saturation)
+register_kind("step_overshoot", required={"signals", "step", "window"}, compute=_step_overshoot,
+              check=_check_step)
