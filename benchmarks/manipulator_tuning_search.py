@@ -5,6 +5,7 @@ picks the pair of gains by the declared rule::
 
     python benchmarks/manipulator_tuning_search.py --write-sweeps   # the four sweep files
     python benchmarks/manipulator_tuning_search.py [--workers 1] [--fmu-dir build/fmus]
+    python benchmarks/manipulator_tuning_search.py --write-scenarios  # from result.json
 
 The second form runs ``cosim sweep`` on ``benchmarks/manipulator_tuning/{pid,adrc}_{step,e1}.toml``
 into ``benchmarks/manipulator_tuning/out/`` (a rerun skips completed runs), reads the four
@@ -192,15 +193,65 @@ def write_result(pid, adrc):
     print("\n".join(lines))
 
 
+_TUNED_HEAD = """# Paper B, PRIMARY READING: gains chosen by the declared tuning search (benchmarks/manipulator_tuning/
+# DECLARATION.md, committed before its result; result in result.md / result.json), the
+# paper's own procedure on our plant. Written by benchmarks/manipulator_tuning_search.py
+# --write-scenarios from {source}: only the joint controllers' gains differ.
+"""
+
+
+def _joint_line(ctrl, gains, joint, line):
+    """``line`` (a ``parameters = {...}`` line of component ``joint``) with the chosen gains."""
+    import re
+
+    for name in (("kp", "kd") if ctrl == "pid" else ("kp", "kd", "omega_o", "b0")):
+        value = gains[f"joint{joint}.{name}"]
+        line = re.sub(rf"\b{name} = [-+0-9.eE]+", f"{name} = {value!r}", line)
+    return line
+
+
+def tuned_text(source_text, ctrl, gains, source):
+    """The scenario text of ``source_text`` with the chosen gains (and the ESO metric's b_hat)."""
+    out, comp = [], None
+    for line in source_text.splitlines():
+        if line.startswith("[components."):
+            comp = line.strip()[len("[components."):-1]
+        if comp in ("joint1", "joint2") and line.startswith("parameters = "):
+            line = _joint_line(ctrl, gains, int(comp[-1]), line)
+        if line.startswith("b_hat = [") and ctrl == "adrc":
+            line = f"b_hat = [{gains['joint1.b0']!r}, {gains['joint2.b0']!r}]"
+        if line.startswith("name = \"") and comp is None:
+            line = line.replace("_motor\"", "_tuned\"")
+        out.append(line)
+    return _TUNED_HEAD.format(source=source) + "\n".join(out) + "\n"
+
+
+def write_scenarios():
+    result = json.loads((HERE / "result.json").read_text())
+    scn = ROOT / "scenarios" / "manipulator"
+    names = [(f"{e}_{c}_motor", f"{e}_{c}_tuned", c) for e in ("e1", "e2") for c in ("pid", "adrc")]
+    names.append(("step_pid_motor", "step_pid_tuned", "pid"))
+    for src, dst, ctrl in names:
+        text = tuned_text((scn / f"{src}.toml").read_text(), ctrl, result[ctrl]["gains"],
+                          f"scenarios/manipulator/{src}.toml")
+        (scn / f"{dst}.toml").write_text(text)
+        print(f"wrote scenarios/manipulator/{dst}.toml")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--write-sweeps", action="store_true", help="write the four sweep files and stop")
     ap.add_argument("--select-only", action="store_true", help="do not run; select from the summaries")
+    ap.add_argument("--write-scenarios", action="store_true",
+                    help="write scenarios/manipulator/*_tuned.toml from result.json and stop")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--fmu-dir", default=None)
     args = ap.parse_args(argv)
     if args.write_sweeps:
         write_sweeps()
+        return
+    if args.write_scenarios:
+        write_scenarios()
         return
     if not args.select_only:
         run_sweeps(args.workers, args.fmu_dir)

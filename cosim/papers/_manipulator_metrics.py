@@ -38,7 +38,10 @@ Metric kinds
 ``polar_error``
     ``signals = [x, y]``, ``reference = [x_d, y_d]``, ``centre = [Ox, Oy]``, ``window``;
     optional ``component`` = ``"phi"`` (default, rad) or ``"rho"`` (m) and ``statistic`` =
-    ``"range"`` (default: ``[min, max]``), ``"max_abs"`` or ``"rms"``.
+    ``"range"`` (default: ``[min, max]``), ``"max_abs"``, ``"rms"``, ``"negative_fraction"``
+    (the fraction of samples with :math:`e_\varphi < 0`: the arm ahead of its designed
+    point) or ``"abs_correlation"`` (Pearson correlation of :math:`|e_\rho|` and
+    :math:`|e_\varphi|`: do the phase-error peaks coincide with the modulus-error peaks).
 ``saturation_fraction``
     ``signals = [u]`` (one or more: the fraction over all of them), ``window``; optional
     ``limit`` (default 12) and ``tolerance`` (default 1e-6).
@@ -49,6 +52,17 @@ Metric kinds
 ``control_energy``
     ``signals = [u_1, ...]``, ``window``: :math:`\int \sum_i u_i^2\,dt` (V^2 s), the sum
     over the samples times their spacing (the inputs are held over each sample).
+``error_crossings``
+    ``signals = [s_1, ...]``, ``reference = [r_1, ...]``, ``deadband``, ``window``: the
+    largest number, over the pairs, of crossings of :math:`e_i = r_i - s_i` from below
+    ``-deadband`` to above ``+deadband`` or back (hysteresis: chatter inside the band does
+    not count). An oscillating link crosses its reference often.
+``eso_error_ratio``
+    ``angle = [q_1, ...]``, ``u = [u_1, ...]``, ``f_hat = [f_1, ...]``, ``scale = [c_1, ...]``,
+    ``b_hat = [b_1, ...]``, ``window``: for each joint the total disturbance the ESO
+    estimates, :math:`f = \ddot{(c q)} - \hat b\,(u_{k-1} + u_k)/2` (second central
+    difference of the controlled angle :math:`c q`), and the largest over the joints of
+    :math:`\mathrm{RMS}(\hat f - f)/\mathrm{RMS}(f)`.
 ``step_overshoot``
     ``signals = [s_1, ...]``, ``step = [a_1, ...]`` (one step size per signal, the signal
     starting at 0), ``window``: :math:`\max_i (\max_t s_i(t) - a_i)/a_i` over the window,
@@ -226,7 +240,7 @@ def _check_polar(spec, key, chk):
     _check_xy(spec, key, chk, (2,))
     _numbers(spec, key, "centre", 2, chk)
     _choice(spec, key, "component", ("phi", "rho"), chk)
-    _choice(spec, key, "statistic", ("range", "max_abs", "rms"), chk)
+    _choice(spec, key, "statistic", ("range", "max_abs", "rms", "negative_fraction", "abs_correlation"), chk)
 
 
 def _polar(spec, data):
@@ -237,6 +251,11 @@ def _polar(spec, data):
     e_rho, e_phi = polar_errors(data[xs], data[ys], data[xr], data[yr], spec["centre"])
     e = (e_phi if spec.get("component", "phi") == "phi" else e_rho)[sel]
     stat = spec.get("statistic", "range")
+    if stat == "negative_fraction":
+        return float(np.mean(e_phi[sel] < 0.0))
+    if stat == "abs_correlation":
+        a, b = np.abs(e_rho[sel]), np.abs(e_phi[sel])
+        return None if np.std(a) == 0.0 or np.std(b) == 0.0 else float(np.corrcoef(a, b)[0, 1])
     if stat == "max_abs":
         return float(np.max(np.abs(e)))
     if stat == "rms":
@@ -278,6 +297,53 @@ def _energy(spec, data):
     return control_energy(data["time"][sel], np.stack([data[s][sel] for s in spec["signals"]], axis=1))
 
 
+def _check_deadband(spec, key, chk):
+    chk.number(spec["deadband"], f"{key}.deadband", positive=True)
+    if len(spec["reference"]) != len(spec["signals"]):
+        chk.fail(f"{key}.reference", "expected one reference per signal")
+
+
+def _crossings(e, band):
+    state, count = 0, 0
+    for v in e:
+        new = 1 if v > band else (-1 if v < -band else state)
+        if state and new != state:
+            count += 1
+        state = new
+    return count
+
+
+def _error_crossings(spec, data):
+    sel = _window(data, spec["window"])
+    if not np.any(sel):
+        return None
+    return max(_crossings(data[r][sel] - data[s][sel], float(spec["deadband"]))
+               for s, r in zip(spec["signals"], spec["reference"]))
+
+
+def _check_eso(spec, key, chk):
+    n = len(spec["angle"])
+    for name in ("u", "f_hat", "scale", "b_hat"):
+        if not isinstance(spec[name], list) or len(spec[name]) != n:
+            chk.fail(f"{key}.{name}", f"expected a list of {n} (one per angle)")
+
+
+def _eso_error_ratio(spec, data):
+    t = data["time"]
+    sel = _window(data, spec["window"])[1:-1]
+    if np.count_nonzero(sel) < 3:
+        return None
+    h = float(np.median(np.diff(t)))
+    out = []
+    for q, u, fh, c, b in zip(spec["angle"], spec["u"], spec["f_hat"], spec["scale"], spec["b_hat"]):
+        x = float(c) * data[q]
+        acc = (x[2:] - 2.0 * x[1:-1] + x[:-2]) / (h * h)
+        f = acc - float(b) * 0.5 * (data[u][:-2] + data[u][1:-1])
+        err = data[fh][1:-1] - f
+        out.append(float(np.sqrt(np.mean(err[sel] ** 2)) / np.sqrt(np.mean(f[sel] ** 2))))
+    return max(out)
+
+
 def _check_step(spec, key, chk):
     steps = spec.get("step")
     if not isinstance(steps, list) or len(steps) != len(spec["signals"]):
@@ -307,3 +373,7 @@ register_kind("saturation_fraction", required={"signals", "window"},
               optional={"limit", "tolerance"}, compute=_saturation, check=_check_saturation)
 register_kind("step_overshoot", required={"signals", "step", "window"}, compute=_step_overshoot,
               check=_check_step)
+register_kind("error_crossings", required={"signals", "reference", "deadband", "window"},
+              compute=_error_crossings, check=_check_deadband)
+register_kind("eso_error_ratio", required={"angle", "u", "f_hat", "scale", "b_hat", "window"},
+              compute=_eso_error_ratio, check=_check_eso)
