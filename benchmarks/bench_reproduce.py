@@ -61,10 +61,16 @@ def bench(src, label, workers, repeat, tmp):
     return best
 
 
+def _rows(data):
+    return data["rows"] if isinstance(data, dict) and "rows" in data else data
+
+
 def check_same_rows(base_out, this_out):
     """Exit 1 unless the two reproductions have the same claim rows and measured rows."""
     for name in ("reproduction.json", "measured.json"):
-        a, b = (json.loads((d / name).read_text()) for d in (base_out, this_out))
+        # the rows only: reproduction.json keeps its metadata (version, commit, time, FMU
+        # hashes) apart from them, and an older tree writes the bare list of rows
+        a, b = (_rows(json.loads((d / name).read_text())) for d in (base_out, this_out))
         if a != b:
             differ = [x.get("id") for x, y in zip(a, b) if x != y] or ["(row count)"]
             raise SystemExit(f"{name}: base and this differ in {', '.join(map(str, differ))}")

@@ -7,12 +7,15 @@ paper, its name the module's. A paper module exports ``CLAIMS``
 those of its rows) and ``report_section(out_dir, results, metrics)`` (optional; it gets
 the runs of its rows and of its ``REPORT_SCENARIOS``).
 
-The output directory gets ``reproduction.json`` (one object per claim: ``id``,
-``statement``, ``source``, ``paper``, ``measured``, ``unit``, ``rule``, ``status``,
-``holds``, ``scenario``, ``note``), ``measured.json`` (the numbers with no paper value),
-``report.md`` (opening with the line ``reproduced N, differs M, calibrated K, not
-comparable L``, then both tables, the papers' sections and figures) and one
-sub-directory per scenario with its run files.
+The output directory gets ``reproduction.json`` (``{"metadata": {...}, "rows": [...]}``:
+the metadata -- cosim version, source commit where known, UTC time, the sha256 of every
+FMU the runs used -- kept apart from the rows, one object per claim: ``id``,
+``statement``, ``source``, ``paper``, ``measured``, ``unit``, ``rule``, ``kind``,
+``status``, ``holds``, ``scenario``, ``note``; :func:`rows_of` reads the rows of either
+layout), ``measured.json`` (the numbers with no paper value), ``report.md`` (opening with
+the line ``reproduced N, differs M, calibrated K, implied I, not comparable L``, then the
+claims table with its notes below it, the measured table, the papers' sections and
+figures) and one sub-directory per scenario with its run files.
 
 Safety: the reproduction is staged and published as a whole
 (:class:`cosim.outdir.OutputFolder` with ``whole=True``). When it does not finish (a run
@@ -191,7 +194,7 @@ def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False,
             metrics = {k: r.metrics for k, r in results.items()}
             rows = claim_rows(claims, metrics)
             measured = measured_rows_of(measured_rows, metrics)
-            write_json(stage / "reproduction.json", rows)
+            write_json(stage / "reproduction.json", {"metadata": run_metadata(loaded), "rows": rows})
             write_json(stage / "measured.json", measured)
             extra = _sweep_sections(folder.path, papers, fmu_dir, workers, progress) if sweeps else []
             _write_report(stage, rows, measured, [sections[p] for p in papers], extra)
@@ -450,6 +453,53 @@ def _of_paper(results, paper):
 
 # --- rows ----------------------------------------------------------------------------------
 
+def rows_of(reproduction):
+    """The claim rows of a parsed ``reproduction.json``: its ``rows`` (a bare list, the
+    layout before the metadata, is its own rows)."""
+    return reproduction["rows"] if isinstance(reproduction, dict) else reproduction
+
+
+def _source_commit():
+    """``git rev-parse HEAD`` of the source tree this module is in; ``None`` when it is not a
+    git checkout (an installed package) or git is missing."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                             text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def _sha256(path):
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def run_metadata(loaded):
+    """What a reproduction ran on: cosim version, source commit, UTC time, FMU hashes."""
+    from datetime import datetime, timezone
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        cosim_version = version("adrc-cosim")
+    except PackageNotFoundError:
+        cosim_version = None
+    fmus = {}
+    for scn in loaded.values():
+        for comp in scn.components:
+            fmus.setdefault(comp.fmu_path.name, _sha256(comp.fmu_path))
+    return {"cosim_version": cosim_version, "commit": _source_commit(),
+            "utc_time": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "fmu_sha256": dict(sorted(fmus.items()))}
+
+
 def claim_rows(claims, metrics):
     """The rows of ``reproduction.json`` for ``claims`` on ``{scenario_key: metrics}``."""
     rows, values = [], {}
@@ -466,8 +516,12 @@ def claim_rows(claims, metrics):
         elif status == "calibrated":
             note += " Calibrated: a model parameter was set from this number" + (
                 f"; {c.why_not}" if c.why_not else ".")
+        elif status == "implied":
+            note += " Implied (follows without the simulation): " + c.implied_by
+        if c.rule_changed:
+            note += " Rule changed after its value was seen: " + c.rule_changed
         rows.append({"id": c.id, "statement": c.statement, "source": c.source, "paper": c.paper,
-                     "measured": value, "unit": c.unit, "rule": c.rule, "status": status,
+                     "measured": value, "unit": c.unit, "rule": c.rule, "kind": c.kind, "status": status,
                      "holds": ok, "scenario": f"scenarios/{c.scenario}", "note": note.strip()})
     return rows
 
@@ -509,14 +563,20 @@ def _sweep_sections(out_dir, papers, fmu_dir, workers, progress):
 
 
 def _claims_table(rows):
-    lines = ["| id | paper's statement (source) | paper | measured | unit | rule | status | note |",
-             "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        said = _cell(r["statement"]) + (f" ({_cell(r['source'])})" if r["source"] else "")
+    """The claims table (short cells) and, below it, one numbered note per row: the
+    statement, the method and the reasons, which would make the cells paragraphs."""
+    lines = ["| # | id | source | paper | measured | unit | rule | kind | status |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    notes = ["", "Notes (one per row: the paper's statement, how it is measured, and why a row "
+             "differs, is implied, calibrated or not comparable):", ""]
+    for i, r in enumerate(rows, 1):
         status = r["status"] if r["status"] == "reproduced" else f"**{r['status']}**"
-        lines.append(f"| `{r['id']}` | {said or '-'} | {_cell(_fmt(r['paper']))} | {_cell(_fmt(r['measured']))} | "
-                     f"{r['unit']} | {_cell(r['rule'])} | {status} | {_cell(r['note'])} |")
-    return lines + [""]
+        lines.append(f"| {i} | `{r['id']}` | {_cell(r['source']) or '-'} | {_cell(_fmt(r['paper']))} | "
+                     f"{_cell(_fmt(r['measured']))} | {r['unit']} | {_cell(r['rule'])} | "
+                     f"{r.get('kind') or '-'} | {status} |")
+        said = f"\u201c{' '.join(str(r['statement']).split())}\u201d " if r["statement"] else ""
+        notes.append(f"{i}. `{r['id']}`: {said}{' '.join(r['note'].split())}")
+    return lines + notes + [""]
 
 
 def _measured_table(measured):
@@ -524,11 +584,12 @@ def _measured_table(measured):
         return []
     lines = ["## Measured, no paper value", "",
              "Numbers the papers do not state: not claims, nothing to reproduce.", "",
-             "| id | what | measured | unit | how |", "|---|---|---|---|---|"]
-    for m in measured:
-        lines.append(f"| `{m['id']}` | {_cell(m['what'])} | {_cell(_fmt(m['measured']))} | {m['unit']} | "
-                     f"{_cell(m['method'])} |")
-    return lines + [""]
+             "| # | id | what | measured | unit |", "|---|---|---|---|---|"]
+    notes = ["", "How each is measured:", ""]
+    for i, m in enumerate(measured, 1):
+        lines.append(f"| {i} | `{m['id']}` | {_cell(m['what'])} | {_cell(_fmt(m['measured']))} | {m['unit']} |")
+        notes.append(f"{i}. `{m['id']}`: {' '.join(m['method'].split())}")
+    return lines + notes + [""]
 
 
 def _write_report(out_dir, rows, measured, sections, extra=()):
@@ -537,9 +598,16 @@ def _write_report(out_dir, rows, measured, sections, extra=()):
              "Every claim of the papers that the project checks (the project's claims files: "
              "`cosim/papers/*.py`), measured by `cosim reproduce`. Status: **reproduced** (the rule "
              "holds), **differs** (it does not; the note gives the reason, checked by a re-run), "
-             "**calibrated** (a model parameter was set from this very number), **not comparable**.",
-             "Plant parameters the papers omit were fixed before the controllers were compared; "
-             "the controllers use the papers' gains.", ""]
+             "**calibrated** (a model parameter was set from this very number), **implied** (the value "
+             "follows from the paper's own design without the simulation; the note names what it is "
+             "derived from), **not comparable**. Kind: **numeric** (within the paper's one declared "
+             "relative tolerance of its number, or of its bound), **qualitative** (a numeric rule "
+             "declared before the value was computed; a rule changed after its value was seen says so "
+             "in the note), **ranking** (an order or ratio, a row of its own).",
+             "Plant parameters the papers omit were fixed before the controllers were compared. "
+             "Where our plant is a stand-in (paper B) the paper's tuning procedure was applied on it, "
+             "declared before it ran: that is the primary reading; the paper's gains are the literal "
+             "reading.", ""]
     lines += _claims_table(rows) + _measured_table(measured)
     for section in sections:
         lines += section

@@ -13,6 +13,10 @@ error_convergence_time
 peak_to_peak
     ``max_i (max_{window} s_i - min_{window} s_i)`` over ``signals``: e.g. how far an
     observer pole moves.
+rise_time
+    ``signals = [s]``, ``since``, ``window``: time from ``since`` until ``s`` first reaches
+    90 % of its mean over the last 10 % of the window (its own final value, so that a
+    P loop's steady-state error does not count); ``None`` if it never does.
 """
 from __future__ import annotations
 
@@ -78,3 +82,16 @@ register_kind("error_rms", required={"signals", "reference", "window"}, compute=
 register_kind("error_convergence_time", required={"signals", "reference", "since", "window"},
               optional={"fraction"}, compute=error_convergence_time, check=_check_convergence)
 register_kind("peak_to_peak", required={"signals", "window"}, compute=peak_to_peak)
+
+
+def rise_time(spec, data):
+    t = data["time"]
+    sel = _window(data, spec["window"])
+    s = data[spec["signals"][0]]
+    w0, w1 = spec["window"]
+    final = float(np.mean(s[sel & (t >= w1 - 0.1 * (w1 - w0))]))
+    after = sel & (t >= spec["since"] - 1e-9) & (np.abs(s) >= 0.9 * abs(final))
+    return float(t[after][0] - spec["since"]) if np.any(after) and final != 0.0 else None
+
+
+register_kind("rise_time", required={"signals", "since", "window"}, compute=rise_time)

@@ -278,26 +278,31 @@ def test_metric_kind_keys_are_checked(fmu_dir, write_scenario):
 # --------------------------------------------------------------------------- claims
 
 def test_claims_are_written_in_the_contract():
-    from cosim.papers.agv import CLAIMS, MEASURED
+    from cosim.papers.agv import CLAIMS, MEASURED, TOLERANCE
 
     ids = [c.id for c in CLAIMS]
-    assert ids == ["agv.lq_gain", "agv.speed.k160_unsaturated", "agv.eso.converge_s.vppeso", "agv.eso.faster_than_fixed",
-                   "agv.pole_variation", "agv.gain_variation", "agv.eso.rms.vppeso", "agv.eso.rms.vgeso",
-                   "agv.eso.rms.ranking", "agv.step.settling_gain_s", "agv.tracking.converges"]
+    assert ids == ["agv.lq_gain", "agv.speed.k160_unsaturated", "agv.speed.faster_with_k",
+                   "agv.speed.larger_u_with_k", "agv.eso.converge_s.vppeso", "agv.eso.faster_than_fixed",
+                   "agv.eso.less_saturation", "agv.pole_variation", "agv.gain_variation", "agv.eso.transient_vs_vgeso", "agv.eso.rms.vppeso",
+                   "agv.eso.rms.vgeso", "agv.eso.rms.ranking", "agv.eso.rms.vs_fixed", "agv.step.settling_gain_s",
+                   "agv.fig10.pi_rejects_step", "agv.tracking.converges"]
+    assert TOLERANCE == 0.25
     paper = {c.id: c.paper for c in CLAIMS}
     assert paper["agv.lq_gain"] == [1.6188, 0.7541]
     assert paper["agv.eso.rms.vppeso"] == [0.0007, 0.0386, 0.8885]
     assert paper["agv.eso.rms.vgeso"] == [0.0016, 0.0655, 1.0617]
     assert paper["agv.eso.converge_s.vppeso"] == 0.1 and paper["agv.pole_variation"] == 0.002
     assert paper["agv.step.settling_gain_s"] == 0.8
-    assert {c.id for c in CLAIMS if c.not_comparable} == {"agv.speed.k160_unsaturated"}
-    calibrated = {c.id for c in CLAIMS if c.calibrated}
-    assert calibrated == {"agv.lq_gain", "agv.pole_variation", "agv.eso.rms.vppeso"}
+    # the VGESO rows test our constants of an observer the paper does not define
+    assert {c.id for c in CLAIMS if c.not_comparable} == {
+        "agv.speed.k160_unsaturated", "agv.eso.transient_vs_vgeso", "agv.eso.rms.vgeso", "agv.eso.rms.ranking",
+        "agv.step.settling_gain_s"}
+    assert {c.id for c in CLAIMS if c.calibrated} == {"agv.lq_gain", "agv.pole_variation", "agv.eso.rms.vppeso"}
+    assert {c.id for c in CLAIMS if c.implied_by} == {"agv.gain_variation", "agv.speed.larger_u_with_k"}
     for c in CLAIMS:
-        assert c.paper is not None and c.statement and c.source and c.rule and c.method, c.id
+        assert c.paper is not None and c.statement and c.source and c.rule and c.method and c.kind, c.id
         assert (SCENARIOS.parent / c.scenario).is_file()
-    # the RMS of the tracking run has no paper number: measured, not a claim
-    assert "agv.tracking.rms_m" not in ids and "agv.tracking.rms_m" in {m.id for m in MEASURED}
+    assert "agv.eso.rms.vppeso.seed_spread" in {m.id for m in MEASURED}
     for m in MEASURED:
         assert (SCENARIOS.parent / m.scenario).is_file() and m.what and m.unit
 
@@ -308,22 +313,28 @@ def test_claim_rules():
     from cosim.papers.agv import CLAIMS
 
     by = {c.id: c for c in CLAIMS}
-    ctx = SimpleNamespace(claims={}, metrics={"agv/eso_table2": {"rms_vgeso": [0.002, 0.07, 1.0]}})
+    ctx = SimpleNamespace(claims={}, metrics={"agv/eso_table2": {"rms_vgeso": [0.002, 0.07, 1.0],
+                                                                 "rms_fixed": [0.002, 0.07, 1.0]},
+                                              "agv/eso_test": {"peak_u_fixed": 0.02},
+                                              "agv/step_pi_disturbance": {"recovery_pi": 1.0}})
     assert by["agv.lq_gain"].holds([1.6190, 0.7544], ctx)
-    assert not by["agv.lq_gain"].holds([1.6194, 0.7541], ctx)
+    assert not by["agv.lq_gain"].holds([2.1, 0.7541], ctx)                   # 30 % off
     assert by["agv.eso.rms.ranking"].holds([0.001, 0.05, 0.9], ctx)
     assert not by["agv.eso.rms.ranking"].holds([0.001, 0.08, 0.9], ctx)
-    assert by["agv.eso.rms.vppeso"].holds([0.00075, 0.037, 0.95], ctx)
-    assert not by["agv.eso.rms.vppeso"].holds([0.0008, 0.037, 0.95], ctx)
-    assert by["agv.eso.rms.vgeso"].holds([0.0031, 0.033, 2.1], ctx)
-    assert not by["agv.eso.rms.vgeso"].holds([0.0033, 0.0655, 1.0], ctx)
-    assert by["agv.eso.converge_s.vppeso"].holds(0.1, ctx) and not by["agv.eso.converge_s.vppeso"].holds(0.11, ctx)
+    assert by["agv.eso.rms.vs_fixed"].holds([0.001, 0.05, 0.9], ctx)
+    assert by["agv.eso.rms.vppeso"].holds([0.00085, 0.037, 0.95], ctx)
+    assert not by["agv.eso.rms.vppeso"].holds([0.0009, 0.037, 0.95], ctx)
+    assert by["agv.eso.converge_s.vppeso"].holds(0.125, ctx) and not by["agv.eso.converge_s.vppeso"].holds(0.13, ctx)
     assert by["agv.eso.faster_than_fixed"].holds(0.01, ctx) and not by["agv.eso.faster_than_fixed"].holds(0.0, ctx)
-    assert by["agv.step.settling_gain_s"].holds(0.8, ctx) and not by["agv.step.settling_gain_s"].holds(0.3, ctx)
-    assert by["agv.tracking.converges"].holds(0.07, ctx) and not by["agv.tracking.converges"].holds(0.08, ctx)
-    m = {"agv/step": {"settling_vgeso": 2.5, "settling_vppeso": 1.7}}
-    assert by["agv.step.settling_gain_s"].measure(m) == pytest.approx(0.8)
-    assert by["agv.step.settling_gain_s"].measure({"agv/step": {"settling_vgeso": None, "settling_vppeso": 1.7}}) is None
+    assert by["agv.eso.less_saturation"].holds(0.01, ctx) and not by["agv.eso.less_saturation"].holds(0.03, ctx)
+    assert by["agv.gain_variation"].holds(0.5, ctx) and not by["agv.gain_variation"].holds(0.44, ctx)
+    assert by["agv.tracking.converges"].holds(0.009, ctx) and not by["agv.tracking.converges"].holds(0.027, ctx)
+    assert by["agv.fig10.pi_rejects_step"].holds(1.01, ctx) and not by["agv.fig10.pi_rejects_step"].holds(1.06, ctx)
+    assert by["agv.speed.faster_with_k"].holds([0.3, 0.2, 0.1, 0.05], ctx)
+    assert not by["agv.speed.faster_with_k"].holds([0.3, 0.3, 0.1, 0.05], ctx)
+    variants = {"settling_vppeso": 1.7, "settling_vgeso": 2.5, "settling_vgeso_rate2": 1.0,
+                "settling_vgeso_rate20": 1.7, "settling_vgeso_noramp": 1.7}
+    assert by["agv.step.settling_gain_s"].measure({"agv/step": variants}) == pytest.approx([-0.7, 0.8])
     m = {"agv/eso_test": {"converge_fixed": 0.16, "converge_vppeso": 0.12}}
     assert by["agv.eso.faster_than_fixed"].measure(m) == pytest.approx(0.04)
 

@@ -84,7 +84,7 @@ def test_reproduce_twice_the_same_paper_counts_it_once(fmu_dir, tmp_path, capsys
     code, out, err = cli(capsys, "reproduce", "--only", "auv", "--only", "auv", "--out", tmp_path / "r",
                          "--fmu-dir", fmu_dir)
     assert code == 0, err
-    rows = json.loads((tmp_path / "r" / "reproduction.json").read_text())
+    rows = json.loads((tmp_path / "r" / "reproduction.json").read_text())["rows"]
     assert code == 0 and len(rows) == len({r["id"] for r in rows}) and f"of {len(rows)} claims" in out
 
 

@@ -128,60 +128,66 @@ def test_zoh_observer_variant_runs(fmu_dir, write_scenario):
     assert res.completed and np.all(np.isfinite(res["joint2.u"]))
 
 
-CLAIM_IDS = ["manipulator.E1.cpe_max_mm.pid", "manipulator.E1.cpe_max_mm.adrc",
-             "manipulator.E1.cpe_rms_mm.pid", "manipulator.E1.cpe_rms_mm.adrc",
-             "manipulator.E1.e_rho_max_m.pid", "manipulator.E1.e_rho_max_m.adrc",
-             "manipulator.E1.energy_ratio_adrc_pid", "manipulator.fig4.reference_gap_mm",
-             "manipulator.E2.cpe_rms_mm.pid", "manipulator.E2.cpe_max_mm.pid",
-             "manipulator.E2.cpe_max_ratio.pid", "manipulator.E2.cpe_max_ratio.adrc",
-             "manipulator.E2.cpe_rms_mm.adrc", "manipulator.E2.e_rho_max_m.pid",
-             "manipulator.E2.pid_third_cycle", "manipulator.E2.pid_u2_saturated_fraction",
-             "manipulator.E2.adrc_phase_error_rad"]
-
-
 def _paper_like_metrics(**over):
-    """Metrics of the four runs as the paper reports them (its numbers, or values its words
-    imply), with ``over = {scenario_stem: {metric: value}}`` replacing some."""
+    """Metrics of every run of both readings as the paper reports them (its numbers, or values
+    its words imply), with ``over = {scenario_stem: {metric: value}}`` replacing some."""
     run = {"cpe_max_mm": 9.0, "e_rho_range_m": [-0.008, 0.009], "control_energy_v2s": 200.0,
            "reference_gap_max_mm": 0.1, "reference_gap_max_mm_first_section": 250.0,
-           "e_phi_range_rad": [-0.1, 0.1], "e_phi_end_rad": [0.0, 0.0], "u2_saturated_fraction": 0.1}
-    ms = {k: dict(run) for k in ("e1_pid", "e1_adrc", "e2_pid", "e2_adrc")}
-    ms["e1_pid"].update(cpe_rms_mm=4.86, cpe_max_mm=9.5)
-    ms["e1_adrc"].update(cpe_rms_mm=3.55, cpe_max_mm=8.0)
-    ms["e2_pid"].update(cpe_rms_mm=47.12, cpe_max_mm=81.0, e_rho_range_m=[-0.12, 0.05],
-                        e_phi_end_rad=[0.3, 0.5], u2_saturated_fraction=0.8)
-    ms["e2_adrc"].update(cpe_rms_mm=9.06, cpe_max_mm=16.0, e_phi_range_rad=[-0.2, 0.11])
+           "e_phi_range_rad": [-0.1, 0.1], "e_phi_end_rad": [0.0, 0.0], "u2_saturated_fraction": 0.1,
+           "e_phi_negative_fraction": 0.2, "polar_peaks_correlation": 0.8, "u_rate_rms_v_per_s": 100.0,
+           "u1_rms_v": 5.0, "joint_error_crossings": 10, "eso_error_ratio": 0.2}
+    ms = {}
+    for suffix in ("tuned", "motor"):
+        m = {k: dict(run) for k in ("e1_pid", "e1_adrc", "e2_pid", "e2_adrc")}
+        m["e1_pid"].update(cpe_rms_mm=4.86, cpe_max_mm=9.5, e_rho_range_m=[-0.009, 0.009])
+        m["e1_adrc"].update(cpe_rms_mm=3.55, cpe_max_mm=8.0, e_phi_negative_fraction=0.4, u_rate_rms_v_per_s=200.0,
+                            e_rho_range_m=[-0.006, 0.006])
+        m["e2_pid"].update(cpe_rms_mm=47.12, cpe_max_mm=81.0, e_rho_range_m=[-0.12, 0.05],
+                           e_phi_end_rad=[0.3, 0.5], u2_saturated_fraction=0.8)
+        m["e2_adrc"].update(cpe_rms_mm=9.06, cpe_max_mm=16.0, e_phi_range_rad=[-0.2, 0.11], e_rho_range_m=[-0.007, 0.007])
+        ms.update({f"manipulator/{k}_{suffix}": v for k, v in m.items()})
+        ms[f"manipulator/step_pid_{suffix}"] = {"overshoot": 0.08}
     for k, v in over.items():
-        ms[k].update(v)
-    return {f"manipulator/{k}": v for k, v in ms.items()}
+        ms[f"manipulator/{k}"].update(v)
+    return ms
 
 
-def test_claims_cover_every_manipulator_row():
+def test_claims_cover_both_readings_on_the_motor_angle():
     from cosim.report import SCENARIO_ROOT, claim_rows, claims_for, measured_for
 
     claims = claims_for("manipulator")
-    assert [c.id for c in claims] == CLAIM_IDS
+    ids = [c.id for c in claims]
+    primary = [i for i in ids if not i.startswith("manipulator.literal.")]
+    assert len(ids) == len(set(ids)) and len(primary) == len(ids) - len(primary) + 1  # + the Fig. 4 row
+    assert {i.replace("manipulator.literal.", "manipulator.") for i in ids} == set(primary)
     for c in [*claims, *measured_for("manipulator")]:
         assert (SCENARIO_ROOT / c.scenario).is_file()
     for c in claims:
-        assert c.statement and c.source and c.paper is not None and c.rule
+        assert c.statement and c.source and c.paper is not None and c.rule and c.kind
+        stem = c.scenario.split("/")[1]
+        assert stem.endswith(("_tuned.toml", "_motor.toml")), c.id      # the paper's controlled angle
+        assert stem.endswith("_tuned.toml") or c.id.startswith("manipulator.literal."), c.id
     rows = claim_rows(claims, _paper_like_metrics())
-    assert [r["status"] for r in rows] == ["reproduced"] * len(CLAIM_IDS)  # the paper's numbers hold
+    for r in rows:                                     # the paper's own numbers hold every rule
+        assert r["status"] in ("reproduced", "implied"), (r["id"], r["measured"], r["rule"])
 
 
 @pytest.mark.parametrize("claim, stem, metric, value", [
-    ("manipulator.E1.cpe_max_mm.adrc", "e1_adrc", "cpe_max_mm", 23.1),
-    ("manipulator.E1.cpe_rms_mm.adrc", "e1_adrc", "cpe_rms_mm", 7.2),
-    ("manipulator.E1.e_rho_max_m.pid", "e1_pid", "e_rho_range_m", [-0.011, 0.0]),
-    ("manipulator.E1.energy_ratio_adrc_pid", "e1_adrc", "control_energy_v2s", 400.0),
-    ("manipulator.fig4.reference_gap_mm", "e1_adrc", "reference_gap_max_mm", 2.0),
-    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid", "cpe_rms_mm", 11.04),  # our run: a quarter of 47.12
-    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid", "cpe_rms_mm", 31.0),   # below 47.12 / 1.5
-    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid", "cpe_rms_mm", 71.0),   # above 47.12 x 1.5
-    ("manipulator.E2.cpe_max_mm.pid", "e2_pid", "cpe_max_mm", 22.0),
-    ("manipulator.E2.pid_third_cycle", "e2_pid", "e_phi_end_rad", [-0.01, 0.0]),
-    ("manipulator.E2.pid_u2_saturated_fraction", "e2_pid", "u2_saturated_fraction", 0.01),
-    ("manipulator.E2.adrc_phase_error_rad", "e2_adrc", "e_phi_range_rad", [-0.11, 0.12]),
+    ("manipulator.E1.cpe_max_mm.adrc", "e1_adrc_tuned", "cpe_max_mm", 23.1),
+    ("manipulator.E1.cpe_rms_mm.adrc", "e1_adrc_tuned", "cpe_rms_mm", 7.2),
+    ("manipulator.E1.cpe_rms_mm.pid", "e1_pid_tuned", "cpe_rms_mm", 0.37),     # our run
+    ("manipulator.E1.e_rho_max_m.pid", "e1_pid_tuned", "e_rho_range_m", [-0.015, 0.0]),
+    ("manipulator.literal.E1.energy_ratio_adrc_pid", "e1_adrc_motor", "control_energy_v2s", 400.0),
+    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid_tuned", "cpe_rms_mm", 0.96),    # our run
+    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid_tuned", "cpe_rms_mm", 28.0),    # below 47.12 x 0.6
+    ("manipulator.E2.cpe_rms_mm.pid", "e2_pid_tuned", "cpe_rms_mm", 66.1),    # above 47.12 x 1.4
+    ("manipulator.E2.cpe_max_mm.pid", "e2_pid_tuned", "cpe_max_mm", 22.0),
+    ("manipulator.E2.cpe_max_ratio.adrc", "e2_adrc_tuned", "cpe_max_mm", 8.8),  # 1.1 x E1: no increase
+    ("manipulator.E2.pid_third_cycle", "e2_pid_tuned", "e_phi_end_rad", [-0.01, 0.0]),
+    ("manipulator.E2.pid_u2_saturated_fraction", "e2_pid_tuned", "u2_saturated_fraction", 0.01),
+    ("manipulator.literal.E2.adrc_phase_error_rad", "e2_adrc_motor", "e_phi_range_rad", [-0.11, 0.35]),
+    ("manipulator.E1.adrc_rugged", "e1_adrc_tuned", "u_rate_rms_v_per_s", 1.4),
+    ("manipulator.literal.E2.no_link_oscillation", "e2_adrc_motor", "joint_error_crossings", 126),
 ])
 def test_a_row_differs_when_its_rule_fails(claim, stem, metric, value):
     from cosim.report import claim_rows, claims_for
@@ -190,6 +196,15 @@ def test_a_row_differs_when_its_rule_fails(claim, stem, metric, value):
                                            _paper_like_metrics(**{stem: {metric: value}}))}
     assert rows[claim]["status"] == "differs"
     assert "Differs:" in rows[claim]["note"]
+
+
+def test_the_primary_readings_selection_rows_are_implied():
+    from cosim.report import claims_for
+
+    implied = {c.id for c in claims_for("manipulator") if c.implied_by}
+    assert {"manipulator.E1.energy_ratio_adrc_pid", "manipulator.E1.cpe_ratio_adrc_pid",
+            "manipulator.pid_overshoot", "manipulator.fig4.reference_gap_mm"} <= implied
+    assert not any(i.startswith("manipulator.literal.") for i in implied)
 
 
 def test_motor_angle_scenarios_scale_by_the_gear_ratio(fmu_dir):
@@ -218,8 +233,9 @@ def test_motor_angle_run_differs_from_the_joint_angle_run(fmu_dir):
 def test_report_section_draws_the_papers_figures(short_runs, tmp_path):
     from cosim.papers.manipulator import report_section
 
-    metrics = {k: r.metrics for k, r in short_runs.items()}
-    lines = report_section(tmp_path, short_runs, metrics)
+    runs = {**short_runs, **{f"{k}_tuned": r for k, r in short_runs.items()}}  # the figures draw the primary reading
+    metrics = {k: r.metrics for k, r in runs.items()}
+    lines = report_section(tmp_path, runs, metrics)
     for exp in ("e1", "e2"):
         for kind in ("xy", "cpe_mm", "e_rho", "e_phi", "voltages"):
             name = f"manipulator_{exp}_{kind}.png"

@@ -17,7 +17,7 @@ def _inodes(out):
 
 
 def _rows(out):
-    return json.loads((out / "reproduction.json").read_text())
+    return json.loads((out / "reproduction.json").read_text())["rows"]
 
 
 @pytest.fixture(scope="module")
