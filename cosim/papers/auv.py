@@ -269,8 +269,9 @@ def report_section(out_dir, results, metrics):
                 ylabel="Rodrigues parameter [1]", marks=(10.0, 20.0))
         lines += ["## AUV transition mode: LESO on against off", "",
                   "![transition compare](auv_transition_compare.png)", ""]
-    for stem, res in results.items():
-        if stem.startswith("auv/"):
-            lines += run_lines(_TITLES.get(stem, stem), stem, res, metrics, units=METRIC_UNITS)
+    # in a fixed order (the runs of a reproduction finish in any order)
+    for stem in [*_TITLES, *sorted(k for k in results if k not in _TITLES)]:
+        if stem.startswith("auv/") and stem in results:
+            lines += run_lines(_TITLES.get(stem, stem), stem, results[stem], metrics, units=METRIC_UNITS)
     return lines
 

@@ -645,7 +645,9 @@ def report_section(out_dir, results, metrics):
               f"Cause study of the E1 ranking (re-runs, per-joint and per-segment CPE, ESO lag "
               f"against the PD, omega_o and kd, drive reserve): [{_CAUSE_STUDY}]"
               f"(../../{_CAUSE_STUDY}) in the source tree, written by "
-              "`python benchmarks/manipulator_cause_study.py`; the tuning search of the primary reading: "
+              "`python benchmarks/manipulator_cause_study.py` (joint angles, the paper's gains; its conclusion, "
+              "a slow 12 rad/s PD, leaves out b_hat: the refutation runs below show b_hat is the knob that moves "
+              "the literal reading most); the tuning search of the primary reading: "
               "[benchmarks/manipulator_tuning/result.md](../../benchmarks/manipulator_tuning/result.md).", ""]
     lines += refutation_lines("manipulator.")
     if _E1A in results and "trajectory.x_ik" in results[_E1A].signals.dtype.names:
@@ -662,8 +664,9 @@ def report_section(out_dir, results, metrics):
         lines += [f"### {exp.upper()}: {'no payload' if exp == 'e1' else '0.2 kg payload at the end effector'}"
                   " (primary reading: tuned gains, motor-shaft angles)", ""]
         lines += [f"![{n}]({n})" for n in names] + [""]
-    for key, res in results.items():
-        if key.startswith("manipulator/"):
+    for key in [*_TITLES, *sorted(k for k in results if k not in _TITLES)]:  # a fixed order
+        res = results.get(key)
+        if res is not None and key.startswith("manipulator/"):
             lines += run_lines(_TITLES.get(key, key), key, res, metrics, heading="####", figures=False, units=METRIC_UNITS)
     lines += _plant_lines(results)
     return lines

@@ -39,10 +39,22 @@ RUNS = ("auv/hover", "auv/tracking", "auv/transition_leso_off", "auv/transition_
 SECTION_FIGURE = "auv_transition_compare.png"
 
 
+def _content(path):
+    """A file's bytes; for ``reproduction.json`` without its metadata's ``utc_time`` (when the
+    reproduction was written: a later one that reuses every run differs in nothing else)."""
+    data = path.read_bytes()
+    if path.name == "reproduction.json" and path.parent.name != "runs":
+        parsed = json.loads(data)
+        if isinstance(parsed, dict):
+            parsed.get("metadata", {}).pop("utc_time", None)
+            data = json.dumps(parsed, sort_keys=True).encode()
+    return data
+
+
 def snapshot(out):
     """sha256 of every file in ``out`` except the partial folders (what a user sees as the
     finished reproduction)."""
-    return {p.relative_to(out).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+    return {p.relative_to(out).as_posix(): hashlib.sha256(_content(p)).hexdigest()
             for p in sorted(out.rglob("*"))
             if p.is_file() and not p.relative_to(out).parts[0].startswith(PARTIAL_PREFIX)}
 
