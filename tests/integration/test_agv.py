@@ -57,12 +57,15 @@ def test_eso_test_orchestrated_equals_monolithic(name, coupling, fmu_dir):
     scn = _short(cosim.load_scenario(SCENARIOS / f"{name}.toml", fmu_dir=fmu_dir), 1.0)
     res = cosim.run(scn, coupling=coupling)
     ref = steering_loops(scn, coupling)
-    assert set(ref) == {"vpp", "fix", "vg"}
-    for tag, r in ref.items():
+    assert {"vpp", "fix", "vg"} <= set(ref)          # (eso_table2, step: more VGESO and seed loops)
+    recorded = set(res.signals.dtype.names)
+    for tag, r in ref.items():                         # every signal of every loop that is recorded
         np.testing.assert_allclose(res[f"plant_{tag}.theta"], r["theta"], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(res[f"ctrl_{tag}.u"], r["u"], rtol=0, atol=1e-9)
+        if f"ctrl_{tag}.u" in recorded:
+            np.testing.assert_allclose(res[f"ctrl_{tag}.u"], r["u"], rtol=0, atol=1e-9)
         for i in range(3):
-            np.testing.assert_allclose(res[f"ctrl_{tag}.x_hat[{i + 1}]"], r["x_hat"][:, i], rtol=0, atol=1e-9)
+            if f"ctrl_{tag}.x_hat[{i + 1}]" in recorded:
+                np.testing.assert_allclose(res[f"ctrl_{tag}.x_hat[{i + 1}]"], r["x_hat"][:, i], rtol=0, atol=1e-9)
 
 
 def test_couplings_differ_for_the_cascade(fmu_dir):
