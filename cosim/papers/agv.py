@@ -150,7 +150,8 @@ CLAIMS = [
           rule="time to 90 % of the final speed strictly decreasing over k = 40, 80, 160, 320",
           method="Speed loop on the vehicle (beyond the paper's model: Fig. 3's plant is not given), "
                  "0.05 m/s step at 0.5 s; rise time to 90 % of each loop's own final speed (metric "
-                 "rise_time, declared with this rule before its value was computed)."),
+                 "rise_time; the rule was chosen before the run, but written into the code after the "
+                 "first run's values had been printed)."),
     Claim(id="agv.speed.larger_u_with_k", kind="ranking",
           statement="the larger the feedback coefficient, the higher the manipulated variable increases",
           source="Sec. 4, Fig. 3", paper="larger voltage with larger k", unit="V",
@@ -198,8 +199,8 @@ CLAIMS = [
           scenario="agv/eso_test.toml", measure=metric(ESO, "peak_u_vppeso"),
           holds=lambda v, ctx: v is not None and ctx.metrics[ESO].get("peak_u_fixed") is not None
           and v < ctx.metrics[ESO]["peak_u_fixed"],
-          rule="peak |u| of the VPPESO loop < that of the fixed-pole loop (declared before its value "
-               "was computed)",
+          rule="peak |u| of the VPPESO loop < that of the fixed-pole loop (chosen before the run, "
+               "written into the code after the first run's values had been printed)",
           method="max |u| over 0-2 s of the ESO test (unit disturbance step, no noise), VPPESO against "
                  "fixed poles [0.52, 0.53, 0.51]; the fixed loop's peak is in MEASURED.",
           why_not="the VPPESO's peak is 0.013728 V against the fixed poles' 0.013716 V: with poles "
@@ -280,7 +281,7 @@ CLAIMS = [
           source="Sec. 4, Figs. 6-7, Table 2", paper="VPPESO better than fixed poles", unit="rad, rad/s, rad/s2",
           scenario="agv/eso_table2.toml", measure=metric(T2, "rms_vppeso"), holds=_below(T2, "rms_vppeso", "rms_fixed"),
           rule="VPPESO RMS below the fixed-pole ESO's in each of x1, x2, x3, under Table 2's conditions "
-               "(declared before its value was computed)",
+               "(written when both values were already known: the fixed-pole RMS was a MEASURED row)",
           method="Same run: the VPPESO's RMS errors against the fixed-pole loop's (MEASURED "
                  "agv.eso.rms.fixed), same noise (seed 0).",
           why_not="the fixed poles give [0.00068, 0.0363, 0.827], below the VPPESO's [0.00072, 0.0398, "
