@@ -242,3 +242,7 @@ class SweepInterrupted(KeyboardInterrupt):
     def __init__(self, rows):
         super().__init__("sweep interrupted")
         self.rows = rows
+
+
+class WorkerMismatch(CosimError):
+    """A sweep's task reached a worker whose cosim is not the client's (raised on the worker)."""

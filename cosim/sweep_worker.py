@@ -29,15 +29,11 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import CosimError
+from .errors import CosimError, WorkerMismatch
 from .results import clean_json
 
 #: the files of a run that go back to the client (all but the folder's own bookkeeping)
 _SKIPPED = (".cosim-owned.json",)
-
-
-class WorkerMismatch(CosimError):
-    """A task reached a worker whose cosim is not the client's."""
 
 
 @dataclass(frozen=True)

@@ -137,7 +137,7 @@ def test_the_cycle_check_sees_a_cycle():
 
 
 #: exception classes that stay in their module: private control flow that never leaves it
-PRIVATE_EXCEPTIONS = {"cosim.sweep._LostScheduler"}
+PRIVATE_EXCEPTIONS = {"cosim.sweep._LostScheduler", "cosim.sweep._NoWorkers"}
 
 
 def test_every_cosim_exception_class_is_in_cosim_errors():
