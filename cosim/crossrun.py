@@ -96,18 +96,38 @@ def _ecos(ssp_path, exp, signals):
 
 
 def _fmpy(ssp_path, exp, signals):
+    from fmpy.ssp import simulation
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
     bindings = ParameterSet(parameters=[Parameter(name=k, value=v) for k, v in exp["parameters"].items()])
-    res = simulate_ssp(str(ssp_path), start_time=exp["start"], stop_time=exp["stop"],
-                       step_size=exp["base_step"], parameter_set=bindings)
+    by_prefix, simulation.set_parameters = simulation.set_parameters, _set_parameters_by_component
+    try:  # fmpy 0.3 matches a parameter to a component by prefix
+        res = simulate_ssp(str(ssp_path), start_time=exp["start"], stop_time=exp["stop"],
+                           step_size=exp["base_step"], parameter_set=bindings)
+    finally:
+        simulation.set_parameters = by_prefix
     n = min(len(res), exp["n_steps"])
     rows = np.empty((n, len(signals) + 1))
     rows[:, 0] = _times(exp, n)
     for col, name in enumerate(signals, 1):
         rows[:, col] = np.asarray(res[name][:n], dtype=float)
     return rows
+
+
+def _set_parameters_by_component(component, parameter_set):
+    """fmpy's ``set_parameters`` with a parameter matched to its component by the component's
+    path and a dot: fmpy 0.3 matches by the path alone, so component ``ctrl`` also took the
+    parameters of ``ctrl_rate2`` and failed (:func:`cosim.ssp.fmpy_prefix_clashes`). It is
+    fmpy's own only while the cross-run's ``simulate_ssp`` runs."""
+    from fmpy.ssp.simulation import set_value
+
+    path, parent = component.name, component.parent
+    while parent.parent is not None:
+        path, parent = f"{parent.name}.{path}", parent.parent
+    for parameter in parameter_set.parameters:
+        if parameter.name.startswith(path + "."):
+            set_value(component, parameter.name[len(path) + 1:], parameter.value)
 
 
 _RUNNERS = {"libcosim": _libcosim, "ecos": _ecos, "fmpy": _fmpy}

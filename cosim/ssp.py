@@ -447,12 +447,25 @@ def fmpy_parameter_set(scenario):
                                                         for k, v in parameter_set(scenario).items()])
 
 
+def fmpy_prefix_clashes(scenario):
+    """``(a, b)`` for components whose name ``a`` begins the name ``b``: fmpy 0.3's
+    ``simulate_ssp`` hands a parameter of ``b`` to ``a`` too (it matches a parameter to a
+    component by ``name.startswith(component)``, without the dot), and then fails on a
+    variable ``a`` does not have (``KeyError``)."""
+    names = sorted(c.name for c in scenario.components)
+    return [(a, b) for a in names for b in names if a != b and b.startswith(a)]
+
+
 def fmpy_note(scenario):
     """The one line ``cosim export-ssp`` prints when fmpy's ``simulate_ssp`` would ignore the
-    archive's bindings (always, when it has any), or None."""
+    archive's bindings (always, when it has any), or None; it also names the components whose
+    names fmpy's ``parameter_set`` confuses (:func:`fmpy_prefix_clashes`)."""
     bindings = parameter_set(scenario)
     if not bindings:
         return None
     events = f", {len(scenario.events)} of them the Schedule's events" if scenario.events else ""
+    clashes = fmpy_prefix_clashes(scenario)
+    clash = (f"; fmpy also gives a parameter of '{clashes[0][1]}' to '{clashes[0][0]}' (it matches "
+             f"component names by prefix): rename one of them for fmpy") if clashes else ""
     return (f"note: fmpy's simulate_ssp ignores the {len(bindings)} parameter bindings of this archive{events}; "
-            "pass parameter_set=cosim.ssp.fmpy_parameter_set(scenario) (see docs/ssp_handoff.md)")
+            f"pass parameter_set=cosim.ssp.fmpy_parameter_set(scenario) (see docs/ssp_handoff.md){clash}")

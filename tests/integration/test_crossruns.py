@@ -229,3 +229,18 @@ def test_export_ssp_refuses_a_folder_path_and_a_symlink_and_writes_nothing(fmu_d
     assert len(err) == 1 and "is a symbolic link" in err[0]
     assert link.is_symlink() and target.read_bytes() == b"the user's"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link.ssp", "mine.ssp"]
+
+
+def test_export_names_the_components_fmpy_confuses(fmu_dir):
+    """fmpy 0.3's simulate_ssp gives a parameter of ``ctrl_vg_rate2`` to ``ctrl_vg`` too (it
+    matches component names by prefix) and fails with a KeyError; the note says so, and the
+    cross-run above runs such a system with fmpy's matcher corrected."""
+    from cosim.ssp import fmpy_note, fmpy_prefix_clashes
+
+    scn = cosim.load_scenario(SCENARIOS / "agv" / "step.toml", fmu_dir=fmu_dir)
+    clashes = fmpy_prefix_clashes(scn)
+    assert ("ctrl_vg", "ctrl_vg_rate2") in clashes and ("plant_vg", "plant_vg_noramp") in clashes
+    assert all(b.startswith(a) and a != b for a, b in clashes)
+    assert "matches component names by prefix" in fmpy_note(scn)
+    hover = cosim.load_scenario(SCENARIOS / "auv" / "hover.toml", fmu_dir=fmu_dir)
+    assert fmpy_prefix_clashes(hover) == [] and "prefix" not in fmpy_note(hover)
