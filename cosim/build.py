@@ -901,6 +901,22 @@ def _unit_of(description):
     return m.group(1).strip() if m else None
 
 
+def _checked_units(slave, types, real):
+    """A user's slave's declared ``UNITS`` (:mod:`cosim.user_build`; our slaves declare none),
+    checked against the variables built: each name a variable of type ``real`` (``Real``,
+    FMI 3.0 ``Float64``) whose description does not end in another ``[unit]``.
+
+    ``types`` maps each variable name to its type's tag."""
+    declared = getattr(slave, "units", None) or {}
+    for name, unit in declared.items():
+        if types.get(name) != real:
+            what = f"a {types[name]} variable" if name in types else "not a variable"
+            reals = ", ".join(n for n, t in types.items() if t == real) or "none"
+            raise BuildError(f"{slave.script}: UNITS names '{name}', which is {what} of {slave.class_name} "
+                             f"(its Real variables: {reals})")
+    return declared
+
+
 def _declare_no_feedthrough(md):
     """``dependencies=""`` on every output: a slave's outputs are set in its ``do_step``
     (and ``exit_initialization_mode``), never computed from its inputs when read, so none
@@ -919,8 +935,9 @@ def _postprocess(src, dest, doc, slave):
     _declare_no_feedthrough(md)
     units = []
     rows = []
+    declared = _checked_units(slave, {sv.get("name"): next(iter(sv)).tag for sv in md.iter("ScalarVariable")}, "Real")
     for sv in md.iter("ScalarVariable"):
-        unit = _unit_of(sv.get("description"))
+        unit = declared.get(sv.get("name")) or _unit_of(sv.get("description"))
         typ = next(iter(sv))
         if unit is not None and typ.tag == "Real":
             typ.set("unit", unit)
@@ -970,7 +987,10 @@ def _postprocess_fmi3(src, dest, doc, slave):
         for output in structure.iter("Output"):
             output.set("dependencies", "")
     units, rows = [], []
+    declared = _checked_units(slave, {var.get("name"): var.tag for var in md.find("ModelVariables")}, "Float64")
     for var in md.find("ModelVariables"):
+        if var.get("name") in declared:
+            var.set("unit", declared[var.get("name")])
         unit = var.get("unit")
         if unit and unit not in units:
             units.append(unit)
