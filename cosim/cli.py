@@ -40,10 +40,21 @@ def _parser():
                         help="where the FMUs are built and looked up (default: see cosim.locations; "
                              "$COSIM_FMU_DIR)")
 
-    b = sub.add_parser("build", help="build every FMU, FMI 2.0 and 3.0 (only what changed or is damaged)",
-                       description="Build every controller and plant slave into an FMU; "
-                                   "FMUs whose sources did not change are kept.")
-    b.add_argument("--force", action="store_true", help="rebuild every FMU")
+    b = sub.add_parser("build", help="build every FMU, FMI 2.0 and 3.0 (only what changed or is damaged), "
+                                     "or your own slave files",
+                       description="Without FILE: build every controller and plant slave into an FMU; "
+                                   "FMUs whose sources did not change are kept. With FILE.py (or a folder "
+                                   "of them): build your own pythonfmu Fmi2Slave or slave-kit file into "
+                                   "<Class>.fmu next to it (or into --out), with units from its UNITS "
+                                   "mapping (see docs/own_plant.md).")
+    b.add_argument("files", nargs="*", type=_path, metavar="FILE",
+                   help="your slave file(s) FILE.py, or folders of them")
+    b.add_argument("--out", type=_path, default=None,
+                   help="with FILE: the folder for <Class>.fmu (default: the file's own folder)")
+    b.add_argument("--fmi3", action="store_true",
+                   help="with FILE: also build the FMI 3.0 edition into <folder>/fmi3/<Class>.fmu")
+    b.add_argument("--force", action="store_true",
+                   help="rebuild every FMU; with FILE: replace a <Class>.fmu the build did not write")
     fmu_dir(b)
 
     v = sub.add_parser("validate", help="run fmpy's validation on every FMU, FMI 2.0 and FMI 3.0",
@@ -126,14 +137,16 @@ def _build(fmu_dir, editions=("2.0",)):
 
 def _fmu_dir_built(args):
     """Build what is missing or stale into ``--fmu-dir`` (or the default); return it. A
-    scenario whose components all name ``.fmu`` files builds nothing; the FMI 3.0 editions
+    scenario whose components all name ``.fmu`` files or users' ``.py`` slave files builds nothing
+    (a ``.py`` is built by the scenario loader, :func:`cosim.user_build.cached_fmu`); the FMI 3.0 editions
     are built when a component asks for one (``fmi = "3.0"``)."""
     from .build import default_fmu_dir
 
     fmu_dir = args.fmu_dir or default_fmu_dir()
     scenario_path = getattr(args, "scenario", None)
     comps = _scenario_components(scenario_path)
-    if comps is None or not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith(".fmu") for c in comps):
+    if comps is None or not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith((".fmu", ".py"))
+                                for c in comps):
         asks_fmi3 = any(isinstance(c, dict) and c.get("fmi") == "3.0" for c in comps or ())
         _build(fmu_dir, EDITIONS if asks_fmi3 else ("2.0",))
     return fmu_dir
@@ -155,6 +168,18 @@ def _scenario_components(scenario_path):
         return list(comps.values())
     except (ScenarioError, KeyError, AttributeError, TypeError):
         return None
+
+
+def _build_user_files(args):
+    """``cosim build FILE.py ...``: a user's slave files (:mod:`cosim.user_build`)."""
+    from .user_build import build_user_files
+
+    if args.fmu_dir is not None:
+        raise OptionError("--fmu-dir is for the shipped slaves; with FILE use --out")
+    for path in build_user_files(args.files, out=args.out, fmi3=args.fmi3, force=args.force,
+                                 log=lambda m: print(m, file=sys.stderr)):
+        print(f"built: {path}")
+    return 0
 
 
 def _real_time(args):
@@ -187,8 +212,14 @@ def _real_time_line(out):
 
 
 def _main(args):
+    if args.verb == "build" and args.files:
+        return _build_user_files(args)
     if args.verb == "build":
         from .build import BuildInterrupted, build_all
+
+        if args.out is not None or args.fmi3:
+            raise OptionError("--out and --fmi3 need FILE (your slave file); the shipped slaves are "
+                              "always built in both editions into --fmu-dir")
 
         try:
             results = build_all(args.fmu_dir, force=args.force, log=lambda m: print(m, file=sys.stderr),

@@ -83,6 +83,7 @@ import os
 import re
 import shlex
 import stat
+import sys
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -498,13 +499,17 @@ def _not_found(spec, fmu_path, fmu_dir):
             f"'cosim build --fmu-dir {shlex.quote(str(fmu_dir))}' or cosim.build_all({str(fmu_dir)!r})")
 
 
-def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
+def _locate_fmu(spec, scenario_path, fmu_dir, chk, key, fmi="2.0"):
     """The path of the FMU file named by a component's ``fmu`` value: an existing
-    regular file."""
+    regular file. A user's slave file (``fmu = "thermal.py"``, relative to the scenario) is
+    built into the cache of ``fmu_dir`` when missing or changed
+    (:func:`cosim.user_build.cached_fmu`), in edition ``fmi``; a build error is this key's."""
     chk.string(spec, key)
-    if not spec.endswith(".fmu") and not _NAME_RE.fullmatch(spec):
-        chk.fail(key, f"expected an FMU class name (letters, digits and '_') or a path ending "
-                      f"in '.fmu', got {spec!r}")
+    if not spec.endswith((".fmu", ".py")) and not _NAME_RE.fullmatch(spec):
+        chk.fail(key, f"expected an FMU class name (letters, digits and '_'), a path ending "
+                      f"in '.fmu' or your slave file ending in '.py', got {spec!r}")
+    if spec.endswith(".py"):
+        return _user_fmu(spec, scenario_path, fmu_dir, chk, key, fmi)
     fmu_path = resolve_fmu(spec, scenario_path, fmu_dir)
     try:
         st = os.stat(fmu_path)
@@ -518,6 +523,18 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
     if not stat.S_ISREG(st.st_mode):
         chk.fail(key, f"expected an FMU file (a zip archive), {fmu_path} is not a regular file")
     return fmu_path
+
+
+def _user_fmu(spec, scenario_path, fmu_dir, chk, key, fmi):
+    """The cached FMU of the user's slave file ``spec`` (see :func:`_locate_fmu`)."""
+    from .errors import BuildError
+    from .user_build import cached_fmu
+
+    source = resolve_fmu(spec, scenario_path, fmu_dir)
+    try:
+        return cached_fmu(source, fmu_dir, edition=fmi, log=lambda m: print(f"cosim: {m}", file=sys.stderr))
+    except BuildError as exc:
+        chk.fail(key, str(exc))
 
 
 def _check_fmi2_cs(md, fmu_path, chk, key, fmi="2.0"):
@@ -707,8 +724,9 @@ def _split_ref(ref, comps, chk, key):
 
 
 def resolve_fmu(spec, scenario_path, fmu_dir):
-    """The path of the FMU named by a component's ``fmu`` value."""
-    if spec.endswith(".fmu"):
+    """The path of the FMU named by a component's ``fmu`` value (for a user's ``.py``
+    slave file: the path of that file, relative to the scenario)."""
+    if spec.endswith((".fmu", ".py")):
         p = Path(spec)
         return p if p.is_absolute() else (Path(scenario_path).parent / p)
     return Path(fmu_dir) / f"{spec}.fmu"
@@ -728,7 +746,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
         fmi = _edition(craw, chk, key)
         fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if fmi == "3.0" else fmu_dir,
-                               chk, f"{key}.fmu")
+                               chk, f"{key}.fmu", fmi)
         md, variables = _read_variables(fmu_path, chk, f"{key}.fmu", fmi)
         step = chk.number(craw.get("step", exp.base), f"{key}.step", positive=True)
         ratio = _ratio(step, exp.base, chk, f"{key}.step")

@@ -368,7 +368,8 @@ def build_user_files(paths, *, out=None, fmi3=False, force=False, log=None):
     force : bool
         Replace a ``<Class>.fmu`` that this build did not write.
     log : callable, optional
-        Called with one line per FMU built.
+        Called with a line when the export layer cannot be compiled (the FMUs then get
+        pythonfmu's stock binary); a bad file gives no line but the error.
 
     Returns
     -------
@@ -382,7 +383,8 @@ def build_user_files(paths, *, out=None, fmi3=False, force=False, log=None):
         class name for one target, or a target that may not be replaced; all are found
         before anything is written.
     """
-    from .build import _io_error, _log_export_layer
+    from .build import _io_error
+    from .export_layer import compiled_layer
 
     log = log or (lambda message: None)
     slaves = [read_user_slave(p) for p in slave_files(paths)]
@@ -392,13 +394,12 @@ def build_user_files(paths, *, out=None, fmi3=False, force=False, log=None):
         if targets.count(absolute) > 1:
             raise BuildError(f"{slave.script}: two files define the class {slave.class_name} for {target}")
         _check_target(slave, target, force)
-    for edition in _editions(fmi3):
-        _log_export_layer(log, edition)
+    for edition in _editions(fmi3):  # says so only when the layer cannot be compiled
+        compiled_layer(log, fmi=edition)
     temps = []
     try:
         for slave, edition, target in plan:
             target.parent.mkdir(parents=True, exist_ok=True)
-            log(f"building {target} from {slave.script}")
             temps.append(_build_temp(slave, target, edition))
         for tmp, (_, _, target) in zip(temps, plan):
             os.replace(tmp, target)
@@ -430,8 +431,6 @@ def cached_fmu(path, fmu_dir, *, edition="2.0", log=None):
     target = Path(fmu_dir) / CACHE_FOLDER / digest[:CACHE_DIGEST_CHARS] / f"{slave.class_name}.fmu"
     if target.is_file() and fmu_problem(target) is None:
         return target
-    if log is not None:
-        log(f"building {path} into {target}")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = _build_temp(slave, target, edition)
@@ -442,4 +441,6 @@ def cached_fmu(path, fmu_dir, *, edition="2.0", log=None):
                 tmp.unlink()
     except OSError as exc:
         raise _io_error("cannot write", target, exc) from exc
+    if log is not None:
+        log(f"built {path} into {target}")
     return target

@@ -1,0 +1,290 @@
+"""Your own plant as an FMU (issue 21): ``cosim build FILE.py`` and ``fmu = "thermal.py"``.
+
+The worked example of ``docs/own_plant.md`` is built and run from the docs' own files
+(``docs/examples/thermal/``), copied into tmp_path so that nothing is written into the
+checkout.
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+
+EXAMPLE = Path(__file__).parents[2] / "docs" / "examples" / "thermal"
+
+#: the example plant's defaults (thermal.py)
+C, R, T_AMB = 200.0, 0.5, 293.15
+
+
+@pytest.fixture
+def example(tmp_path):
+    """A copy of docs/examples/thermal/ in tmp_path."""
+    folder = tmp_path / "thermal"
+    shutil.copytree(EXAMPLE, folder, ignore=shutil.ignore_patterns("*.fmu", "fmi3", "__pycache__"))
+    return folder
+
+
+def _model_description(fmu):
+    with zipfile.ZipFile(fmu) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+def _units(fmu):
+    md = _model_description(fmu)
+    if md.get("fmiVersion") == "2.0":
+        return {sv.get("name"): next(iter(sv)).get("unit") for sv in md.iter("ScalarVariable")}
+    return {v.get("name"): v.get("unit") for v in md.find("ModelVariables")}
+
+
+def _heated(t, power, t0=T_AMB):
+    """The exact temperature of the example plant at ``t`` under constant ``power``."""
+    t_inf = T_AMB + R * power
+    return t_inf + (t0 - t_inf) * math.exp(-t / (R * C))
+
+
+def _one_error_line(capsys):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim: error: ") and "Traceback" not in err[0], err
+    return err[0]
+
+
+@pytest.mark.parametrize("fmi3", [False, True], ids=["fmi2", "fmi2+fmi3"])
+def test_build_gives_a_valid_fmu_with_the_files_units(example, capsys, fmi3):
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+
+    assert main(["build", str(example / "thermal.py"), *(["--fmi3"] if fmi3 else [])]) == 0
+    fmus = [example / "ThermalPlant.fmu"] + ([example / "fmi3" / "ThermalPlant.fmu"] if fmi3 else [])
+    assert capsys.readouterr().out.split() == [w for f in fmus for w in ("built:", str(f))]
+    for fmu in fmus:
+        assert validate_fmu(str(fmu)) == []
+        units = _units(fmu)
+        assert {k: units[k] for k in ("C", "R", "T_amb", "T0", "P", "T")} == {
+            "C": "J/K", "R": "K/W", "T_amb": "K", "T0": "K", "P": "W", "T": "K"}
+        with zipfile.ZipFile(fmu) as z:
+            assert "resources/cosim_export_layer.txt" in z.namelist()
+            assert z.read("resources/slavemodule.txt").decode().startswith("_adrc_ThermalPlant_")
+        res = simulate_fmu(str(fmu), stop_time=50.0, output_interval=1.0, start_values={"P": 20.0})
+        assert res["T"][-1] == pytest.approx(_heated(50.0, 20.0), abs=1e-9)
+
+
+def test_the_example_scenario_runs_with_the_plant_built_on_the_fly(example, fmu_dir, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", str(example / "thermal.toml"), "--out", str(out), "--fmu-dir", str(fmu_dir),
+                 "--no-figures"]) == 0
+    header = (out / "signals.csv").read_text().splitlines()[0]
+    assert header.startswith("time [s],plant.T [K],")
+    import json
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    # order 1 with b0 = 1/C: the loop settles like (s + omega_c) without overshoot, and the
+    # first control after the 10 K step is omega_c * 10 K * C = 400 W
+    assert metrics["settling_s"] is not None and metrics["settling_s"] < 4.5 / 0.2
+    assert metrics["T_peak_K"] < 303.15 + 0.05
+    assert metrics["power_peak_W"] == pytest.approx(0.2 * 10.0 * C, rel=1e-6)
+    assert list((fmu_dir / "user").glob("*/ThermalPlant.fmu"))
+    assert not list(example.glob("*.fmu"))  # the scenario's build goes to the cache, not beside the file
+
+
+def test_the_cache_builds_once_and_again_when_the_file_changes(example, fmu_dir, tmp_path):
+    from cosim.scenario import load_scenario
+
+    scenario = example / "thermal.toml"
+    (tmp_path / "fmus").mkdir()
+    shutil.copy(fmu_dir / "LinearADRC.fmu", tmp_path / "fmus")
+    first = load_scenario(scenario, fmu_dir=tmp_path / "fmus")
+    plant = next(c for c in first.components if c.name == "plant").fmu_path
+    stamp = os.stat(plant).st_mtime_ns
+    again = load_scenario(scenario, fmu_dir=tmp_path / "fmus")
+    assert next(c for c in again.components if c.name == "plant").fmu_path == plant
+    assert os.stat(plant).st_mtime_ns == stamp  # not rebuilt
+    source = example / "thermal.py"
+    source.write_text(source.read_text().replace("self.C = 200.0", "self.C = 300.0"))
+    changed = load_scenario(scenario, fmu_dir=tmp_path / "fmus")
+    new = next(c for c in changed.components if c.name == "plant").fmu_path
+    assert new != plant and plant.is_file()  # the old build is left in place
+    starts = {sv.get("name"): next(iter(sv)).get("start") for sv in _model_description(new).iter("ScalarVariable")}
+    assert starts["C"] == "300"
+
+
+PLANT_WITH_HELPER = '''
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Real
+
+from law import GAIN
+
+UNITS = {"u": "V", "y": "m"}
+
+
+class ThermalPlant(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.u = 0.0
+        self.y = 0.0
+        self.register_variable(Real("u", causality=Fmi2Causality.input, description="input"))
+        self.register_variable(Real("y", causality=Fmi2Causality.output, initial=Fmi2Initial.exact,
+                                    description="output"))
+
+    def do_step(self, current_time, step_size):
+        self.y = GAIN * self.u
+        return True
+'''
+
+
+def test_two_same_named_classes_with_same_named_helpers_live_in_one_process(tmp_path, capsys):
+    """Private names: ``ThermalPlant`` and its helper ``law`` twice, of different content,
+    simulated one after the other in this process; each FMU computes with its own helper."""
+    from fmpy import simulate_fmu
+
+    fmus = []
+    for gain in (2.0, 5.0):
+        folder = tmp_path / f"gain{gain:g}"
+        folder.mkdir()
+        (folder / "plant.py").write_text(PLANT_WITH_HELPER)
+        (folder / "law.py").write_text(f"GAIN = {gain}\n")
+        assert main(["build", str(folder)]) == 0
+        fmus.append(folder / "ThermalPlant.fmu")
+    for fmu, gain in zip(fmus + fmus, (2.0, 5.0, 2.0, 5.0)):
+        res = simulate_fmu(str(fmu), stop_time=0.3, step_size=0.1, start_values={"u": 1.5})
+        assert res["y"][-1] == pytest.approx(gain * 1.5)
+    assert "law" not in sys.modules and "plant" not in sys.modules
+    with zipfile.ZipFile(fmus[0]) as z:
+        private = z.read("resources/slavemodule.txt").decode().strip()
+        assert f"resources/{private}_law/__init__.py" in z.namelist()
+
+
+KIT_PLANT = '''
+"""A first-order lag written on the slave kit: tau y' = K u - y."""
+import math
+
+from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, ModelSlave, scalar
+
+
+class Lag:
+    def __init__(self, K, tau):
+        self.K, self.tau, self.y = K, tau, 0.0
+
+    def step(self, u, h):
+        self.y = self.K * u + (self.y - self.K * u) * math.exp(-h / self.tau)
+        return self.y
+
+
+class FirstOrderLag(ModelSlave):
+    UNITS = {"u": "V"}
+    VARIABLES = (
+        scalar("K", 2.0, "static gain [m/V]", PARAMETER),
+        scalar("tau", 0.5, "time constant [s]", PARAMETER),
+        scalar("u", 0.0, "input", INPUT),
+        scalar("y", 0.0, "output [m]", OUTPUT),
+    )
+
+    def make_model(self):
+        return Lag(self.K, self.tau)
+
+    def advance(self, current_time, step_size):
+        self.y = self.model.step(self.u, step_size)
+'''
+
+
+def test_a_slave_kit_file_builds_in_both_editions(tmp_path, capsys):
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+
+    (tmp_path / "lag.py").write_text(KIT_PLANT)
+    assert main(["build", str(tmp_path / "lag.py"), "--fmi3", "--out", str(tmp_path / "out")]) == 0
+    for fmu in (tmp_path / "out" / "FirstOrderLag.fmu", tmp_path / "out" / "fmi3" / "FirstOrderLag.fmu"):
+        assert validate_fmu(str(fmu)) == []
+        assert {k: _units(fmu)[k] for k in ("K", "tau", "u", "y")} == {"K": "m/V", "tau": "s", "u": "V", "y": "m"}
+        res = simulate_fmu(str(fmu), stop_time=1.0, step_size=0.1, start_values={"u": 1.0})
+        assert res["y"][-1] == pytest.approx(2.0 * (1 - math.exp(-1.0 / 0.5)), abs=1e-12)
+
+
+PLAIN = EXAMPLE / "thermal.py"
+
+
+def _with_line(text, after, line):
+    return text.replace(after, after + "\n" + line, 1)
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda t: _with_line(t, "import math", "import pandas"), "thermal.py: line 14: imports 'pandas'"),
+    (lambda t: _with_line(t, "import math", "from cosim.master import run"), "thermal.py: line 14: imports 'cosim.master'"),
+    (lambda t: t.replace("        return True", "        import requests\n        return True"),
+     "imports 'requests'"),
+    (lambda t: _with_line(t, "import math", "from controllers_fmu.adrc import linear_adrc"),
+     "imports 'controllers_fmu.adrc'"),
+    (lambda t: t.replace('"T": "K"}', '"T": "K", "Tx": "K"}'), "UNITS names 'Tx', which is not a variable of ThermalPlant"),
+    (lambda t: t.replace('UNITS = {', 'UNITS = dict(a="K") or {'), "line 18: UNITS must be a literal dict"),
+    (lambda t: t.replace("(Fmi2Slave)", "(object)"), "expected exactly one class derived from Fmi2Slave or ModelSlave"),
+    (lambda t: t + "\ndef broken(:\n", "invalid syntax"),
+], ids=["pandas", "cosim", "import-in-a-method", "pure-package", "units-typo", "units-not-literal", "no-class",
+        "syntax"])
+def test_a_bad_file_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, edit, expected):
+    (tmp_path / "thermal.py").write_text(edit(PLAIN.read_text()))
+    assert main(["build", str(tmp_path / "thermal.py"), "--fmi3"]) == 2
+    assert expected in _one_error_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thermal.py"]
+
+
+def test_a_bad_import_in_a_local_module_names_that_module(tmp_path, capsys):
+    (tmp_path / "plant.py").write_text(PLANT_WITH_HELPER)
+    (tmp_path / "law.py").write_text("import yaml\nGAIN = 1.0\n")
+    assert main(["build", str(tmp_path / "plant.py")]) == 2
+    assert f"{tmp_path / 'law.py'}: line 1: imports 'yaml'" in _one_error_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["law.py", "plant.py"]
+
+
+def test_a_file_it_did_not_write_is_not_replaced(example, capsys):
+    foreign = example / "ThermalPlant.fmu"
+    foreign.write_bytes(b"the user's own file")
+    assert main(["build", str(example / "thermal.py")]) == 2
+    assert "was not built by cosim build" in _one_error_line(capsys)
+    assert foreign.read_bytes() == b"the user's own file"
+    assert main(["build", str(example / "thermal.py")]) == 2  # and again: still refused, unchanged
+    capsys.readouterr()
+    assert main(["build", str(example / "thermal.py"), "--force"]) == 0
+    assert zipfile.is_zipfile(foreign)
+    capsys.readouterr()
+    assert main(["build", str(example / "thermal.py")]) == 0  # its own file is rebuilt
+
+
+def test_a_scenario_naming_a_bad_file_names_the_key(example, fmu_dir, tmp_path, capsys):
+    (example / "thermal.py").write_text(_with_line(PLAIN.read_text(), "import math", "import pandas"))
+    assert main(["run", str(example / "thermal.toml"), "--out", str(tmp_path / "run"), "--fmu-dir", str(fmu_dir)]) == 2
+    line = _one_error_line(capsys)
+    assert "components.plant.fmu:" in line and "line 14: imports 'pandas'" in line
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_docs_commands_run(example, fmu_dir, tmp_path):
+    """The shell commands of docs/own_plant.md, in the example's folder (``--set`` when
+    ``cosim run`` has it; issue 21's ux part)."""
+    doc = (Path(__file__).parents[2] / "docs" / "own_plant.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in doc.split("```sh\n")[1:]]
+    commands = [line for b in blocks for line in b.splitlines() if line.startswith("cosim ")]
+    assert any(c.startswith("cosim build") for c in commands) and any(c.startswith("cosim run") for c in commands)
+    has_set = "--set" in subprocess.run([sys.executable, "-m", "cosim", "run", "--help"], capture_output=True,
+                                        text=True).stdout
+    env = {**os.environ, "COSIM_FMU_DIR": str(fmu_dir), "COSIM_RESULTS_DIR": str(tmp_path / "results")}
+    ran = 0
+    for command in commands:
+        if "--set" in command and not has_set:
+            continue
+        argv = command.replace("docs/examples/thermal/", "").split()
+        done = subprocess.run([sys.executable, "-m", "cosim", *argv[1:]], cwd=example, env=env,
+                              capture_output=True, text=True)
+        assert done.returncode == 0, (command, done.stderr)
+        ran += 1
+    assert ran >= 2
+    if not has_set:
+        pytest.skip("cosim run has no --set on this branch yet: the doc's --set commands were not run")
