@@ -933,6 +933,9 @@ def _postprocess(src, dest, doc, slave):
         md = ET.fromstring(zin.read("modelDescription.xml"))
         entries = [(i, zin.read(i.filename)) for i in zin.infolist() if i.filename != "modelDescription.xml"]
     _declare_no_feedthrough(md)
+    repair = getattr(slave, "repair_model_description", None)  # a user's file: cosim.user_build
+    if repair is not None:
+        repair(md)
     units = []
     rows = []
     declared = _checked_units(slave, {sv.get("name"): next(iter(sv)).tag for sv in md.iter("ScalarVariable")}, "Real")

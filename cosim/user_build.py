@@ -114,6 +114,36 @@ class UserSlave:
             out.append((f"{PYTHONFMU}/__init__.py", Path(__file__).with_name("fmi2_on_fmi3.py")))
         return out
 
+    def repair_model_description(self, md):
+        """Make pythonfmu's FMI 2.0 ``modelDescription`` of a file written as pythonfmu's
+        documentation teaches one that FMI 2.0 (and ``fmpy.validation``) accepts:
+
+        * pythonfmu writes no ``variability`` when none is given, which means
+          ``continuous``, allowed only for a Real: an Integer, Boolean or String variable
+          without one is declared ``discrete`` (it changes only at communication points);
+        * an output without ``initial="exact"`` is computed in initialisation mode
+          (``calculated``, the default, or ``approx``): FMI 2.0 lists it in
+          ``<InitialUnknowns>``, with no ``dependencies`` (that is: it may depend on any
+          input or parameter).
+
+        A variable that already declares a valid variability, or an output with
+        ``initial="exact"``, is left as it is.
+        """
+        variables = list(md.iter("ScalarVariable"))
+        for sv in variables:
+            if next(iter(sv)).tag != "Real" and sv.get("variability", "continuous") == "continuous":
+                sv.set("variability", "discrete")
+        calculated = [i for i, sv in enumerate(variables, start=1)
+                      if sv.get("causality") == "output" and sv.get("initial", "calculated") != "exact"]
+        structure = md.find("ModelStructure")
+        if not calculated or structure is None or structure.find("InitialUnknowns") is not None:
+            return
+        import xml.etree.ElementTree as ET
+
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        for index in calculated:
+            ET.SubElement(initial, "Unknown", index=str(index))
+
     def packages(self, edition="2.0"):
         """The top-level names of the bundled packages, sorted."""
         return sorted({name.partition("/")[0] for name, _ in self.bundled_files(edition)})

@@ -163,6 +163,47 @@ def test_two_same_named_classes_with_same_named_helpers_live_in_one_process(tmp_
         assert f"resources/{private}_law/__init__.py" in z.namelist()
 
 
+#: pythonfmu's own README example (pythonfmu 0.7), verbatim apart from this comment
+PYTHONFMU_README = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Boolean, Integer, Real, String
+
+
+class PythonSlave(Fmi2Slave):
+
+    author = "John Doe"
+    description = "A simple description"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+
+        self.intOut = 1
+        self.realOut = 3.0
+        self.booleanVariable = True
+        self.stringVariable = "Hello World!"
+        self.register_variable(Integer("intOut", causality=Fmi2Causality.output))
+        self.register_variable(Real("realOut", causality=Fmi2Causality.output))
+        self.register_variable(Boolean("booleanVariable", causality=Fmi2Causality.local))
+        self.register_variable(String("stringVariable", causality=Fmi2Causality.local))
+
+    def do_step(self, current_time, step_size):
+        return True
+'''
+
+
+def test_pythonfmus_own_example_builds_valid_in_both_editions(tmp_path, capsys):
+    """pythonfmu writes its Integer, Boolean and String variables without a variability
+    (continuous: invalid) and its outputs without InitialUnknowns; the build repairs both."""
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+
+    (tmp_path / "pythonslave.py").write_text(PYTHONFMU_README)
+    assert main(["build", str(tmp_path / "pythonslave.py"), "--fmi3"]) == 0
+    for fmu in (tmp_path / "PythonSlave.fmu", tmp_path / "fmi3" / "PythonSlave.fmu"):
+        assert validate_fmu(str(fmu)) == []
+        res = simulate_fmu(str(fmu), stop_time=1.0, step_size=0.5)
+        assert (res["realOut"][-1], res["intOut"][-1]) == (3.0, 1)
+
+
 KIT_PLANT = '''
 """A first-order lag written on the slave kit: tau y' = K u - y."""
 import math
