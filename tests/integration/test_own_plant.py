@@ -329,3 +329,57 @@ def test_the_docs_commands_run(example, fmu_dir, tmp_path):
     assert ran >= 2
     if not has_set:
         pytest.skip("cosim run has no --set on this branch yet: the doc's --set commands were not run")
+
+
+DOC = Path(__file__).parents[2] / "docs" / "own_plant.md"
+
+
+def _variant(example, order=1, b0=0.005, omega_c=0.2):
+    """The example scenario with LinearADRC's order, b0 and omega_c replaced."""
+    text = (example / "thermal.toml").read_text()
+    old = "order = 1, b0 = 0.005, omega_c = 0.2,"
+    assert old in text
+    path = example / f"variant_{order}_{b0:g}_{omega_c:g}.toml"
+    path.write_text(text.replace(old, f"order = {order}, b0 = {b0!r}, omega_c = {omega_c!r},"))
+    return path
+
+
+@pytest.mark.parametrize("order, b0, omega_c, settling_s, peak_K, power_W", [
+    (1, 0.005, 0.1, 41.1, 303.15, 200.0),
+    (1, 0.005, 0.2, 20.0, 303.15, 400.0),
+    (1, 0.005, 0.4, 9.8, 303.15, 800.0),
+    (2, 0.005, 0.2, 69.9, 304.49, None),   # LinearADRC's default order on this first-order plant
+    (1, 0.05, 0.2, 89.6, 306.06, None),    # b0 ten times too large
+])
+def test_the_docs_numbers_hold(example, fmu_dir, order, b0, omega_c, settling_s, peak_K, power_W):
+    """Each number docs/own_plant.md states about the example's loop, measured."""
+    import cosim
+
+    result = cosim.run(cosim.load_scenario(_variant(example, order, b0, omega_c), fmu_dir=fmu_dir),
+                       figures=False)
+    assert result.metrics["settling_s"] == pytest.approx(settling_s, abs=0.05)
+    assert result.metrics["T_peak_K"] == pytest.approx(peak_K, abs=0.005)
+    if power_W is not None:
+        assert result.metrics["power_peak_W"] == pytest.approx(power_W, rel=1e-9)
+    doc = DOC.read_text()
+    assert f"{settling_s}" in doc
+
+
+def test_the_docs_slave_kit_plant_computes_as_the_plain_one(tmp_path, capsys):
+    """The slave-kit version of the plant in docs/own_plant.md builds, validates and gives
+    the plain pythonfmu file's temperatures."""
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+
+    kit = next(b.split("```", 1)[0] for b in DOC.read_text().split("```python\n") if "ModelSlave)" in b)
+    (tmp_path / "kit").mkdir()
+    (tmp_path / "kit" / "mass.py").write_text(kit)
+    (tmp_path / "plain").mkdir()
+    shutil.copy(PLAIN, tmp_path / "plain")
+    assert main(["build", str(tmp_path / "kit"), str(tmp_path / "plain")]) == 0
+    runs = []
+    for fmu in (tmp_path / "kit" / "ThermalMass.fmu", tmp_path / "plain" / "ThermalPlant.fmu"):
+        assert validate_fmu(str(fmu)) == []
+        assert _units(fmu)["T"] == "K" and _units(fmu)["C"] == "J/K"
+        runs.append(simulate_fmu(str(fmu), stop_time=50.0, output_interval=1.0, start_values={"P": 20.0})["T"])
+    np.testing.assert_array_equal(runs[0], runs[1])
