@@ -506,8 +506,8 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key, fmi="2.0"):
     (:func:`cosim.user_build.cached_fmu`), in edition ``fmi``; a build error is this key's."""
     chk.string(spec, key)
     if not spec.endswith((".fmu", ".py")) and not _NAME_RE.fullmatch(spec):
-        chk.fail(key, f"expected an FMU class name (letters, digits and '_'), a path ending "
-                      f"in '.fmu' or your slave file ending in '.py', got {spec!r}")
+        chk.fail(key, f"expected an FMU class name (letters, digits and '_') or a path ending "
+                      f"in '.fmu', got {spec!r} (or your own slave file, ending in '.py')")
     if spec.endswith(".py"):
         return _user_fmu(spec, scenario_path, fmu_dir, chk, key, fmi)
     fmu_path = resolve_fmu(spec, scenario_path, fmu_dir)
