@@ -12,6 +12,9 @@ _LAZY = {"build_all": "build", "validate_all": "build", "run": "master", "RunRes
 
 
 def __getattr__(name):
+    if name == "__version__":  # read on first use: the package metadata costs ~40 ms
+        globals()[name] = _version()
+        return globals()[name]
     if name in _LAZY:
         import importlib
 
@@ -19,6 +22,22 @@ def __getattr__(name):
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    """The module's names, the lazy public ones included (``dir(cosim)``, tab completion)."""
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
+
+
+def _version():
+    """The installed version of adrc-cosim, ``cosim.__version__`` (``cosim --version``)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("adrc-cosim")
+    except metadata.PackageNotFoundError:  # a source tree on sys.path, not installed
+        return "0+unknown"
+
 
 __all__ = [
     "BuildError", "CosimError", "RunFault", "RunResult", "ScenarioError", "build_all",

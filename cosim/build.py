@@ -131,39 +131,6 @@ KIT_BASE_IMPORT = ("from .model_slave import ModelSlave", "from .fmi3.model_slav
 #: FMU_OPTIONS of the slaves (pythonfmu's FMI 2.0 spelling) -> pythonfmu3's option names
 FMI3_OPTIONS = {"canGetAndSetFMUstate": "canGetAndSetFMUState", "canSerializeFMUstate": "canSerializeFMUState"}
 
-#: base-unit exponents of the units used by the slaves (FMI 2.0 ``BaseUnit``)
-_BASE_UNITS = {
-    "s": {"s": 1},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "m2": {"m": 2},
-    "kg/m3": {"kg": 1, "m": -3},
-    "kg": {"kg": 1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "1/s": {"s": -1},
-    "1/s2": {"s": -2},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "N.m.s2/rad2": {"kg": 1, "m": 2, "rad": -2},
-    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
-    "A": {"A": 1},
-    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
-    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
-    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
-    "V/rad": {"kg": 1, "m": 2, "s": -3, "A": -1, "rad": -1},
-    "V/(rad.s)": {"kg": 1, "m": 2, "s": -4, "A": -1, "rad": -1},
-    "rad/(s2.V)": {"rad": 1, "kg": -1, "m": -2, "s": 1, "A": 1},
-    "1": {},
-}
-
 _UNIT_RE = re.compile(r"\[([^\[\]]+)\]\s*$")
 
 #: what reading a damaged or foreign archive can raise
@@ -1001,14 +968,10 @@ def fmi3_binary():
 
 
 def _unit_definitions(units):
-    """``<UnitDefinitions>`` of ``units``, each with its ``BaseUnit`` from :data:`_BASE_UNITS`."""
-    ud = ET.Element("UnitDefinitions")
-    for unit in units:
-        u = ET.SubElement(ud, "Unit", name=unit)
-        base = _BASE_UNITS.get(unit)
-        if base:
-            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
-    return ud
+    """``<UnitDefinitions>`` of ``units``, each with its ``BaseUnit`` (:func:`cosim.units.unit_definitions`)."""
+    from .units import unit_definitions
+
+    return unit_definitions(units, ET)
 
 
 def _private_entries(entries, slave, edition="2.0"):

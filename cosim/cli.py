@@ -32,8 +32,13 @@ def _parser():
         prog="cosim",
         description="Build, validate and run the ADRC co-simulation FMUs and reproduce the papers.",
     )
+    p.add_argument("--version", action="version", version=f"cosim (adrc-cosim) {_version()}")
     sub = p.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
     sub.required = True
+
+    def quiet(sp):
+        sp.add_argument("--quiet", action="store_true",
+                        help="no progress bar (it is shown only on a terminal or in a notebook anyway)")
 
     def fmu_dir(sp):
         sp.add_argument("--fmu-dir", type=_path, default=None,
@@ -71,6 +76,11 @@ def _parser():
     r.add_argument("--priority", type=int, default=None,
                    help="with --real-time: run under SCHED_FIFO at this priority (1-99; needs root or "
                         "CAP_SYS_NICE), so other processes cannot delay the steps")
+    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter or an unconnected input's start value, checked as the "
+                        "scenario's values (repeatable); VALUE is TOML: 2.5, true, \"text\", a vector "
+                        "[1, 2, 3]; run.json records the overrides")
+    quiet(r)
     fmu_dir(r)
 
     e = sub.add_parser("export-ssp", help="export a scenario as an SSP 1.0 archive",
@@ -94,6 +104,7 @@ def _parser():
                     help="worker processes of the LocalCluster (default 2; at most the number of cores)")
     sw.add_argument("--scheduler", default=None,
                     help="address of a running dask scheduler, tcp://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
+    quiet(sw)
     fmu_dir(sw)
 
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
@@ -110,8 +121,45 @@ def _parser():
                          "'beyond the paper' sections")
     rp.add_argument("--workers", type=int, default=2,
                     help="processes for the runs, the report sections and the sweeps (default 2)")
+    quiet(rp)
     fmu_dir(rp)
     return p
+
+
+def _version():
+    from . import __version__
+
+    return __version__
+
+
+def parse_overrides(texts):
+    """``{"comp.var": value}`` of the ``--set COMP.VAR=VALUE`` arguments: VALUE read as a
+    TOML value (``2.5``, ``true``, ``"text"``, ``[1, 2, 3]``), a bare word as text (the
+    scenario's check then says which type the variable takes).
+
+    Raises
+    ------
+    OptionError
+        An argument without ``=`` or a name, or one variable given twice.
+    """
+    import tomllib
+
+    out = {}
+    for text in texts:
+        ref, eq, value = text.partition("=")
+        ref = ref.strip()
+        if not eq or "." not in ref or not ref.split(".", 1)[1]:
+            raise OptionError(f"--set: expected COMP.VAR=VALUE (e.g. controller.omega_c=12.0), got {text!r}")
+        if ref in out:
+            raise OptionError(f"--set: {ref} is given twice")
+        try:
+            out[ref] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except (tomllib.TOMLDecodeError, ValueError, RecursionError):
+            if value.strip().startswith(("[", "{", '"', "'")):
+                raise OptionError(f"--set {ref}: cannot read the value {value.strip()!r} (expected a TOML "
+                                  f"value: a number, true/false, \"text\" or [1, 2, 3])") from None
+            out[ref] = value.strip()
+    return out
 
 
 #: the FMU editions ``cosim build`` and ``cosim validate`` build: FMI 2.0 and FMI 3.0
@@ -225,21 +273,27 @@ def _main(args):
         from .locations import default_results_dir
 
         real_time = _real_time(args)
+        overrides = parse_overrides(args.overrides)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
+        if overrides:
+            from .scenario import with_values
+
+            scenario = with_values(scenario, overrides, key="--set")
         if real_time is not None and real_time.priority is not None:
             from .realtime import use_fifo
 
             use_fifo(real_time.priority)  # after the build: only the run is real-time
         out = args.out or default_results_dir() / scenario.name
-        result = run(scenario, out_dir=out, coupling=args.coupling, progress=not real_time,
+        result = run(scenario, out_dir=out, coupling=args.coupling, progress=not (real_time or args.quiet),
                      figures=not args.no_figures, keep_signals=False,
                      size_check=not args.no_size_check, real_time=real_time)
         ended = f" ({result.ended_by})" if result.ended_by else ""
         print(f"{scenario.name}: {result.steps_done} steps in {result.wall_time:.2f} s{ended} -> {out}")
         if real_time:
             print(_real_time_line(out))
-        for k, v in result.metrics.items():
-            print(f"  {k} = {v}")
+        for k, v in result.metrics.items():  # a metric without a value: one line with its reason
+            why = result.metric_reasons.get(k)
+            print(f"  {k} = {v}" if why is None else f"  {k} = null: {why}")
         return 0
     if args.verb == "export-ssp":
         from .scenario import load_scenario
@@ -265,7 +319,7 @@ def _main(args):
 
         try:
             rows = run_sweep(sweep, out, workers=workers, scheduler=args.scheduler,
-                             fmu_dir=args.fmu_dir, progress=True,
+                             fmu_dir=args.fmu_dir, progress=not args.quiet,
                              log=lambda note: print(f"cosim: note: {note}", file=sys.stderr))
         except SweepInterrupted as exc:
             print(summary_line(exc.rows), flush=True)
@@ -278,7 +332,7 @@ def _main(args):
         from .locations import default_results_dir
 
         out = args.out or default_results_dir() / "reproduction"
-        claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=True,
+        claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=not args.quiet,
                            sweeps=args.sweeps, workers=args.workers)
         from .claims import count_line
 

@@ -82,3 +82,9 @@ class RunFault(CosimError, RuntimeError):
         self.detail = detail
         where = component if variable is None else f"{component}.{variable}"
         super().__init__(f"run stopped at t = {time:.6g} s (step {step}): {where}: {detail}")
+
+
+class UnitError(CosimError, ValueError):
+    """A unit string that cannot be read (:mod:`cosim.units`); the message names it."""
+
+    exit_code = 2

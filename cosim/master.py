@@ -71,7 +71,6 @@ import ctypes
 import functools
 import os
 import shutil
-import sys
 import tempfile
 import time as _time
 from pathlib import Path
@@ -83,6 +82,7 @@ from . import metrics as _metrics
 from . import native as _native
 from .errors import CosimError, RunFault, ScenarioError
 from .outdir import OutputError, OutputFolder, describe_os_error
+from .progress import percent_bar
 from .realtime import RealTimeOverrun, SlackWriter, WallClockPacer
 from .results import RESULT_FILES, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from .scenario import COUPLINGS, load_scenario
@@ -522,31 +522,6 @@ def _extract(fmu_path):
     return _EXTRACTED[key]
 
 
-class _Progress:
-    """A one-line progress bar on a terminal; silent otherwise."""
-
-    def __init__(self, total, enabled):
-        self.total = total
-        self.enabled = enabled and sys.stderr.isatty()
-        self.next = 0
-        self.every = max(1, total // 100)
-        self.t0 = _time.perf_counter()
-
-    def update(self, j):
-        if j >= self.next:
-            self.next = j + self.every
-            if self.enabled:
-                frac = j / self.total
-                bar = "#" * int(30 * frac)
-                sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}% {_time.perf_counter() - self.t0:6.1f} s")
-                sys.stderr.flush()
-
-    def close(self):
-        if self.enabled:
-            sys.stderr.write("\r" + " " * 60 + "\r")
-            sys.stderr.flush()
-
-
 def _seeds(scenario):
     out = {}
     for c in scenario.components:
@@ -617,7 +592,7 @@ class _StopOnSignal:
 
 
 def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, fmu_dir=None,
-        keep_signals=True, size_check=True, real_time=None):
+        keep_signals=True, size_check=True, real_time=None, set=None):  # noqa: A002 - the documented keyword
     """Run a scenario.
 
     Parameters
@@ -633,7 +608,8 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     coupling : {"gauss-seidel", "jacobi"}, optional
         Overrides the scenario's coupling.
     progress : bool
-        Show a progress bar when stderr is a terminal.
+        Show a progress bar (percent, elapsed, ETA) when stderr is a terminal or in a
+        notebook (:mod:`cosim.progress`).
     figures : bool
         Write the scenario's figures (needs ``out_dir``).
     keep_signals : bool
@@ -648,6 +624,10 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         :class:`~cosim.realtime.WallClockPacer`); ``run.json`` then records the jitter, the
         overruns and the worst lateness under ``real_time``. With ``strict`` the first
         overrun stops the run as a fault.
+    set : dict, optional
+        Overrides ``{"component.variable": value}`` of parameters and unconnected input
+        starts, checked as the scenario's values (:func:`cosim.scenario.with_values`);
+        ``run.json`` records them under ``overrides``.
 
     Returns
     -------
@@ -661,7 +641,11 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         When the recording would exceed the free disk or memory.
     """
     if not hasattr(scenario, "components"):
-        scenario = load_scenario(scenario, fmu_dir=fmu_dir)
+        scenario = load_scenario(scenario, fmu_dir=fmu_dir, set=set)
+    elif set:
+        from .scenario import with_values
+
+        scenario = with_values(scenario, set, key="set")
     coupling = coupling or scenario.coupling
     if coupling not in COUPLINGS:
         raise CosimError(f"--coupling: expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
@@ -819,6 +803,7 @@ def _run_info(scenario, coupling, types):
         "wall_time_s": None,
         "error": _NOT_ENDED,
         "signal_types": {"time": "Real", **types},
+        "overrides": dict(scenario.overrides),
     }
 
 
@@ -848,7 +833,7 @@ def _run(scenario, coupling, unzipped, init_order, out_dir, progress, figures, k
         events = _EventQueue(scenario.events, instances, logger)
         pacer = None if real_time is None else WallClockPacer(real_time, scenario.start)
         _step_loop(clock, events, multirate, recorder, stepper if pacer is None else _Paced(stepper, pacer, recorder),
-                   _Progress(scenario.n_steps, progress))
+                   percent_bar(scenario.n_steps, scenario.name, enabled=progress))
     except _Terminated as end:  # an FMU ended the simulation: a normal end at t_j
         run_info["ended_by"] = str(end)
         run_info["end_time"] = clock.time(clock.j)
@@ -975,8 +960,8 @@ def _step_loop(clock, events, multirate, recorder, stepper, bar):
             step(j, t)
             if show:
                 bar.update(j)
-        bar.close()
     finally:
+        bar.close()
         clock.j = j
 
 
@@ -1173,6 +1158,7 @@ def _finish(result, run_info, fault, logger, out_dir, figures):
         result.metrics, metric_errors = _compute_metrics(scenario, result.signals)
         if metric_errors:
             run_info["metric_errors"] = metric_errors
+            result.metric_reasons = metric_errors
     run_info.update(completed=result.completed, steps_done=result.steps_done,
                     wall_time_s=round(result.wall_time, 4), error=result.error)
     warnings = logger.warnings([c.name for c in scenario.components])
@@ -1209,6 +1195,8 @@ def _compute_metrics(scenario, signals):
         except (ValueError, TypeError, ArithmeticError, IndexError, KeyError) as exc:
             values[m["name"]] = None
             errors[m["name"]] = f"{type(exc).__name__}: {exc}"
+        if m["name"] not in errors and clean_json(values[m["name"]]) is None:  # null: say why
+            errors[m["name"]] = _metrics.null_reason(m, signals, values[m["name"]])
     return values, errors
 
 

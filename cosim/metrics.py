@@ -19,7 +19,7 @@ settling_time
     Time from ``since`` until every signal stays within ``tolerance`` of its
     ``reference`` (a number or a recorded signal of the same length) to the end of
     ``window``; relative to ``|reference|`` when ``relative = true``. ``None`` when the
-    signals never settle.
+    signals never settle (:func:`null_reason` says which signal, where and by how much).
 lag
     Delay of ``signal`` behind ``reference`` in s, from the peak of their
     cross-correlation over ``window`` (means removed, the signal shifted against a fixed
@@ -216,6 +216,41 @@ def compute(spec, data):
                                     spec["window"], spec["max_lag"])
         return None if lag is None else lag + spec.get("reference_delay", 0.0)
     raise ValueError(f"unknown metric kind {kind!r}")
+
+
+def null_reason(spec, data, value=None):
+    """Why the metric ``spec`` has no value (``null`` in ``metrics.json``) on ``data``: one
+    line, e.g. that a settling time's signal is still outside its band at the window's end.
+    ``value`` is what :func:`compute` returned (``None``, or a number that is not finite)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"its value is {value} (a recorded signal in its window is not finite)"
+    kind = spec["kind"]
+    if "window" in spec and not np.any(_window(data, spec["window"])):
+        return f"no recorded sample in its window {list(spec['window'])} s"
+    if kind == "settling_time":
+        return _unsettled(data, spec)
+    if kind == "lag":
+        return f"fewer than 3 recorded samples in its window {list(spec['window'])} s"
+    return f"its kind {kind!r} gives no value for this run"
+
+
+def _unsettled(data, spec):
+    """Why :func:`settling_time` is ``None``: the first signal outside its band at the end."""
+    t = data["time"]
+    sel = _window(data, spec["window"]) & (t >= spec["since"] - 1e-9)
+    if not np.any(sel):
+        return f"no recorded sample in its window {list(spec['window'])} s from since = {spec['since']:g} s"
+    refs = spec["reference"] if isinstance(spec["reference"], list) else [spec["reference"]] * len(spec["signals"])
+    last = np.nonzero(sel)[0][-1]
+    for s, r in zip(spec["signals"], refs):
+        ref = float(data[r][last]) if isinstance(r, str) else float(r)
+        tol = spec["tolerance"] * (abs(ref) if spec.get("relative", False) else 1.0)
+        got = float(data[s][last])
+        if not abs(got - ref) <= tol:
+            band = f"{spec['tolerance'] * 100:g} % of |{ref:g}|" if spec.get("relative", False) else f"{tol:g}"
+            return (f"{s} never settles within the band {ref:g} +- {band} before the window's end "
+                    f"{float(t[last]):g} s: it is {got:.6g} there (off by {abs(got - ref):.3g})")
+    return "the signals do not settle within their band by the window's end"
 
 
 def settling_time(data, spec):

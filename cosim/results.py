@@ -3,7 +3,8 @@
 A run directory holds
 
 ``signals.csv``
-    header ``time [s],component.variable [unit],...``; one row per recorded step,
+    header ``time [s],component.variable [unit],...`` (a variable without a unit is
+    ``component.variable`` alone); one row per recorded step,
     written as the run goes (flushed in blocks) so that a fault keeps what was computed;
 ``metrics.json``
     the scenario's metrics, by name;
@@ -47,6 +48,9 @@ class RunResult:
         The fault's message.
     ended_by : str or None
         Why the run ended before its stop time without a fault (an FMU ended it).
+    metric_reasons : dict
+        Metric name -> why it has no value (``None``, ``null`` in ``metrics.json``;
+        also ``metric_errors`` in ``run.json``).
     """
 
     scenario: object
@@ -60,9 +64,42 @@ class RunResult:
     metrics: dict = field(default_factory=dict)
     out_dir: Path | None = None
     ended_by: str | None = None
+    metric_reasons: dict = field(default_factory=dict)
 
     def __getitem__(self, name):
         return self.signals[name]
+
+    def __repr__(self):
+        """One line: the scenario, how it ended, its size and where it is (not every sample)."""
+        name = getattr(self.scenario, "name", self.scenario)
+        state = "completed" if self.completed else f"stopped ({self.error})"
+        if self.completed and self.ended_by:
+            state = f"ended by an FMU ({self.ended_by})"
+        columns = len(self.signals.dtype.names or ()) - 1
+        where = f", out_dir={str(self.out_dir)!r}" if self.out_dir is not None else ""
+        return (f"<RunResult {name!r}: {state}, {self.steps_done} steps in {self.wall_time:.2f} s, "
+                f"{len(self.signals)} rows x {columns} signals, {len(self.metrics)} metrics{where}>")
+
+    def to_pandas(self):
+        """The signals as a :class:`pandas.DataFrame`: index ``time`` (s), one column per
+        recorded ``component.variable`` (bare names, no units), the units in
+        ``df.attrs["units"]`` (``{column: unit}``, ``""`` for none).
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (one line saying how to install it).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("RunResult.to_pandas() needs pandas: pip install 'adrc-cosim[pandas]' "
+                              "(or pip install pandas)") from None
+        columns = [n for n in self.signals.dtype.names if n != "time"]
+        df = pd.DataFrame({n: self.signals[n] for n in columns},
+                          index=pd.Index(self.signals["time"], name="time"))
+        df.attrs["units"] = {n: self.units.get(n, "") for n in columns}
+        return df
 
 
 #: numpy field type of a recorded variable, by FMI type (a String: text, its length set
@@ -94,6 +131,12 @@ def structured(names, rows, types=None, strings=None):
     for n, col in zip(names, columns):
         out[n] = col
     return out
+
+
+def column_header(name, unit):
+    """A column's header in ``signals.csv``: ``name [unit]``, or ``name`` when the variable
+    declares no unit (no unit is none: not ``[1]``, which is the unit one)."""
+    return f"{name} [{unit}]" if unit else name
 
 
 def _cell_format(fmi_type, strings):

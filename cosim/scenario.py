@@ -35,7 +35,9 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     scale = 1.0                   # optional unit conversion, the input receives
     offset = 0.0                  # scale * output + offset (scale finite and nonzero,
                                   # offset finite). Without one, two ends that both declare
-                                  # a unit must declare the same unit ("1" is a unit)
+                                  # a unit must declare units of one FMI BaseUnit ("N.m"
+                                  # and "N*m" connect; "deg" to "rad" is refused with the
+                                  # scale to declare: cosim.units); "1" is a unit
 
     [[events]]
     at = 30.0                     # s, within [start, stop]; applied at the first
@@ -207,6 +209,9 @@ class Scenario:
     figures: tuple
     source: dict = field(repr=False, default_factory=dict)
     checks: tuple = ()  # the [[checks]] specs (cosim.checks.check_spec)
+    #: the values set over the file's (``--set``, ``set=``, a sweep point):
+    #: ``{"component.variable": value}`` as given; ``run.json`` records them
+    overrides: dict = field(default_factory=dict)
 
     def component(self, name):
         return next(c for c in self.components if c.name == name)
@@ -639,13 +644,30 @@ def _array_elements(name, variables):
     return [n for n, v in variables.items() if v.element and n.startswith(f"{name}[")]
 
 
+def _nearest(name, candidates):
+    """``"; did you mean 'a' or 'b'?"`` for the names of ``candidates`` closest to
+    ``name`` (:func:`difflib.get_close_matches`), ``""`` when none is close."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(candidates), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    quoted = [f"'{c}'" for c in close]
+    return f"; did you mean {', '.join(quoted[:-1]) + ' or ' if len(quoted) > 1 else ''}{quoted[-1]}?"
+
+
+def _variable_names(variables):
+    """The names a scenario may give: each variable and each vector's or array's name."""
+    return dict.fromkeys([*variables, *(n.split("[", 1)[0] for n in variables if "[" in n)])
+
+
 def _unknown(name, comp, variables):
-    """The error for a name that is no variable; an element out of an FMI 3.0 array's range
-    says which elements the array has."""
+    """The error for a name that is no variable: the nearest names of the component (did you
+    mean); an element out of an FMI 3.0 array's range says which elements the array has."""
     array = name.split("[", 1)[0]
     elems = _array_elements(array, variables) if "[" in name else []
     where = f" (array '{array}' has elements {elems[0]} to {elems[-1]})" if elems else ""
-    return f"unknown variable '{name}' of component '{comp}'{where}"
+    return f"unknown variable '{name}' of component '{comp}'{where}{_nearest(name, _variable_names(variables))}"
 
 
 def _typed(value, var, chk, key):
@@ -676,15 +698,17 @@ def _assign(values, comp_name, variables, chk, key, causalities):
         elems = _expand(name, variables)
         if not elems:
             chk.fail(k, _unknown(name, comp_name, variables))
+        for e in elems:  # the causality first: a list of values cannot mend it
+            if variables[e].causality not in causalities:
+                what = f"'{e}' is" if elems == [name] else f"'{name}' is a vector of"
+                chk.fail(k, f"expected a variable with causality {' or '.join(causalities)}, "
+                            f"{what} {variables[e].causality}")
         vals = value if isinstance(value, list) else [value]
         if len(elems) > 1 or isinstance(value, list):
             if len(vals) != len(elems):
                 chk.fail(k, f"expected a list of {len(elems)} values for vector '{name}', got {len(vals)}")
         for e, v in zip(elems, vals):
             var = variables[e]
-            if var.causality not in causalities:
-                chk.fail(k, f"expected a variable with causality {' or '.join(causalities)}, "
-                            f"'{e}' is {var.causality}")
             if e in given:
                 chk.fail(k, f"expected each variable once, '{e}' is also set by '{given[e]}'")
             given[e] = name
@@ -699,7 +723,7 @@ def _split_ref(ref, comps, chk, key):
         chk.fail(key, f"expected 'component.variable' without control characters, got {ref!r}")
     comp, var = ref.split(".", 1)
     if comp not in comps:
-        chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
+        chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)}){_nearest(comp, comps)}")
     elems = _expand(var, comps[comp][1])
     if not elems:
         chk.fail(key, _unknown(var, comp, comps[comp][1]))
@@ -775,11 +799,24 @@ def _conversion(c, key, chk):
     return scale, chk.number(c.get("offset", 0.0), f"{key}.offset")
 
 
-def _check_units(src_ref, sv, dst_ref, dv, key, chk):
-    """Both ends declare the same unit, or at least one declares none."""
-    if sv.unit and dv.unit and sv.unit != dv.unit:
-        chk.fail(key, f"unit mismatch: '{src_ref}' is [{sv.unit}], '{dst_ref}' is [{dv.unit}]; "
-                      f"declare a conversion with scale/offset")
+def _check_units(src_ref, sv, src_md, dst_ref, dv, dst_md, key, chk):
+    """Both ends declare the same unit by their FMI BaseUnit (the FMU's UnitDefinitions,
+    else the string parsed: :mod:`cosim.units`), or at least one declares none. The same
+    dimension with another factor (``deg`` and ``rad``) is refused with the ``scale`` and
+    ``offset`` to declare."""
+    from . import units
+    from .errors import UnitError
+
+    if not sv.unit or not dv.unit or sv.unit == dv.unit:
+        return
+    try:
+        src_base = units.of(sv.unit, units.declared(src_md), src_ref)
+        dst_base = units.of(dv.unit, units.declared(dst_md), dst_ref)
+    except UnitError as exc:
+        chk.fail(key, str(exc))
+    problem = units.connection_check(src_ref, sv.unit, src_base, dst_ref, dv.unit, dst_base)
+    if problem:
+        chk.fail(key, problem)
 
 
 def _read_connections(doc, comps, chk):
@@ -807,7 +844,7 @@ def _read_connections(doc, comps, chk):
             if converted and sv.type != "Real":
                 chk.fail(key, f"expected scale/offset only on a Real connection, '{src}.{s}' is {sv.type}")
             if not converted:
-                _check_units(f"{src}.{s}", sv, f"{dst}.{d}", dv, key, chk)
+                _check_units(f"{src}.{s}", sv, comps[src].md, f"{dst}.{d}", dv, comps[dst].md, key, chk)
             if (dst, d) in driven:
                 first, by = driven[(dst, d)]
                 chk.fail(f"{key}.to", f"input '{dst}.{d}' is already driven by {by} ({first})")
@@ -951,7 +988,7 @@ def _read_checks(doc, recorded, metric_specs, exp, decimation, chk):
     return specs
 
 
-def load_scenario(path, *, fmu_dir=None):
+def load_scenario(path, *, fmu_dir=None, set=None):  # noqa: A002 - the documented keyword
     """Read, check and return a :class:`Scenario`.
 
     Parameters
@@ -960,6 +997,9 @@ def load_scenario(path, *, fmu_dir=None):
         The TOML scenario file.
     fmu_dir : str or Path, optional
         Where FMUs named by class are found (default ``build/fmus``).
+    set : dict, optional
+        Overrides ``{"component.variable": value}`` of parameters and unconnected input
+        starts, checked as the file's values (:func:`with_values`, errors name ``set``).
 
     Raises
     ------
@@ -984,14 +1024,20 @@ def load_scenario(path, *, fmu_dir=None):
     metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
     figures = _read_figures(doc, recorded, chk)
     checks = _read_checks(doc, recorded, metric_specs, exp, decimation, chk)
-    return Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,
-                    exp.coupling, tuple(components), tuple(connections), tuple(events),
-                    tuple(record), decimation, tuple(metric_specs), tuple(figures), doc,
-                    checks=tuple(checks))
+    scenario = Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,
+                        exp.coupling, tuple(components), tuple(connections), tuple(events),
+                        tuple(record), decimation, tuple(metric_specs), tuple(figures), doc,
+                        checks=tuple(checks))
+    return with_values(scenario, set, key="set") if set else scenario
 
 
 def with_values(scenario, values, *, source=None, key="parameters"):
     """A copy of ``scenario`` with parameters or input starts changed.
+
+    The values are checked as the scenario file's are: a known component and variable
+    (else the nearest names, "did you mean"), a parameter or an unconnected input, the
+    variable's type and range, each variable once. The copy's :attr:`Scenario.overrides`
+    holds them (``run.json`` records them).
 
     Parameters
     ----------
@@ -1000,6 +1046,9 @@ def with_values(scenario, values, *, source=None, key="parameters"):
         a vector name with a number sets every element to it.
     source : path, optional
         The file named in errors (default: the scenario file).
+    key : str
+        What errors name before ``component.variable``: ``set`` (``cosim.run``,
+        ``load_scenario`` and the pytest plugin), ``--set`` (the CLI), a sweep's axis.
 
     Raises
     ------
@@ -1010,13 +1059,17 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     import dataclasses
 
     chk = _Checker(source or scenario.path)
+    if not isinstance(values, dict):
+        chk.fail(key, f"expected a dict {{\"component.variable\": value}}, got {type(values).__name__}")
     comps = {c.name: (None, c.variables) for c in scenario.components}
     driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
     new = {c.name: (dict(c.parameters), dict(c.inputs)) for c in scenario.components}
     given = {}
     for ref, value in values.items():
-        k = f"{key}.{ref}"
+        k = f"{key} {ref}" if key.startswith("--") else f"{key}.{ref}"
         comp, elems = _split_ref(ref, comps, chk, k)
+        for el in elems:  # what the variable is, before how many values it takes
+            _settable(comps[comp][1][el], comp, el, driven, chk, k)
         vals = value if isinstance(value, list) else [value] * len(elems)
         if len(vals) != len(elems):
             chk.fail(k, f"expected {len(elems)} values, got {len(vals)}")
@@ -1026,15 +1079,17 @@ def with_values(scenario, values, *, source=None, key="parameters"):
                 chk.fail(k, f"expected each variable once, '{comp}.{el}' is also set by "
                             f"'{given[(comp, el)]}'")
             given[(comp, el)] = ref
-            if var.causality == "parameter":
-                new[comp][0][el] = _typed(v, var, chk, k)
-            elif var.causality == "input":
-                if (comp, el) in driven:
-                    chk.fail(k, f"expected a parameter or an unconnected input, '{comp}.{el}' is "
-                                f"driven by {driven[(comp, el)]}")
-                new[comp][1][el] = _typed(v, var, chk, k)
-            else:
-                chk.fail(k, f"expected a parameter or an input, '{comp}.{el}' is {var.causality}")
+            new[comp][0 if var.causality == "parameter" else 1][el] = _typed(v, var, chk, k)
     comps_new = tuple(dataclasses.replace(c, parameters=new[c.name][0], inputs=new[c.name][1])
                       for c in scenario.components)
-    return dataclasses.replace(scenario, components=comps_new)
+    return dataclasses.replace(scenario, components=comps_new, overrides={**scenario.overrides, **values})
+
+
+def _settable(var, comp, el, driven, chk, key):
+    """``comp.el`` is a parameter or an unconnected input, else a one-line error naming
+    its causality."""
+    if var.causality == "input" and (comp, el) in driven:
+        chk.fail(key, f"expected a parameter or an unconnected input, '{comp}.{el}' is "
+                      f"driven by {driven[(comp, el)]}")
+    if var.causality not in ("parameter", "input"):
+        chk.fail(key, f"expected a parameter or an input, '{comp}.{el}' is {var.causality}")
