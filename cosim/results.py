@@ -161,7 +161,7 @@ class SignalWriter:
         self.path = Path(path)
         self._f = open(self.path, "w", encoding="utf-8", newline="\n")
         header = io.StringIO()  # quoted where a name holds a comma (an FMI 3.0 element m[1,2])
-        csv.writer(header, lineterminator="\n").writerow(f"{n} [{units.get(n) or '1'}]" for n in names)
+        csv.writer(header, lineterminator="\n").writerow(column_header(n, units.get(n)) for n in names)
         self._f.write(header.getvalue())
         self._f.flush()
         types = types or {}
