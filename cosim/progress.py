@@ -46,7 +46,10 @@ def interactive(stream=None):
 
 def _tqdm(**kwargs):
     """A tqdm bar: the notebook widget under Jupyter when ipywidgets is there, else text on
-    standard error."""
+    standard error. No monitor thread (a reproduction forks its workers while a bar is up)."""
+    import tqdm as _module
+
+    _module.tqdm.monitor_interval = 0
     if in_notebook():
         try:
             from tqdm.auto import tqdm

@@ -41,6 +41,7 @@ from .claims import count_line
 from .errors import CosimError, OptionError
 from .locations import scenario_root
 from .outdir import describe_os_error, read_owned
+from .progress import count_bar
 from .papers._sections import fmt as _fmt
 from .results import clean_json, write_json
 from .reuse import run_files
@@ -388,14 +389,17 @@ def _run_papers(papers, loaded, stage, workers, progress, out_dir):
     results = {k: r for k, r in ((k, reuse_first(s, k, digests[k], sources, Path(stage) / k))
                                  for k, s in loaded.items()) if r is not None}
     todo = {k: s for k, s in loaded.items() if k not in results}
-    if workers == 1:
-        results.update(_value(_job(_run_one, k, s, stage, digests[k], progress)) for k, s in todo.items())
-        sections = dict(_value(_job(_section, p, stage, _of_paper(results, p))) for p in papers)
-        return {k: results[k] for k in loaded}, sections
-    pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
-    queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
-    queue += [(_run_one, k, todo[k], stage, digests[k]) for k in _run_order(todo, papers, out_dir)]
-    sections = _run_queue(queue, pending, results, loaded, stage, workers)
+    with count_bar(len(loaded), "reproduce", enabled=progress and bool(todo), initial=len(results)) as bar:
+        if workers == 1:
+            for k, s in todo.items():
+                results.update([_value(_job(_run_one, k, s, stage, digests[k]))])
+                bar.update(len(results))
+            sections = dict(_value(_job(_section, p, stage, _of_paper(results, p))) for p in papers)
+            return {k: results[k] for k in loaded}, sections
+        pending = {p: {k for k in todo if _paper_of(k) == p} for p in papers}
+        queue = [(_section, p, stage, _of_paper(results, p)) for p in papers if not pending[p]]
+        queue += [(_run_one, k, todo[k], stage, digests[k]) for k in _run_order(todo, papers, out_dir)]
+        sections = _run_queue(queue, pending, results, loaded, stage, workers, bar)
     return {k: results[k] for k in loaded}, sections
 
 
@@ -414,9 +418,10 @@ def _run_order(todo, papers, out_dir):
     return [k for p in sorted(papers, key=lambda p: -len(by_paper[p])) for k in by_paper[p]]
 
 
-def _run_queue(queue, pending, results, loaded, stage, workers):
+def _run_queue(queue, pending, results, loaded, stage, workers, bar):
     """Run the jobs of ``queue`` in a pool of ``workers`` processes (see
-    :func:`_run_papers`); the runs' results go into ``results``; returns the sections."""
+    :func:`_run_papers`); the runs' results go into ``results`` (and their count to
+    ``bar``, a :class:`cosim.progress.Bar`); returns the sections."""
     sections, running = {}, set()
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_worker_signals)
     try:
@@ -430,6 +435,7 @@ def _run_queue(queue, pending, results, loaded, stage, workers):
                     sections[name] = value
                     continue
                 results[name] = value
+                bar.update(len(results))
                 left = pending.get(_paper_of(name), set())
                 left.discard(name)
                 if not left and _paper_of(name) in pending:
