@@ -12,6 +12,7 @@ Two shapes::
 """
 from __future__ import annotations
 
+import os
 import sys
 
 #: the bar of a run: percent of the base steps, elapsed time and ETA
@@ -62,6 +63,17 @@ def _tqdm(**kwargs):
     return tqdm(file=sys.stderr, **kwargs)
 
 
+def _terminal_size():
+    """``(columns, lines)`` of the terminal on standard error, ``(0, 0)`` when it reports
+    none: a pseudo-terminal of ``script`` or a CI runner says 0 by 0, and tqdm then prints
+    nothing (no line to draw on), so the bar assumes 80 by 24 there."""
+    try:
+        size = os.get_terminal_size(sys.stderr.fileno())
+    except (OSError, ValueError, AttributeError):  # no descriptor: a notebook's stream
+        return 0, 0
+    return (size.columns, size.lines) if size.columns > 0 and size.lines > 0 else (0, 0)
+
+
 class Bar:
     """A progress bar updated with absolute counts (``update(done)``).
 
@@ -89,8 +101,10 @@ class Bar:
         self._bar = None
         if self.enabled:
             fmt = PERCENT_FORMAT if shape == "percent" else COUNT_FORMAT
+            columns, lines = _terminal_size()
             self._bar = _tqdm(total=self.total, desc=desc, unit=unit, initial=initial, bar_format=fmt,
-                              leave=shape != "percent", dynamic_ncols=True, mininterval=0.2)
+                              leave=shape != "percent", ncols=columns or 80, nrows=lines or 24,
+                              dynamic_ncols=bool(columns), mininterval=0.2)
 
     def update(self, done):
         """Show ``done`` out of ``total`` (a run's updates are thinned to every 0.5 %)."""
