@@ -129,3 +129,48 @@ def test_declared_reads_fmpy_unit_definitions(tmp_path):
         unitDefinitions = [u, Unit("plain")]
 
     assert units.declared(MD) == {"deg": units.BaseUnit(_exps(rad=1), math.pi / 180)}
+
+
+_MD2 = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{0}">
+  <CoSimulation modelIdentifier="m"/>
+  <UnitDefinitions><Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit></UnitDefinitions>
+  <TypeDefinitions><SimpleType name="Torque"><Real unit="N.m"/></SimpleType></TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="tau" valueReference="1" causality="output" variability="continuous">
+      <Real declaredType="Torque"/></ScalarVariable>
+    <ScalarVariable name="x" valueReference="2" causality="output" variability="continuous">
+      <Real declaredType="Torque" unit="N*m"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="1"/><Unknown index="2"/></Outputs></ModelStructure>
+</fmiModelDescription>
+"""
+_MD3 = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{0}">
+  <CoSimulation modelIdentifier="m"/>
+  <UnitDefinitions><Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit></UnitDefinitions>
+  <TypeDefinitions><Float64Type name="Torque" unit="N.m"/></TypeDefinitions>
+  <ModelVariables>
+    <Float64 name="tau" valueReference="1" causality="output" variability="continuous" declaredType="Torque"/>
+    <Float64 name="x" valueReference="2" causality="output" variability="continuous" declaredType="Torque" unit="N*m"/>
+  </ModelVariables>
+  <ModelStructure><Output valueReference="1"/><Output valueReference="2"/></ModelStructure>
+</fmiModelDescription>
+"""
+
+
+@pytest.mark.parametrize("text", [_MD2, _MD3], ids=["fmi2", "fmi3"])
+def test_a_unit_from_the_declared_type(text, tmp_path):
+    """A variable without its own unit takes its declared type's (FMI 2.0 SimpleType,
+    FMI 3.0 Float64Type); its own wins; the UnitDefinitions give the BaseUnit."""
+    from fmpy import read_model_description
+
+    from cosim.scenario import _unit
+
+    path = tmp_path / "modelDescription.xml"
+    path.write_text(text)
+    md = read_model_description(str(path), validate=False)
+    by_name = {v.name: v for v in md.modelVariables}
+    assert _unit(by_name["tau"]) == "N.m"
+    assert _unit(by_name["x"]) == "N*m"
+    assert units.declared(md)["N.m"] == units.parse("N*m")
