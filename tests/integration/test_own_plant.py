@@ -329,6 +329,24 @@ def test_the_docs_commands_run(example, fmu_dir, tmp_path):
     assert ran >= 2
     if not has_set:
         pytest.skip("cosim run has no --set on this branch yet: the doc's --set commands were not run")
+    for wc, settling in ((0.1, 41.1), (0.2, 20.0), (0.4, 9.8)):  # the doc's table, from its own runs
+        import json
+
+        run = example / "runs" / f"wc_{wc}"
+        assert json.loads((run / "run.json").read_text())["overrides"] == {"controller.omega_c": wc}
+        assert json.loads((run / "metrics.json").read_text())["settling_s"] == pytest.approx(settling, abs=0.05)
+
+
+def test_the_docs_python_runs(example, fmu_dir, monkeypatch, capsys):
+    """The doc's Python example (load_scenario with set=, run, to_pandas), in the example's folder."""
+    pytest.importorskip("pandas")
+    doc = (Path(__file__).parents[2] / "docs" / "own_plant.md").read_text()
+    code = next(b.split("```", 1)[0] for b in doc.split("```python\n") if "to_pandas" in b)
+    monkeypatch.chdir(example)
+    monkeypatch.setenv("COSIM_FMU_DIR", str(fmu_dir))
+    exec(compile(code.replace("docs/examples/thermal/", ""), "own_plant.md", "exec"), {})
+    units, peak = capsys.readouterr().out.split()[-2:]
+    assert units == "K" and float(peak) == pytest.approx(303.15, abs=1e-3)
 
 
 DOC = Path(__file__).parents[2] / "docs" / "own_plant.md"
