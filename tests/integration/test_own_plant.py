@@ -401,3 +401,17 @@ def test_the_docs_slave_kit_plant_computes_as_the_plain_one(tmp_path, capsys):
         assert _units(fmu)["T"] == "K" and _units(fmu)["C"] == "J/K"
         runs.append(simulate_fmu(str(fmu), stop_time=50.0, output_interval=1.0, start_values={"P": 20.0})["T"])
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_scenario_runs_the_fmi3_edition_of_the_file(example, fmu_dir, tmp_path, capsys):
+    """``fmi = "3.0"`` on a component naming ``thermal.py``: its FMI 3.0 edition is built into
+    ``<fmu-dir>/fmi3/user/`` and gives the FMI 2.0 edition's signals."""
+    text = (example / "thermal.toml").read_text()
+    old = 'fmu = "thermal.py"\nstep'
+    assert old in text
+    (example / "thermal3.toml").write_text(text.replace(old, 'fmu = "thermal.py"\nfmi = "3.0"\nstep'))
+    for name in ("thermal", "thermal3"):
+        assert main(["run", str(example / f"{name}.toml"), "--out", str(tmp_path / name), "--fmu-dir", str(fmu_dir),
+                     "--no-figures", "--quiet"]) == 0
+    assert list((fmu_dir / "fmi3" / "user").glob("*/ThermalPlant.fmu"))
+    assert (tmp_path / "thermal3" / "signals.csv").read_text() == (tmp_path / "thermal" / "signals.csv").read_text()
