@@ -415,3 +415,27 @@ def test_a_scenario_runs_the_fmi3_edition_of_the_file(example, fmu_dir, tmp_path
                      "--no-figures", "--quiet"]) == 0
     assert list((fmu_dir / "fmi3" / "user").glob("*/ThermalPlant.fmu"))
     assert (tmp_path / "thermal3" / "signals.csv").read_text() == (tmp_path / "thermal" / "signals.csv").read_text()
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["build", "{tmp}/nosuch.py"], "nosuch.py: no such file"),
+    (["build", "{tmp}/notes.txt"], "notes.txt: expected a Python file ending in .py"),
+    (["build", "{tmp}/empty"], "empty: no .py file in this folder defines a class derived from Fmi2Slave"),
+    (["build", "{tmp}/thermal.py", "--fmu-dir", "{tmp}/fmus"], "--fmu-dir is for the shipped slaves"),
+    (["build", "--out", "{tmp}/out"], "--out and --fmi3 need FILE"),
+    (["build", "--fmi3"], "--out and --fmi3 need FILE"),
+    (["build", "{tmp}/thermal.py", "--out", "{tmp}/notes.txt"], "notes.txt exists and is not a folder"),
+    (["build", "{tmp}/thermal.py", "{tmp}/again"], "two files define the class ThermalPlant"),
+], ids=["missing", "not-python", "folder-without-slaves", "fmu-dir", "out-without-file", "fmi3-without-file",
+        "out-a-file", "same-class-twice"])
+def test_bad_build_arguments_are_one_line_exit_2(tmp_path, capsys, argv, expected):
+    (tmp_path / "notes.txt").write_text("not python")
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "again").mkdir()
+    shutil.copy(PLAIN, tmp_path)
+    shutil.copy(PLAIN, tmp_path / "again")
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    assert main([a.format(tmp=tmp_path) for a in argv] + (["--out", str(tmp_path / "out")]
+                                                         if argv[-1].endswith("again") else [])) == 2
+    assert expected in _one_error_line(capsys)
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
