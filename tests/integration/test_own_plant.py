@@ -329,9 +329,13 @@ def test_the_docs_commands_run(example, fmu_dir, tmp_path):
     assert ran >= 2
     if not has_set:
         pytest.skip("cosim run has no --set on this branch yet: the doc's --set commands were not run")
-    for wc, settling in ((0.1, 41.1), (0.2, 20.0), (0.4, 9.8)):  # the doc's table, from its own runs
-        import json
+    import csv
+    import json
 
+    with open(example / "runs" / "sweep" / "summary.csv", newline="") as f:
+        swept = {float(row["controller.omega_c"]): float(row["settling_s"]) for row in csv.DictReader(f)}
+    assert swept == pytest.approx({0.1: 41.1, 0.2: 20.0, 0.4: 9.8}, abs=0.05)
+    for wc, settling in ((0.1, 41.1), (0.2, 20.0), (0.4, 9.8)):  # the doc's table, from its own runs
         run = example / "runs" / f"wc_{wc}"
         assert json.loads((run / "run.json").read_text())["overrides"] == {"controller.omega_c": wc}
         assert json.loads((run / "metrics.json").read_text())["settling_s"] == pytest.approx(settling, abs=0.05)
