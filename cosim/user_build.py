@@ -370,6 +370,19 @@ def _check_target(slave, target, force):
                          "overwriting it: move it away or build with --force")
 
 
+def _unitless_reals(fmu):
+    """The names of the FMU's Real (Float64) variables that have no unit, in order."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as z:
+        md = ET.fromstring(z.read("modelDescription.xml"))
+    if md.get("fmiVersion") == "2.0":
+        return [sv.get("name") for sv in md.iter("ScalarVariable")
+                if next(iter(sv)).tag == "Real" and not next(iter(sv)).get("unit")]
+    return [v.get("name") for v in md.find("ModelVariables") if v.tag == "Float64" and not v.get("unit")]
+
+
 def _build_temp(slave, target, edition):
     """Build ``slave`` into a new temporary file beside ``target``; return its path."""
     from .build import _build_to
@@ -399,7 +412,8 @@ def build_user_files(paths, *, out=None, fmi3=False, force=False, log=None):
         Replace a ``<Class>.fmu`` that this build did not write.
     log : callable, optional
         Called with a line when the export layer cannot be compiled (the FMUs then get
-        pythonfmu's stock binary); a bad file gives no line but the error.
+        pythonfmu's stock binary), and with a note naming a file's Real variables that
+        have no unit; a bad file gives no line but the error.
 
     Returns
     -------
@@ -431,6 +445,10 @@ def build_user_files(paths, *, out=None, fmi3=False, force=False, log=None):
         for slave, edition, target in plan:
             target.parent.mkdir(parents=True, exist_ok=True)
             temps.append(_build_temp(slave, target, edition))
+            unitless = _unitless_reals(temps[-1])
+            if unitless and edition == "2.0":
+                log(f"note: {slave.script.name}: Real variables without a unit: {', '.join(unitless)} "
+                    f"(declare them in {UNITS_NAME} if they have one)")
         for tmp, (_, _, target) in zip(temps, plan):
             os.replace(tmp, target)
     except OSError as exc:

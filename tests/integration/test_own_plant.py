@@ -197,6 +197,8 @@ def test_pythonfmus_own_example_builds_valid_in_both_editions(tmp_path, capsys):
 
     (tmp_path / "pythonslave.py").write_text(PYTHONFMU_README)
     assert main(["build", str(tmp_path / "pythonslave.py"), "--fmi3"]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        "note: pythonslave.py: Real variables without a unit: realOut (declare them in UNITS if they have one)"]
     for fmu in (tmp_path / "PythonSlave.fmu", tmp_path / "fmi3" / "PythonSlave.fmu"):
         assert validate_fmu(str(fmu)) == []
         res = simulate_fmu(str(fmu), stop_time=1.0, step_size=0.5)
