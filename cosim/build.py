@@ -881,6 +881,12 @@ def _checked_units(slave, types, real):
             reals = ", ".join(n for n, t in types.items() if t == real) or "none"
             raise BuildError(f"{slave.script}: UNITS names '{name}', which is {what} of {slave.class_name} "
                              f"(its Real variables: {reals})")
+        try:
+            from .units import parse
+
+            parse(unit)
+        except ValueError as exc:
+            raise BuildError(f"{slave.script}: UNITS gives '{name}' the unit {unit!r}: {exc}") from None
     return declared
 
 

@@ -267,9 +267,11 @@ def _with_line(text, after, line):
      "imports 'controllers_fmu.adrc'"),
     (lambda t: t.replace('"T": "K"}', '"T": "K", "Tx": "K"}'), "UNITS names 'Tx', which is not a variable of ThermalPlant"),
     (lambda t: t.replace('UNITS = {', 'UNITS = dict(a="K") or {'), "line 18: UNITS must be a literal dict"),
+    (lambda t: t.replace('"T": "K"}', '"T": "furlong"}'), "UNITS gives 'T' the unit 'furlong': unknown unit symbol"),
     (lambda t: t.replace("(Fmi2Slave)", "(object)"), "expected exactly one class derived from Fmi2Slave or ModelSlave"),
     (lambda t: t + "\ndef broken(:\n", "invalid syntax"),
-], ids=["pandas", "cosim", "import-in-a-method", "pure-package", "units-typo", "units-not-literal", "no-class",
+], ids=["pandas", "cosim", "import-in-a-method", "pure-package", "units-typo", "units-not-literal", "unit-unreadable",
+        "no-class",
         "syntax"])
 def test_a_bad_file_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, edit, expected):
     (tmp_path / "thermal.py").write_text(edit(PLAIN.read_text()))
