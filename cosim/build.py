@@ -131,39 +131,6 @@ KIT_BASE_IMPORT = ("from .model_slave import ModelSlave", "from .fmi3.model_slav
 #: FMU_OPTIONS of the slaves (pythonfmu's FMI 2.0 spelling) -> pythonfmu3's option names
 FMI3_OPTIONS = {"canGetAndSetFMUstate": "canGetAndSetFMUState", "canSerializeFMUstate": "canSerializeFMUState"}
 
-#: base-unit exponents of the units used by the slaves (FMI 2.0 ``BaseUnit``)
-_BASE_UNITS = {
-    "s": {"s": 1},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "m2": {"m": 2},
-    "kg/m3": {"kg": 1, "m": -3},
-    "kg": {"kg": 1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "1/s": {"s": -1},
-    "1/s2": {"s": -2},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "N.m.s2/rad2": {"kg": 1, "m": 2, "rad": -2},
-    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
-    "A": {"A": 1},
-    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
-    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
-    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
-    "V/rad": {"kg": 1, "m": 2, "s": -3, "A": -1, "rad": -1},
-    "V/(rad.s)": {"kg": 1, "m": 2, "s": -4, "A": -1, "rad": -1},
-    "rad/(s2.V)": {"rad": 1, "kg": -1, "m": -2, "s": 1, "A": 1},
-    "1": {},
-}
-
 _UNIT_RE = re.compile(r"\[([^\[\]]+)\]\s*$")
 
 #: what reading a damaged or foreign archive can raise
@@ -873,6 +840,28 @@ def _unit_of(description):
     return m.group(1).strip() if m else None
 
 
+def _checked_units(slave, types, real):
+    """A user's slave's declared ``UNITS`` (:mod:`cosim.user_build`; our slaves declare none),
+    checked against the variables built: each name a variable of type ``real`` (``Real``,
+    FMI 3.0 ``Float64``) whose description does not end in another ``[unit]``.
+
+    ``types`` maps each variable name to its type's tag."""
+    declared = getattr(slave, "units", None) or {}
+    for name, unit in declared.items():
+        if types.get(name) != real:
+            what = f"a {types[name]} variable" if name in types else "not a variable"
+            reals = ", ".join(n for n, t in types.items() if t == real) or "none"
+            raise BuildError(f"{slave.script}: UNITS names '{name}', which is {what} of {slave.class_name} "
+                             f"(its Real variables: {reals})")
+        try:
+            from .units import parse
+
+            parse(unit)
+        except ValueError as exc:
+            raise BuildError(f"{slave.script}: UNITS gives '{name}' the unit {unit!r}: {exc}") from None
+    return declared
+
+
 def _declare_no_feedthrough(md):
     """``dependencies=""`` on every output: a slave's outputs are set in its ``do_step``
     (and ``exit_initialization_mode``), never computed from its inputs when read, so none
@@ -889,10 +878,14 @@ def _postprocess(src, dest, doc, slave):
         md = ET.fromstring(zin.read("modelDescription.xml"))
         entries = [(i, zin.read(i.filename)) for i in zin.infolist() if i.filename != "modelDescription.xml"]
     _declare_no_feedthrough(md)
+    repair = getattr(slave, "repair_model_description", None)  # a user's file: cosim.user_build
+    if repair is not None:
+        repair(md)
     units = []
     rows = []
+    declared = _checked_units(slave, {sv.get("name"): next(iter(sv)).tag for sv in md.iter("ScalarVariable")}, "Real")
     for sv in md.iter("ScalarVariable"):
-        unit = _unit_of(sv.get("description"))
+        unit = declared.get(sv.get("name")) or _unit_of(sv.get("description"))
         typ = next(iter(sv))
         if unit is not None and typ.tag == "Real":
             typ.set("unit", unit)
@@ -942,7 +935,10 @@ def _postprocess_fmi3(src, dest, doc, slave):
         for output in structure.iter("Output"):
             output.set("dependencies", "")
     units, rows = [], []
+    declared = _checked_units(slave, {var.get("name"): var.tag for var in md.find("ModelVariables")}, "Float64")
     for var in md.find("ModelVariables"):
+        if var.get("name") in declared:
+            var.set("unit", declared[var.get("name")])
         unit = var.get("unit")
         if unit and unit not in units:
             units.append(unit)
@@ -973,14 +969,10 @@ def fmi3_binary():
 
 
 def _unit_definitions(units):
-    """``<UnitDefinitions>`` of ``units``, each with its ``BaseUnit`` from :data:`_BASE_UNITS`."""
-    ud = ET.Element("UnitDefinitions")
-    for unit in units:
-        u = ET.SubElement(ud, "Unit", name=unit)
-        base = _BASE_UNITS.get(unit)
-        if base:
-            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
-    return ud
+    """``<UnitDefinitions>`` of ``units``, each with its ``BaseUnit`` (:func:`cosim.units.unit_definitions`)."""
+    from .units import unit_definitions
+
+    return unit_definitions(units, ET)
 
 
 def _private_entries(entries, slave, edition="2.0"):

@@ -38,18 +38,34 @@ def _parser():
         prog="cosim",
         description="Build, validate and run the ADRC co-simulation FMUs and reproduce the papers.",
     )
+    p.add_argument("--version", action="version", version=f"cosim (adrc-cosim) {_version()}")
     sub = p.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
     sub.required = True
+
+    def quiet(sp):
+        sp.add_argument("--quiet", action="store_true",
+                        help="no progress bar (it is shown only on a terminal or in a notebook anyway)")
 
     def fmu_dir(sp):
         sp.add_argument("--fmu-dir", type=_path, default=None,
                         help="where the FMUs are built and looked up (default: see cosim.locations; "
                              "$COSIM_FMU_DIR)")
 
-    b = sub.add_parser("build", help="build every FMU, FMI 2.0 and 3.0 (only what changed or is damaged)",
-                       description="Build every controller and plant slave into an FMU; "
-                                   "FMUs whose sources did not change are kept.")
-    b.add_argument("--force", action="store_true", help="rebuild every FMU")
+    b = sub.add_parser("build", help="build every FMU, FMI 2.0 and 3.0 (only what changed or is damaged), "
+                                     "or your own slave files",
+                       description="Without FILE: build every controller and plant slave into an FMU; "
+                                   "FMUs whose sources did not change are kept. With FILE.py (or a folder "
+                                   "of them): build your own pythonfmu Fmi2Slave or slave-kit file into "
+                                   "<Class>.fmu next to it (or into --out), with units from its UNITS "
+                                   "mapping (see docs/own_plant.md).")
+    b.add_argument("files", nargs="*", type=_path, metavar="FILE",
+                   help="your slave file(s) FILE.py, or folders of them")
+    b.add_argument("--out", type=_path, default=None,
+                   help="with FILE: the folder for <Class>.fmu (default: the file's own folder)")
+    b.add_argument("--fmi3", action="store_true",
+                   help="with FILE: also build the FMI 3.0 edition into <folder>/fmi3/<Class>.fmu")
+    b.add_argument("--force", action="store_true",
+                   help="rebuild every FMU; with FILE: replace a <Class>.fmu the build did not write")
     fmu_dir(b)
 
     v = sub.add_parser("validate", help="run fmpy's validation on every FMU, FMI 2.0 and FMI 3.0",
@@ -77,6 +93,11 @@ def _parser():
     r.add_argument("--priority", type=int, default=None,
                    help="with --real-time: run under SCHED_FIFO at this priority (1-99; needs root or "
                         "CAP_SYS_NICE), so other processes cannot delay the steps")
+    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter or an unconnected input's start value, checked as the "
+                        "scenario's values (repeatable); VALUE is TOML: 2.5, true, \"text\", a vector "
+                        "[1, 2, 3]; run.json records the overrides")
+    quiet(r)
     fmu_dir(r)
 
     e = sub.add_parser("export-ssp", help="export a scenario as an SSP 1.0 archive",
@@ -103,6 +124,7 @@ def _parser():
                          "its workers need this project's cosim, nothing else of the client's")
     sw.add_argument("--worker-wait", default="20", metavar="S",
                     help="seconds to wait while no worker can take runs before stopping (default 20)")
+    quiet(sw)
     fmu_dir(sw)
 
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
@@ -119,8 +141,45 @@ def _parser():
                          "'beyond the paper' sections")
     rp.add_argument("--workers", type=int, default=2,
                     help="processes for the runs, the report sections and the sweeps (default 2)")
+    quiet(rp)
     fmu_dir(rp)
     return p
+
+
+def _version():
+    from . import __version__
+
+    return __version__
+
+
+def parse_overrides(texts):
+    """``{"comp.var": value}`` of the ``--set COMP.VAR=VALUE`` arguments: VALUE read as a
+    TOML value (``2.5``, ``true``, ``"text"``, ``[1, 2, 3]``), a bare word as text (the
+    scenario's check then says which type the variable takes).
+
+    Raises
+    ------
+    OptionError
+        An argument without ``=`` or a name, or one variable given twice.
+    """
+    import tomllib
+
+    out = {}
+    for text in texts:
+        ref, eq, value = text.partition("=")
+        ref = ref.strip()
+        if not eq or "." not in ref or not ref.split(".", 1)[1]:
+            raise OptionError(f"--set: expected COMP.VAR=VALUE (e.g. controller.omega_c=12.0), got {text!r}")
+        if ref in out:
+            raise OptionError(f"--set: {ref} is given twice")
+        try:
+            out[ref] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except (tomllib.TOMLDecodeError, ValueError, RecursionError):
+            if value.strip().startswith(("[", "{", '"', "'")):
+                raise OptionError(f"--set {ref}: cannot read the value {value.strip()!r} (expected a TOML "
+                                  f"value: a number, true/false, \"text\" or [1, 2, 3])") from None
+            out[ref] = value.strip()
+    return out
 
 
 #: the FMU editions ``cosim build`` and ``cosim validate`` build: FMI 2.0 and FMI 3.0
@@ -135,14 +194,16 @@ def _build(fmu_dir, editions=("2.0",)):
 
 def _fmu_dir_built(args):
     """Build what is missing or stale into ``--fmu-dir`` (or the default); return it. A
-    scenario whose components all name ``.fmu`` files builds nothing; the FMI 3.0 editions
+    scenario whose components all name ``.fmu`` files or users' ``.py`` slave files builds nothing
+    (a ``.py`` is built by the scenario loader, :func:`cosim.user_build.cached_fmu`); the FMI 3.0 editions
     are built when a component asks for one (``fmi = "3.0"``)."""
     from .build import default_fmu_dir
 
     fmu_dir = args.fmu_dir or default_fmu_dir()
     scenario_path = getattr(args, "scenario", None)
     comps = _scenario_components(scenario_path)
-    if comps is None or not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith(".fmu") for c in comps):
+    if comps is None or not all(isinstance(c, dict) and str(c.get("fmu", "")).endswith((".fmu", ".py"))
+                                for c in comps):
         asks_fmi3 = any(isinstance(c, dict) and c.get("fmi") == "3.0" for c in comps or ())
         _build(fmu_dir, EDITIONS if asks_fmi3 else ("2.0",))
     return fmu_dir
@@ -156,14 +217,26 @@ def _scenario_components(scenario_path):
     if scenario_path is None:
         return None
     from .errors import ScenarioError
-    from .scenario import _Checker, parse_toml, read_input_file
+    from .scenario import InputChecker, parse_toml, read_input_file
 
     try:
-        chk = _Checker(scenario_path)
+        chk = InputChecker(scenario_path)
         comps = parse_toml(read_input_file(scenario_path, chk), chk)["components"]
         return list(comps.values())
     except (ScenarioError, KeyError, AttributeError, TypeError):
         return None
+
+
+def _build_user_files(args):
+    """``cosim build FILE.py ...``: a user's slave files (:mod:`cosim.user_build`)."""
+    from .user_build import build_user_files
+
+    if args.fmu_dir is not None:
+        raise OptionError("--fmu-dir is for the shipped slaves; with FILE use --out")
+    for path in build_user_files(args.files, out=args.out, fmi3=args.fmi3, force=args.force,
+                                 log=lambda m: print(m, file=sys.stderr)):
+        print(f"built: {path}")
+    return 0
 
 
 def _real_time(args):
@@ -196,8 +269,14 @@ def _real_time_line(out):
 
 
 def _main(args):
+    if args.verb == "build" and args.files:
+        return _build_user_files(args)
     if args.verb == "build":
         from .build import BuildInterrupted, build_all
+
+        if args.out is not None or args.fmi3:
+            raise OptionError("--out and --fmi3 need FILE (your slave file); the shipped slaves are "
+                              "always built in both editions into --fmu-dir")
 
         try:
             results = build_all(args.fmu_dir, force=args.force, log=lambda m: print(m, file=sys.stderr),
@@ -235,21 +314,27 @@ def _main(args):
 
         real_time = _real_time(args)
         _check_shipped_path(args.scenario)
+        overrides = parse_overrides(args.overrides)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
+        if overrides:
+            from .scenario import with_values
+
+            scenario = with_values(scenario, overrides, key="--set")
         if real_time is not None and real_time.priority is not None:
             from .realtime import use_fifo
 
             use_fifo(real_time.priority)  # after the build: only the run is real-time
         out = args.out or _default_run_folder(default_results_dir(), scenario)
-        result = run(scenario, out_dir=out, coupling=args.coupling, progress=not real_time,
+        result = run(scenario, out_dir=out, coupling=args.coupling, progress=not (real_time or args.quiet),
                      figures=not args.no_figures, keep_signals=False,
                      size_check=not args.no_size_check, real_time=real_time)
         ended = f" ({result.ended_by})" if result.ended_by else ""
         print(f"{scenario.name}: {result.steps_done} steps in {result.wall_time:.2f} s{ended} -> {out}")
         if real_time:
             print(_real_time_line(out))
-        for k, v in result.metrics.items():
-            print(f"  {k} = {v}")
+        for k, v in result.metrics.items():  # a metric without a value: one line with its reason
+            why = result.metric_reasons.get(k)
+            print(f"  {k} = {v}" if why is None else f"  {k} = null: {why}")
         return 0
     if args.verb == "export-ssp":
         from .scenario import load_scenario
@@ -284,7 +369,7 @@ def _main(args):
 
         try:
             rows = run_sweep(sweep, out, workers=workers, scheduler=args.scheduler,
-                             fmu_dir=args.fmu_dir, progress=True, settings=settings)
+                             fmu_dir=args.fmu_dir, progress=not args.quiet, settings=settings)
         except SweepInterrupted as exc:
             print(summary_line(exc.rows), flush=True)
             raise
@@ -300,7 +385,7 @@ def _main(args):
         from .locations import default_results_dir
 
         out = args.out or default_results_dir() / "reproduction"
-        claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=True,
+        claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=not args.quiet,
                            sweeps=args.sweeps, workers=args.workers)
         from .claims import count_line
 

@@ -246,3 +246,9 @@ class SweepInterrupted(KeyboardInterrupt):
 
 class WorkerMismatch(CosimError):
     """A sweep's task reached a worker whose cosim is not the client's (raised on the worker)."""
+
+
+class UnitError(CosimError, ValueError):
+    """A unit string that cannot be read (:mod:`cosim.units`); the message names it."""
+
+    exit_code = 2

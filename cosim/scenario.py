@@ -36,7 +36,9 @@ Format (all tables except ``experiment`` and ``components`` optional)::
     scale = 1.0                   # optional unit conversion, the input receives
     offset = 0.0                  # scale * output + offset (scale finite and nonzero,
                                   # offset finite). Without one, two ends that both declare
-                                  # a unit must declare the same unit ("1" is a unit)
+                                  # a unit must declare units of one FMI BaseUnit ("N.m"
+                                  # and "N*m" connect; "deg" to "rad" is refused with the
+                                  # scale to declare: cosim.units); "1" is a unit
 
     [[events]]
     at = 30.0                     # s, within [start, stop]; applied at the first
@@ -94,6 +96,7 @@ import os
 import re
 import shlex
 import stat
+import sys
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -227,6 +230,9 @@ class Scenario:
     figures: tuple
     source: dict = field(repr=False, default_factory=dict)
     checks: tuple = ()  # the [[checks]] specs (cosim.checks.check_spec)
+    #: the values set over the file's (``--set``, ``set=``, a sweep point):
+    #: ``{"component.variable": value}`` as given; ``run.json`` records them
+    overrides: dict = field(default_factory=dict)
 
     def component(self, name):
         return next(c for c in self.components if c.name == name)
@@ -532,13 +538,17 @@ def _not_found(spec, fmu_path, fmu_dir):
             f"'cosim build --fmu-dir {shlex.quote(str(fmu_dir))}' or cosim.build_all({str(fmu_dir)!r})")
 
 
-def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
+def _locate_fmu(spec, scenario_path, fmu_dir, chk, key, fmi="2.0"):
     """The path of the FMU file named by a component's ``fmu`` value: an existing
-    regular file."""
+    regular file. A user's slave file (``fmu = "thermal.py"``, relative to the scenario) is
+    built into the cache of ``fmu_dir`` when missing or changed
+    (:func:`cosim.user_build.cached_fmu`), in edition ``fmi``; a build error is this key's."""
     chk.string(spec, key)
-    if not spec.endswith(".fmu") and not _NAME_RE.fullmatch(spec):
+    if not spec.endswith((".fmu", ".py")) and not _NAME_RE.fullmatch(spec):
         chk.fail(key, f"expected an FMU class name (letters, digits and '_') or a path ending "
-                      f"in '.fmu', got {spec!r}")
+                      f"in '.fmu', got {spec!r} (or your own slave file, ending in '.py')")
+    if spec.endswith(".py"):
+        return _user_fmu(spec, scenario_path, fmu_dir, chk, key, fmi)
     fmu_path = resolve_fmu(spec, scenario_path, fmu_dir)
     try:
         st = os.stat(fmu_path)
@@ -552,6 +562,18 @@ def _locate_fmu(spec, scenario_path, fmu_dir, chk, key):
     if not stat.S_ISREG(st.st_mode):
         chk.fail(key, f"expected an FMU file (a zip archive), {fmu_path} is not a regular file")
     return fmu_path
+
+
+def _user_fmu(spec, scenario_path, fmu_dir, chk, key, fmi):
+    """The cached FMU of the user's slave file ``spec`` (see :func:`_locate_fmu`)."""
+    from .errors import BuildError
+    from .user_build import cached_fmu
+
+    source = resolve_fmu(spec, scenario_path, fmu_dir)
+    try:
+        return cached_fmu(source, fmu_dir, edition=fmi, log=lambda m: print(f"cosim: {m}", file=sys.stderr))
+    except BuildError as exc:
+        chk.fail(key, str(exc))
 
 
 def _check_fmi2_cs(md, fmu_path, chk, key, fmi="2.0"):
@@ -734,17 +756,34 @@ def _array_elements(name, variables):
     return [n for n, v in variables.items() if v.element and n.startswith(f"{name}[")]
 
 
+def _nearest(name, candidates):
+    """``"; did you mean 'a' or 'b'?"`` for the names of ``candidates`` closest to
+    ``name`` (:func:`difflib.get_close_matches`), ``""`` when none is close."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(candidates), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    quoted = [f"'{c}'" for c in close]
+    return f"; did you mean {', '.join(quoted[:-1]) + ' or ' if len(quoted) > 1 else ''}{quoted[-1]}?"
+
+
+def _variable_names(variables):
+    """The names a scenario may give: each variable and each vector's or array's name."""
+    return dict.fromkeys([*variables, *(n.split("[", 1)[0] for n in variables if "[" in n)])
+
+
 def _unknown(name, comp, variables, refused=None):
-    """The error for a name that is no variable; an element out of an FMI 3.0 array's range
-    says which elements the array has; a variable the master cannot exchange (``refused``,
-    :func:`_fmi3_variables`) says why."""
+    """The error for a name that is no variable: the nearest names of the component (did you
+    mean); an element out of an FMI 3.0 array's range says which elements the array has; a
+    variable the master cannot exchange (``refused``, :func:`_fmi3_variables`) says why."""
     array = name.split("[", 1)[0]
     if refused and array in refused:
         return (f"variable '{array}' of component '{comp}' is {refused[array]}: expected a scalar or an "
                 f"array of known size of type {', '.join(modeldesc.FMI3_TYPES)} (FMI 3.0)")
     elems = _array_elements(array, variables) if "[" in name else []
     where = f" (array '{array}' has elements {elems[0]} to {elems[-1]})" if elems else ""
-    return f"unknown variable '{name}' of component '{comp}'{where}"
+    return f"unknown variable '{name}' of component '{comp}'{where}{_nearest(name, _variable_names(variables))}"
 
 
 def _typed(value, var, chk, key):
@@ -802,15 +841,17 @@ def _assign(values, comp_name, variables, chk, key, causalities, refused=None):
         elems = _expand(name, variables)
         if not elems:
             chk.fail(k, _unknown(name, comp_name, variables, refused))
+        for e in elems:  # the causality first: a list of values cannot mend it
+            if variables[e].causality not in causalities:
+                what = f"'{e}' is" if elems == [name] else f"'{name}' is a vector of"
+                chk.fail(k, f"expected a variable with causality {' or '.join(causalities)}, "
+                            f"{what} {variables[e].causality}")
         vals = value if isinstance(value, list) else [value]
         if len(elems) > 1 or isinstance(value, list):
             if len(vals) != len(elems):
                 chk.fail(k, f"expected a list of {len(elems)} values for vector '{name}', got {len(vals)}")
         for e, v in zip(elems, vals):
             var = variables[e]
-            if var.causality not in causalities:
-                chk.fail(k, f"expected a variable with causality {' or '.join(causalities)}, "
-                            f"'{e}' is {var.causality}")
             if e in given:
                 chk.fail(k, f"expected each variable once, '{e}' is also set by '{given[e]}'")
             given[e] = name
@@ -825,7 +866,7 @@ def _split_ref(ref, comps, chk, key):
         chk.fail(key, f"expected 'component.variable' without control characters, got {ref!r}")
     comp, var = ref.split(".", 1)
     if comp not in comps:
-        chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)})")
+        chk.fail(key, f"unknown component '{comp}' (expected one of: {', '.join(comps)}){_nearest(comp, comps)}")
     variables = comps[comp][1]  # a _Loaded, or (anything, variables) (cosim.sweep)
     elems = _expand(var, variables)
     if not elems:
@@ -834,8 +875,9 @@ def _split_ref(ref, comps, chk, key):
 
 
 def resolve_fmu(spec, scenario_path, fmu_dir):
-    """The path of the FMU named by a component's ``fmu`` value."""
-    if spec.endswith(".fmu"):
+    """The path of the FMU named by a component's ``fmu`` value (for a user's ``.py``
+    slave file: the path of that file, relative to the scenario)."""
+    if spec.endswith((".fmu", ".py")):
         p = Path(spec)
         return p if p.is_absolute() else (Path(scenario_path).parent / p)
     return Path(fmu_dir) / f"{spec}.fmu"
@@ -855,7 +897,7 @@ def _read_components(doc, exp, path, fmu_dir, chk):
         chk.keys(craw, _COMPONENT_KEYS, key, required=("fmu",))
         given = _edition(craw, chk, key)
         fmu_path = _locate_fmu(craw["fmu"], path, Path(fmu_dir) / "fmi3" if given == "3.0" else fmu_dir,
-                               chk, f"{key}.fmu")
+                               chk, f"{key}.fmu", given or "2.0")
         md = _read_model_description(fmu_path, chk, f"{key}.fmu", given)
         fmi = _file_edition(md, given, craw["fmu"])
         structural = _structural_values(craw, md, chk, key) if fmi == "3.0" else {}
@@ -906,11 +948,24 @@ def _conversion(c, key, chk):
     return scale, chk.number(c.get("offset", 0.0), f"{key}.offset")
 
 
-def _check_units(src_ref, sv, dst_ref, dv, key, chk):
-    """Both ends declare the same unit, or at least one declares none."""
-    if sv.unit and dv.unit and sv.unit != dv.unit:
-        chk.fail(key, f"unit mismatch: '{src_ref}' is [{sv.unit}], '{dst_ref}' is [{dv.unit}]; "
-                      f"declare a conversion with scale/offset")
+def _check_units(src_ref, sv, src_md, dst_ref, dv, dst_md, key, chk):
+    """Both ends declare the same unit by their FMI BaseUnit (the FMU's UnitDefinitions,
+    else the string parsed: :mod:`cosim.units`), or at least one declares none. The same
+    dimension with another factor (``deg`` and ``rad``) is refused with the ``scale`` and
+    ``offset`` to declare."""
+    from . import units
+    from .errors import UnitError
+
+    if not sv.unit or not dv.unit or sv.unit == dv.unit:
+        return
+    try:
+        src_base = units.of(sv.unit, units.declared(src_md), src_ref)
+        dst_base = units.of(dv.unit, units.declared(dst_md), dst_ref)
+    except UnitError as exc:
+        chk.fail(key, str(exc))
+    problem = units.connection_check(src_ref, sv.unit, src_base, dst_ref, dv.unit, dst_base)
+    if problem:
+        chk.fail(key, problem)
 
 
 def _read_connections(doc, comps, chk):
@@ -938,7 +993,7 @@ def _read_connections(doc, comps, chk):
             if converted and sv.type != "Real":
                 chk.fail(key, f"expected scale/offset only on a Real connection, '{src}.{s}' is {sv.type}")
             if not converted:
-                _check_units(f"{src}.{s}", sv, f"{dst}.{d}", dv, key, chk)
+                _check_units(f"{src}.{s}", sv, comps[src].md, f"{dst}.{d}", dv, comps[dst].md, key, chk)
             if (dst, d) in driven:
                 first, by = driven[(dst, d)]
                 chk.fail(f"{key}.to", f"input '{dst}.{d}' is already driven by {by} ({first})")
@@ -1082,7 +1137,7 @@ def _read_checks(doc, recorded, metric_specs, exp, decimation, chk):
     return specs
 
 
-def load_scenario(path, *, fmu_dir=None):
+def load_scenario(path, *, fmu_dir=None, set=None):  # noqa: A002 - the documented keyword
     """Read, check and return a :class:`Scenario`.
 
     Parameters
@@ -1091,6 +1146,9 @@ def load_scenario(path, *, fmu_dir=None):
         The TOML scenario file.
     fmu_dir : str or Path, optional
         Where FMUs named by class are found (default ``build/fmus``).
+    set : dict, optional
+        Overrides ``{"component.variable": value}`` of parameters and unconnected input
+        starts, checked as the file's values (:func:`with_values`, errors name ``set``).
 
     Raises
     ------
@@ -1115,14 +1173,20 @@ def load_scenario(path, *, fmu_dir=None):
     metric_specs = _read_metrics(doc, recorded, exp, decimation, chk)
     figures = _read_figures(doc, recorded, chk)
     checks = _read_checks(doc, recorded, metric_specs, exp, decimation, chk)
-    return Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,
-                    exp.coupling, tuple(components), tuple(connections), tuple(events),
-                    tuple(record), decimation, tuple(metric_specs), tuple(figures), doc,
-                    checks=tuple(checks))
+    scenario = Scenario(path, exp.name, exp.description, exp.start, exp.stop, exp.base, exp.n_steps,
+                        exp.coupling, tuple(components), tuple(connections), tuple(events),
+                        tuple(record), decimation, tuple(metric_specs), tuple(figures), doc,
+                        checks=tuple(checks))
+    return with_values(scenario, set, key="set") if set else scenario
 
 
 def with_values(scenario, values, *, source=None, key="parameters"):
     """A copy of ``scenario`` with parameters or input starts changed.
+
+    The values are checked as the scenario file's are: a known component and variable
+    (else the nearest names, "did you mean"), a parameter or an unconnected input, the
+    variable's type and range, each variable once. The copy's :attr:`Scenario.overrides`
+    holds them (``run.json`` records them).
 
     Parameters
     ----------
@@ -1131,6 +1195,9 @@ def with_values(scenario, values, *, source=None, key="parameters"):
         a vector name with a number sets every element to it.
     source : path, optional
         The file named in errors (default: the scenario file).
+    key : str
+        What errors name before ``component.variable``: ``set`` (``cosim.run``,
+        ``load_scenario`` and the pytest plugin), ``--set`` (the CLI), a sweep's axis.
 
     Raises
     ------
@@ -1141,14 +1208,18 @@ def with_values(scenario, values, *, source=None, key="parameters"):
     import dataclasses
 
     chk = InputChecker(source or scenario.path)
+    if not isinstance(values, dict):
+        chk.fail(key, f"expected a dict {{\"component.variable\": value}}, got {type(values).__name__}")
     comps = {c.name: _Loaded(None, c.variables, None, c.fmu_path, c.step, c.ratio, c.fmi)
              for c in scenario.components}
     driven = {(c.dst, c.dst_var): f"{c.src}.{c.src_var}" for c in scenario.connections}
     new = {c.name: (dict(c.parameters), dict(c.inputs)) for c in scenario.components}
     given = {}
     for ref, value in values.items():
-        k = f"{key}.{ref}"
+        k = f"{key} {ref}" if key.startswith("--") else f"{key}.{ref}"
         comp, elems = _split_ref(ref, comps, chk, k)
+        for el in elems:  # what the variable is, before how many values it takes
+            _settable(comps[comp][1][el], comp, el, driven, chk, k)
         vals = value if isinstance(value, list) else [value] * len(elems)
         if len(vals) != len(elems):
             chk.fail(k, f"expected {len(elems)} values, got {len(vals)}")
@@ -1158,15 +1229,17 @@ def with_values(scenario, values, *, source=None, key="parameters"):
                 chk.fail(k, f"expected each variable once, '{comp}.{el}' is also set by "
                             f"'{given[(comp, el)]}'")
             given[(comp, el)] = ref
-            if var.causality == "parameter":
-                new[comp][0][el] = _typed(v, var, chk, k)
-            elif var.causality == "input":
-                if (comp, el) in driven:
-                    chk.fail(k, f"expected a parameter or an unconnected input, '{comp}.{el}' is "
-                                f"driven by {driven[(comp, el)]}")
-                new[comp][1][el] = _typed(v, var, chk, k)
-            else:
-                chk.fail(k, f"expected a parameter or an input, '{comp}.{el}' is {var.causality}")
+            new[comp][0 if var.causality == "parameter" else 1][el] = _typed(v, var, chk, k)
     comps_new = tuple(dataclasses.replace(c, parameters=new[c.name][0], inputs=new[c.name][1])
                       for c in scenario.components)
-    return dataclasses.replace(scenario, components=comps_new)
+    return dataclasses.replace(scenario, components=comps_new, overrides={**scenario.overrides, **values})
+
+
+def _settable(var, comp, el, driven, chk, key):
+    """``comp.el`` is a parameter or an unconnected input, else a one-line error naming
+    its causality."""
+    if var.causality == "input" and (comp, el) in driven:
+        chk.fail(key, f"expected a parameter or an unconnected input, '{comp}.{el}' is "
+                      f"driven by {driven[(comp, el)]}")
+    if var.causality not in ("parameter", "input"):
+        chk.fail(key, f"expected a parameter or an input, '{comp}.{el}' is {var.causality}")

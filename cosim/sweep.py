@@ -382,9 +382,9 @@ def _check_series(scn_path, metrics, axes, kinds, chk, fmu_dir):
     (str, str, Scenario)
         The sha256 of the scenario file, the series' content key and the scenario.
     """
-    from .scenario import _Checker, load_scenario, read_input_file
+    from .scenario import InputChecker, load_scenario, read_input_file
 
-    raw = read_input_file(scn_path, _Checker(scn_path), "scenario")
+    raw = read_input_file(scn_path, InputChecker(scn_path), "scenario")
     scn = load_scenario(scn_path, fmu_dir=fmu_dir)
     known = {m["name"] for m in scn.metrics}
     for m in metrics:
@@ -405,10 +405,10 @@ def load_sweep(path, *, fmu_dir=None):
     ScenarioError
         On the first problem, naming the file and the key.
     """
-    from .scenario import _Checker, parse_toml, read_input_file
+    from .scenario import InputChecker, parse_toml, read_input_file
 
     path = Path(path)
-    chk = _Checker(path)
+    chk = InputChecker(path)
     doc = parse_toml(read_input_file(path, chk, "sweep"), chk)
     chk.keys(doc, {"sweep", "parameters"}, "", required=("sweep", "parameters"))
     sw = chk.table(doc["sweep"], "sweep")

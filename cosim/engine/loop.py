@@ -10,8 +10,6 @@ points (Gauss-Seidel) and steps the due components (:mod:`cosim.engine.steppers`
 from __future__ import annotations
 
 import ctypes
-import sys
-import time
 
 from .faults import guard
 
@@ -30,31 +28,6 @@ class Clock:
     def time(self, j):
         """:math:`t_j = t_0 + j T`."""
         return self.t0 + j * self.base
-
-
-class Progress:
-    """A one-line progress bar on a terminal; silent otherwise."""
-
-    def __init__(self, total, enabled):
-        self.total = total
-        self.enabled = enabled and sys.stderr.isatty()
-        self.next = 0
-        self.every = max(1, total // 100)
-        self.t0 = time.perf_counter()
-
-    def update(self, j):
-        if j >= self.next:
-            self.next = j + self.every
-            if self.enabled:
-                frac = j / self.total
-                bar = "#" * int(30 * frac)
-                sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}% {time.perf_counter() - self.t0:6.1f} s")
-                sys.stderr.flush()
-
-    def close(self):
-        if self.enabled:
-            sys.stderr.write("\r" + " " * 60 + "\r")
-            sys.stderr.flush()
 
 
 class EventQueue:
@@ -115,6 +88,6 @@ def step_loop(clock, events, multirate, recorder, stepper, bar, stop_requests):
             step(j, t)
             if show:
                 bar.update(j)
-        bar.close()
     finally:
+        bar.close()
         clock.j = j

@@ -83,6 +83,7 @@ import numpy as np
 from .. import metrics
 from ..errors import CosimError, OutputError, RunFault, SimulationEnded, describe_os_error
 from ..outdir import OutputFolder
+from ..progress import percent_bar
 from ..realtime import WallClockPacer
 from ..results import RESULT_FILES, Recorder, RunResult, SignalWriter, clean_json, structured, versions, write_json
 from ..scenario import COUPLINGS, load_scenario
@@ -90,7 +91,7 @@ from .exchange import StringTable
 from .faults import load_failed
 from .initialise import initialisation_order, initialise, read_outputs
 from .logger import shared_logger
-from .loop import Clock, EventQueue, Progress, step_loop
+from .loop import Clock, EventQueue, step_loop
 from .options import RunOptions
 from .pool import shared_pool
 from .sizing import check_size, signals_used
@@ -103,7 +104,8 @@ NOT_ENDED = "the run did not end (the process was killed, or run.json could not 
 
 
 def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, fmu_dir=None,
-        keep_signals=True, size_check=True, real_time=None, options=None, pool=None):
+        keep_signals=True, size_check=True, real_time=None, options=None, pool=None,
+        set=None):  # noqa: A002 - the documented keyword
     """Run a scenario.
 
     Parameters
@@ -119,7 +121,8 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     coupling : {"gauss-seidel", "jacobi"}, optional
         Overrides the scenario's coupling.
     progress : bool
-        Show a progress bar when stderr is a terminal.
+        Show a progress bar (percent, elapsed, ETA) when stderr is a terminal or in a
+        notebook (:mod:`cosim.progress`).
     figures : bool
         Write the scenario's figures (needs ``out_dir``).
     keep_signals : bool
@@ -140,6 +143,10 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     pool : cosim.engine.pool.InstancePool, optional
         Where instances come from and go back to (default: the process's
         :func:`~cosim.engine.pool.shared_pool`).
+    set : dict, optional
+        Overrides ``{"component.variable": value}`` of parameters and unconnected input
+        starts, checked as the scenario's values (:func:`cosim.scenario.with_values`);
+        ``run.json`` records them under ``overrides``.
 
     Returns
     -------
@@ -153,7 +160,11 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         When the recording would exceed the free disk or memory.
     """
     if not hasattr(scenario, "components"):
-        scenario = load_scenario(scenario, fmu_dir=fmu_dir)
+        scenario = load_scenario(scenario, fmu_dir=fmu_dir, set=set)
+    elif set:
+        from ..scenario import with_values
+
+        scenario = with_values(scenario, set, key="set")
     coupling = coupling or scenario.coupling
     if coupling not in COUPLINGS:
         raise CosimError(f"--coupling: expected one of {', '.join(COUPLINGS)}, got {coupling!r}")
@@ -258,6 +269,7 @@ def _run_info(scenario, coupling, types):
         "wall_time_s": None,
         "error": NOT_ENDED,
         "signal_types": {"time": "Real", **types},
+        "overrides": dict(scenario.overrides),
     }
 
 
@@ -291,7 +303,7 @@ def _run(plan, out_dir):
         pacer = None if plan.real_time is None else WallClockPacer(
             plan.real_time, scenario.start, stop_requested=lambda: bool(stop_control().requests))
         step_loop(clock, events, multirate, recorder, stepper if pacer is None else Paced(stepper, pacer, recorder),
-                  Progress(scenario.n_steps, plan.progress), requests)
+                  percent_bar(scenario.n_steps, scenario.name, enabled=plan.progress), requests)
     except SimulationEnded as end:  # an FMU ended the simulation: a normal end at t_j
         run_info["ended_by"] = str(end)
         run_info["end_time"] = clock.time(clock.j)
@@ -384,6 +396,7 @@ def _finish(result, run_info, fault, logger, out_dir, figures):
         result.metrics, metric_errors = compute_metrics(scenario, result.signals)
         if metric_errors:
             run_info["metric_errors"] = metric_errors
+            result.metric_reasons = metric_errors
     run_info.update(completed=result.completed, steps_done=result.steps_done,
                     wall_time_s=round(result.wall_time, 4), error=result.error)
     warnings = logger.warnings([c.name for c in scenario.components])
@@ -420,6 +433,8 @@ def compute_metrics(scenario, signals):
         except (ValueError, TypeError, ArithmeticError, IndexError, KeyError) as exc:
             values[m["name"]] = None
             errors[m["name"]] = f"{type(exc).__name__}: {exc}"
+        if m["name"] not in errors and clean_json(values[m["name"]]) is None:  # null: say why
+            errors[m["name"]] = metrics.null_reason(m, signals, values[m["name"]])
     return values, errors
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from cosim import plots
 from cosim.errors import ScenarioError
-from cosim.scenario import _Checker
+from cosim.scenario import InputChecker
 
 RECORDED = {"plant.x", "plant.y", "plant.v[1]", "plant.v[2]"}
 
@@ -17,7 +17,7 @@ def _spec(figure=None, panel=None):
 
 
 def _check(spec):
-    return plots.check_figure(spec, "figures[0]", RECORDED, _Checker("s.toml"))
+    return plots.check_figure(spec, "figures[0]", RECORDED, InputChecker("s.toml"))
 
 
 #: case -> (figure keys, panel keys, key named in the message, text in the message)
