@@ -63,7 +63,7 @@ def main(argv=None):
         os.environ["COSIM_EXPORT_LAYER"] = "stock"
     from c_host import compile_host, fmu_argument, run_host
 
-    from cosim.build import FMI3_FOLDER, build_all
+    from cosim.fmubuild.build import FMI3_FOLDER, build_all
 
     extra_env = {"PYTHONMALLOC": "malloc"}
     if args.fmi == "3.0":

@@ -1,10 +1,10 @@
 """Per-call cost of doStep, get (3 Float64/Real values) and set (3 values) through ctypes: the
 FMI 2.0 calls of pythonfmu's stock export layer and of adrc-cosim's layer
-(cosim/fmi2_export), the FMI 3.0 calls of adrc-cosim's FMI 3.0 layer (cosim/fmi3_export), and
+(cosim/fmubuild/fmi2_export), the FMI 3.0 calls of adrc-cosim's FMI 3.0 layer (cosim/fmubuild/fmi3_export), and
 a bare ctypes call of each signature, in one run.
 
 The trivial slave (three Real outputs, three Real inputs, ``do_step`` returns True) is written
-once for pythonfmu (with the guard of :mod:`cosim.fmu_guard`, as every built FMU has) and
+once for pythonfmu (with the guard of :mod:`cosim.fmubuild.fmu_guard`, as every built FMU has) and
 once for pythonfmu3 (the same variables as Float64 with the same value references, plus the
 independent ``time``), each built by its builder; the two FMI 2.0 FMUs differ only in
 ``binaries/linux64/Trivial.so``, the FMI 3.0 one has our FMI 3.0 layer. The bare calls are C
@@ -95,8 +95,8 @@ def _build(tmp):
     from pythonfmu.builder import FmuBuilder
     from pythonfmu3.builder import FmuBuilder as FmuBuilder3
 
-    from cosim import export_layer
-    from cosim.fmu_guard import guard_source
+    from cosim.fmubuild import export_layer
+    from cosim.fmubuild.fmu_guard import guard_source
 
     script = tmp / "trivial_slave.py"
     script.write_text(SLAVE + guard_source("Trivial"))
@@ -194,7 +194,7 @@ def _kit(name, tmp):
     as ``cosim build`` does), on its first three Real outputs and inputs, h its default step."""
     from fmpy import read_model_description
 
-    from cosim.build import FMI3_FOLDER, build_all
+    from cosim.fmubuild.build import FMI3_FOLDER, build_all
 
     fmu_dir = ROOT / "build" / "fmus"
     build_all(fmu_dir, editions=("2.0", "3.0"))

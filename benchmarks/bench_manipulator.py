@@ -23,8 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cosim  # noqa: E402
-import cosim.native  # noqa: E402
-from cosim.build import build_all  # noqa: E402
+import cosim.engine.native  # noqa: E402
+from cosim.fmubuild.build import build_all  # noqa: E402
 from reference_loops_manipulator import manipulator_loop  # noqa: E402
 
 
@@ -60,7 +60,7 @@ def main(argv=None):
               f"{len(scn.components)} FMUs, {len(scn.record)} recorded signals, best of {args.repeat}")
         print(f"  cosim master      {t_master:7.3f} s  {us(t_master):6.1f} us/step   RTF {sim / t_master:6.1f}"
               f"   (target >= 20; per-step calls by the "
-              f"{'compiled helper' if cosim.native.step_function() else 'Python loop'})")
+              f"{'compiled helper' if cosim.engine.native.step_function() else 'Python loop'})")
         print(f"  monolithic loop   {t_mono:7.3f} s  {us(t_mono):6.1f} us/step   RTF {sim / t_mono:6.1f}")
         print(f"  master / monolithic = {t_master / t_mono:.2f}   (FMI-boundary overhead)")
 

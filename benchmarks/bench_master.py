@@ -40,8 +40,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cosim  # noqa: E402
-import cosim.native  # noqa: E402
-from cosim.build import build_all  # noqa: E402
+import cosim.engine.native  # noqa: E402
+from cosim.fmubuild.build import build_all  # noqa: E402
 from cosim.engine.options import RunOptions  # noqa: E402
 from reference_loops import auv_loop  # noqa: E402
 
@@ -140,7 +140,7 @@ def main(argv=None):
     scn = cosim.load_scenario(ROOT / "scenarios" / "auv" / "hover.toml", fmu_dir=fmu_dir)
     n = scn.n_steps
     cosim.run(scn)  # warm-up: extraction, library load, imports
-    native = cosim.native.step_function() is not None
+    native = cosim.engine.native.step_function() is not None
 
     # the candidates take turns, so that a change in the machine's load hits all alike
     t_master, t_python, t_bare, t_mono = best_of_interleaved(
@@ -205,7 +205,7 @@ def other_tools(scn, fmu_dir):
     (each tool's own loop, no per-step recording by Python)."""
     import subprocess
 
-    from cosim.ssp import export_ssp
+    from cosim.interop.ssp import export_ssp
 
     ssp = export_ssp(scn, Path(tempfile.mkdtemp()) / "bench.ssp", fmu_dir=fmu_dir)
     code = f"""
@@ -218,7 +218,7 @@ if kind == "libcosim":
     ex = CosimExecution.from_ssp_file(ssp)
     t0 = time.perf_counter(); ex.step(n); print(time.perf_counter() - t0)
 else:
-    from cosim.crossrun import _parameter_set
+    from cosim.interop.crossrun import _parameter_set
     import cosim
     from ecospy import EcosSimulation
     sim = EcosSimulation(step_size=h, ssp_path=ssp)

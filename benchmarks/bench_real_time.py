@@ -39,10 +39,10 @@ import cosim
 import cosim.engine.loop as loop
 import cosim.engine.run as engine_run
 import cosim.engine.steppers as steppers
-import cosim.realtime as realtime
+import cosim.engine.realtime as realtime
 from cosim.engine.options import RunOptions
-from cosim.results import Recorder
-from cosim.realtime import RealTimeSettings
+from cosim.outputs.results import Recorder
+from cosim.engine.realtime import RealTimeSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 _NS = time.perf_counter_ns
@@ -82,7 +82,7 @@ class _Probe:
 
 class _WriteNow:
     """``--write-now``: the paced run's writer writes a flushed block at once, in the step
-    loop, as before :class:`cosim.realtime.SlackWriter` (no idle work)."""
+    loop, as before :class:`cosim.engine.realtime.SlackWriter` (no idle work)."""
 
     def __init__(self, writer):
         self.write, self.close = writer.write, writer.close

@@ -78,7 +78,7 @@ def main(argv=None):
     ap.add_argument("--fmu-dir", help="an FMU folder already built (with fmi3/ for FMI 3.0)")
     ap.add_argument("--log", help="write valgrind's reports to LOG.<fmi>.<name>.<mode>")
     args = ap.parse_args(argv)
-    from cosim.build import FMI3_FOLDER, build_all
+    from cosim.fmubuild.build import FMI3_FOLDER, build_all
 
     editions = args.fmi.split(",")
     with tempfile.TemporaryDirectory(prefix="bench_state_valgrind_") as tmp:

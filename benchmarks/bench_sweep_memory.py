@@ -106,7 +106,7 @@ def _interrupt_when(condition):
 
 
 def measure(n, fmu_dir, stop_after_first=False, max_seconds=None):
-    from cosim.sweep import SweepInterrupted, load_sweep, run_sweep
+    from cosim.sweep.sweeps import SweepInterrupted, load_sweep, run_sweep
 
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
         tmp = Path(tmp)
@@ -145,7 +145,7 @@ def main(argv=None):
                     help="stop a sweep after this long (Ctrl-C) and report what it reached")
     ap.add_argument("--fmu-dir", default=None)
     args = ap.parse_args(argv)
-    from cosim.build import build_all, default_fmu_dir
+    from cosim.fmubuild.build import build_all, default_fmu_dir
 
     fmu_dir = Path(args.fmu_dir or default_fmu_dir())
     build_all(fmu_dir)

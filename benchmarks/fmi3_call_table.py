@@ -3,7 +3,7 @@ against adrc-cosim's FMI 3.0 export layer and against pythonfmu3's stock binary.
 
 Builds LinearADRC's FMI 3.0 edition twice (our layer; ``COSIM_EXPORT_LAYER=stock``) and the
 test's ``Probe3`` slave twice (pythonfmu3's build, then our layer by
-``cosim.export_layer.rewrite_fmu``), then runs every row in a process of its own (the stock
+``cosim.fmubuild.export_layer.rewrite_fmu``), then runs every row in a process of its own (the stock
 binary may abort), and prints one line per row: the expected status, ours, stock's. A row
 whose own checks fail (an ``assert`` inside it, e.g. the step before the call) says so
 instead of a status; a process killed by a signal says which. The stock binary needs
@@ -34,8 +34,8 @@ def _build(folder):
     from pythonfmu3.builder import FmuBuilder
 
     import test_fmi3_export_layer as t
-    from cosim import export_layer
-    from cosim.build import build_one, discover_slaves
+    from cosim.fmubuild import export_layer
+    from cosim.fmubuild.build import build_one, discover_slaves
 
     slave = next(s for s in discover_slaves() if s.class_name == "LinearADRC")
     script = folder / "probe3.py"

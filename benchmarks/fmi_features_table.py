@@ -19,7 +19,7 @@ sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "integration")]
 
 import cosim  # noqa: E402
 from c_fmus import build_c_fmus  # noqa: E402
-from cosim.ssp import export_ssp  # noqa: E402
+from cosim.interop.ssp import export_ssp  # noqa: E402
 from test_any_fmu import fmpy_run, libcosim_typed, scenario  # noqa: E402
 
 TESTS = "tests/integration/"

@@ -39,8 +39,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cosim.metrics import cross_correlation_lag  # noqa: E402
-from cosim.papers._manipulator_metrics import corner_mask, curvature_projection_error  # noqa: E402
+from cosim.outputs.metrics import cross_correlation_lag  # noqa: E402
+from cosim.reproduction.papers._manipulator_metrics import corner_mask, curvature_projection_error  # noqa: E402
 
 CENTRE, SIZE = (0.25, 0.0), (0.15, 0.5)
 WINDOW = (6.0, 18.0004)
@@ -89,9 +89,9 @@ def variants():
 
 def _run(job):
     """One run without output files: ``(label, signals, metrics)``."""
-    from cosim.build import default_fmu_dir
-    from cosim.master import run
-    from cosim.scenario import load_scenario, with_values
+    from cosim.fmubuild.build import default_fmu_dir
+    from cosim.engine.run import run
+    from cosim.engine.scenario import load_scenario, with_values
 
     label, (key, values), fmu_dir = job
     scn = load_scenario(ROOT / "scenarios" / "manipulator" / f"{key}.toml", fmu_dir=fmu_dir or default_fmu_dir())

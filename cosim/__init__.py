@@ -7,8 +7,8 @@ from .errors import BuildError, CosimError, RunFault, ScenarioError
 
 #: the public names and the modules that hold them, imported on first use (PEP 562), so
 #: that ``import cosim.cli`` is fast and a Ctrl-C at start-up lands in the CLI's handler
-_LAZY = {"build_all": "build", "validate_all": "build", "run": "engine.run", "RunResult": "results",
-         "read_signals": "results", "load_scenario": "scenario"}
+_LAZY = {"build_all": "fmubuild.build", "validate_all": "fmubuild.build", "run": "engine.run", "RunResult": "outputs.results",
+         "read_signals": "outputs.results", "load_scenario": "engine.scenario"}
 
 
 def __getattr__(name):
@@ -47,7 +47,7 @@ __all__ = [
 
 def reproduce(out_dir, *, only=None, fmu_dir=None, progress=False, sweeps=False, workers=2):
     """Run every paper scenario and write ``reproduction.json`` and ``report.md``."""
-    from .report import reproduce as _reproduce
+    from .reproduction.report import reproduce as _reproduce
 
     return _reproduce(out_dir, only=only, fmu_dir=fmu_dir, progress=progress, sweeps=sweeps,
                       workers=workers)

@@ -128,11 +128,11 @@ def _parser():
     fmu_dir(sw)
 
     rp = sub.add_parser("reproduce", help="measure every paper claim; write reproduction.json and report.md",
-                        description="Run the paper scenarios, check each claim of the papers (cosim/papers/) and write "
+                        description="Run the paper scenarios, check each claim of the papers (cosim/reproduction/papers/) and write "
                                     "reproduction.json, measured.json, report.md and the figures into --out.")
     rp.add_argument("--out", type=_path, default=None,
                     help="output directory (default <results>/reproduction: see cosim.locations)")
-    from .report import paper_names
+    from .reproduction.report import paper_names
 
     rp.add_argument("--only", choices=paper_names(), action="append", default=None,
                     help="only this paper's claims (repeatable)")
@@ -187,7 +187,7 @@ EDITIONS = ("2.0", "3.0")
 
 
 def _build(fmu_dir, editions=("2.0",)):
-    from .build import build_all
+    from .fmubuild.build import build_all
 
     build_all(fmu_dir, log=lambda m: print(m, file=sys.stderr), editions=editions)
 
@@ -195,9 +195,9 @@ def _build(fmu_dir, editions=("2.0",)):
 def _fmu_dir_built(args):
     """Build what is missing or stale into ``--fmu-dir`` (or the default); return it. A
     scenario whose components all name ``.fmu`` files or users' ``.py`` slave files builds nothing
-    (a ``.py`` is built by the scenario loader, :func:`cosim.user_build.cached_fmu`); the FMI 3.0 editions
+    (a ``.py`` is built by the scenario loader, :func:`cosim.fmubuild.user_build.cached_fmu`); the FMI 3.0 editions
     are built when a component asks for one (``fmi = "3.0"``)."""
-    from .build import default_fmu_dir
+    from .fmubuild.build import default_fmu_dir
 
     fmu_dir = args.fmu_dir or default_fmu_dir()
     scenario_path = getattr(args, "scenario", None)
@@ -217,7 +217,7 @@ def _scenario_components(scenario_path):
     if scenario_path is None:
         return None
     from .errors import ScenarioError
-    from .scenario import InputChecker, parse_toml, read_input_file
+    from .engine.scenario import InputChecker, parse_toml, read_input_file
 
     try:
         chk = InputChecker(scenario_path)
@@ -228,8 +228,8 @@ def _scenario_components(scenario_path):
 
 
 def _build_user_files(args):
-    """``cosim build FILE.py ...``: a user's slave files (:mod:`cosim.user_build`)."""
-    from .user_build import build_user_files
+    """``cosim build FILE.py ...``: a user's slave files (:mod:`cosim.fmubuild.user_build`)."""
+    from .fmubuild.user_build import build_user_files
 
     if args.fmu_dir is not None:
         raise OptionError("--fmu-dir is for the shipped slaves; with FILE use --out")
@@ -240,12 +240,12 @@ def _build_user_files(args):
 
 
 def _real_time(args):
-    """The run's :class:`~cosim.realtime.RealTimeSettings`, or None (no --real-time)."""
+    """The run's :class:`~cosim.engine.realtime.RealTimeSettings`, or None (no --real-time)."""
     if not args.real_time:
         if args.speed is not None or args.strict or args.priority is not None:
             raise OptionError("--speed, --strict and --priority need --real-time")
         return None
-    from .realtime import RealTimeSettings
+    from .engine.realtime import RealTimeSettings
 
     return RealTimeSettings(speed=1.0 if args.speed is None else args.speed, strict=args.strict,
                             priority=args.priority)
@@ -272,7 +272,7 @@ def _main(args):
     if args.verb == "build" and args.files:
         return _build_user_files(args)
     if args.verb == "build":
-        from .build import BuildInterrupted, build_all
+        from .fmubuild.build import BuildInterrupted, build_all
 
         if args.out is not None or args.fmi3:
             raise OptionError("--out and --fmi3 need FILE (your slave file); the shipped slaves are "
@@ -288,7 +288,7 @@ def _main(args):
             print(f"{'built' if rebuilt else 'up to date'}: {path}")
         return 0
     if args.verb == "validate":
-        from .build import BuildInterrupted, build_all, validate_all
+        from .fmubuild.build import BuildInterrupted, build_all, validate_all
 
         try:
             build_all(args.fmu_dir, log=lambda m: print(m, file=sys.stderr), editions=EDITIONS)
@@ -307,8 +307,8 @@ def _main(args):
             bad += bool(problems)
         return 1 if bad else 0
     if args.verb == "run":
-        from .master import run
-        from .scenario import load_scenario
+        from .engine.run import run
+        from .engine.scenario import load_scenario
 
         from .locations import default_results_dir
 
@@ -317,11 +317,11 @@ def _main(args):
         overrides = parse_overrides(args.overrides)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
         if overrides:
-            from .scenario import with_values
+            from .engine.scenario import with_values
 
             scenario = with_values(scenario, overrides, key="--set")
         if real_time is not None and real_time.priority is not None:
-            from .realtime import use_fifo
+            from .engine.realtime import use_fifo
 
             use_fifo(real_time.priority)  # after the build: only the run is real-time
         out = args.out or _default_run_folder(default_results_dir(), scenario)
@@ -337,8 +337,8 @@ def _main(args):
             print(f"  {k} = {v}" if why is None else f"  {k} = null: {why}")
         return 0
     if args.verb == "export-ssp":
-        from .scenario import load_scenario
-        from .ssp import export_ssp, fmpy_note
+        from .engine.scenario import load_scenario
+        from .interop.ssp import export_ssp, fmpy_note
 
         _check_shipped_path(args.scenario)
         scenario = load_scenario(args.scenario, fmu_dir=_fmu_dir_built(args))
@@ -349,8 +349,16 @@ def _main(args):
         return 0
     if args.verb == "sweep":
         from .locations import default_results_dir
-        from .sweep import SweepInterrupted, SweepSettings, check_scheduler, load_sweep, parse_seconds, \
-            parse_workers, run_sweep, status_counts
+        from .sweep.sweeps import (
+            SweepInterrupted,
+            SweepSettings,
+            check_scheduler,
+            load_sweep,
+            parse_seconds,
+            parse_workers,
+            run_sweep,
+            status_counts,
+        )
 
         workers = parse_workers(args.workers)
         settings = SweepSettings(worker_wait_s=parse_seconds(args.worker_wait, "--worker-wait"),
@@ -380,14 +388,14 @@ def _main(args):
             return 1
         return 0
     if args.verb == "reproduce":
-        from .report import reproduce
+        from .reproduction.report import reproduce
 
         from .locations import default_results_dir
 
         out = args.out or default_results_dir() / "reproduction"
         claims = reproduce(out, only=args.only, fmu_dir=_fmu_dir_built(args), progress=not args.quiet,
                            sweeps=args.sweeps, workers=args.workers)
-        from .claims import count_line
+        from .reproduction.claims import count_line
 
         statuses = [c["status"] for c in claims]
         print(f"{statuses.count('reproduced')} of {len(claims)} claims reproduced ({count_line(statuses)}) "
@@ -435,14 +443,14 @@ def _default_run_folder(results, scenario):
 def _sigterm_as_interrupt():
     """SIGTERM stops a run like Ctrl-C: results so far flushed, ``run.json`` incomplete.
 
-    While a run steps, SIGINT and SIGTERM only request a stop (:func:`cosim.master.request_stop`)
+    While a run steps, SIGINT and SIGTERM only request a stop (:func:`cosim.engine.stop.request_stop`)
     and the master stops between two steps, so no exception lands inside an FMU; outside a
     run they raise ``KeyboardInterrupt`` as usual.
     """
     import signal
     import threading
 
-    from .master import request_stop, stepping
+    from .engine.stop import request_stop, stepping
 
     def handler(signum, frame):
         if stepping():
@@ -491,10 +499,10 @@ class _GuardedStdout:
 def _interrupted_message(verb, exc=None):
     """What an interruption of ``verb`` kept: the folders it published, or nothing; for
     ``reproduce``, where the results so far were set aside (the exception says)."""
-    from .outdir import PUBLISHED
+    from .outputs.outdir import PUBLISHED
 
     if verb == "reproduce":
-        from .report import ReproductionInterrupted
+        from .reproduction.report import ReproductionInterrupted
 
         if isinstance(exc, ReproductionInterrupted):
             return f"cosim: {exc}"
@@ -514,7 +522,7 @@ def _check_path_arguments(args):
     """
     import os
 
-    from .outdir import check_path
+    from .outputs.outdir import check_path
 
     for name in ("scenario", "sweep", "out", "fmu_dir"):
         value = getattr(args, name, None)
@@ -547,7 +555,7 @@ def main(argv=None):
 
 
 def _main_guarded(args):
-    from .outdir import OutputError, describe_os_error
+    from .outputs.outdir import OutputError, describe_os_error
 
     try:
         try:

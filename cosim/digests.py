@@ -46,6 +46,6 @@ def source_digest():
 def engine_fingerprint():
     """What a sweep worker must share with the client to give the client's results: the
     installed adrc-cosim version and :func:`source_digest`."""
-    from .results import versions
+    from .outputs.results import versions
 
     return {"version": versions()["adrc-cosim"], "sources": source_digest()}

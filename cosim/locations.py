@@ -15,7 +15,7 @@ every CLI verb takes ``--fmu-dir`` / ``--out``; a relative value of either varia
 depend on the working directory and is refused (:class:`LocationError`, exit code 2).
 ``$XDG_CACHE_HOME`` defaults to ``~/.cache`` and ``$XDG_DATA_HOME`` to ``~/.local/share``;
 a relative value of those is ignored, as the XDG Base Directory specification says
-(:func:`xdg_dir`, also used by :mod:`cosim.native` for its compiled helper).
+(:func:`xdg_dir`, also used by :mod:`cosim.engine.native` for its compiled helper).
 """
 from __future__ import annotations
 

@@ -9,14 +9,14 @@ at once when they are up to date); the ``cosim_fmu_dir`` fixture builds every FM
 Fixtures
 --------
 ``cosim_run(scenario, *, set=None, coupling=None)``
-    Runs a scenario (a path or a :class:`~cosim.scenario.Scenario`) in a folder of its own
+    Runs a scenario (a path or a :class:`~cosim.engine.scenario.Scenario`) in a folder of its own
     and returns a :class:`ScenarioRun` (signals, metrics, ``run.json``). ``set`` overrides
     parameters and input start values, ``{"controller.omega_o": 3.0}``
-    (:func:`cosim.scenario.with_values`). A faulted run raises :class:`~cosim.errors.RunFault`.
+    (:func:`cosim.engine.scenario.with_values`). A faulted run raises :class:`~cosim.errors.RunFault`.
 ``cosim_fmu_dir``
     The folder of the project's FMUs, built once per test session: into
     ``<basetemp>/cosim-fmus``, and with pytest-xdist into the folder above the workers'
-    base temps, which every worker of the session shares. :func:`cosim.build.build_all`
+    base temps, which every worker of the session shares. :func:`cosim.fmubuild.build.build_all`
     holds a file lock on the folder and records what it built, so the first worker builds
     and the others wait, then find every FMU up to date (pytest-xdist's "session-scoped
     fixtures executed once" pattern, with the build's own lock).
@@ -26,7 +26,7 @@ Options
 ``--cosim-scenarios DIR``
     Collect every scenario file (``*.toml``) under DIR (or the file DIR) that has
     ``[[checks]]`` (other TOML files are left alone): one test item per check
-    (:mod:`cosim.checks`). The checks of one file share one run, also across
+    (:mod:`cosim.outputs.checks`). The checks of one file share one run, also across
     pytest-xdist workers (:func:`_shared_run`; ``--dist loadfile`` also keeps them on one
     worker). Given without test paths, only DIR is collected.
 ``--cosim-keep``
@@ -69,7 +69,7 @@ class ScenarioRun:
 
     Attributes
     ----------
-    result : cosim.results.RunResult
+    result : cosim.outputs.results.RunResult
     run_info : dict
         The run's ``run.json``.
     folder : Path
@@ -161,7 +161,7 @@ def fmus_of(path):
 def session_fmu_dir(config, fmus=None):
     """The session's FMU folder with ``fmus`` (``{(class, edition)}``; None: every FMU) built,
     each at most once per session."""
-    from .build import build_all
+    from .fmubuild.build import build_all
 
     folder = _fmu_folder(config)
     built = config.stash.setdefault(_BUILT, set())
@@ -221,7 +221,7 @@ def _run(config, scenario, *, coupling=None, made=None):
     a :class:`ScenarioRun`."""
     import json
 
-    from .master import run
+    from .engine.run import run
 
     folder = _run_folder(config, scenario.name)
     if made is not None:
@@ -236,7 +236,7 @@ def _read_run(scenario, folder):
     each value's ``repr``, so the signals and metrics read back are the run's own bits)."""
     import json
 
-    from .results import RunResult, read_signals
+    from .outputs.results import RunResult, read_signals
 
     info = json.loads((folder / "run.json").read_text())
     metrics_file = folder / "metrics.json"
@@ -256,7 +256,7 @@ def _shared_run(config, scenario):
     import hashlib
 
     from .errors import RunFault
-    from .master import run
+    from .engine.run import run
 
     digest = hashlib.sha256(str(scenario.path.resolve()).encode()).hexdigest()[:16]
     runs = config._tmp_path_factory.getbasetemp().parent / "cosim-runs"
@@ -289,10 +289,10 @@ def cosim_run(request, pytestconfig):
     """Run a scenario in a folder of its own; returns a :class:`ScenarioRun`.
 
     ``cosim_run(scenario, *, set=None, coupling=None)``: ``scenario`` is a path or a
-    :class:`~cosim.scenario.Scenario`; ``set`` overrides parameters and input start values
+    :class:`~cosim.engine.scenario.Scenario`; ``set`` overrides parameters and input start values
     by ``"component.variable"``; ``coupling`` overrides the scenario's coupling.
     """
-    from .scenario import load_scenario, with_values
+    from .engine.scenario import load_scenario, with_values
 
     runs = request.node.stash.setdefault(_ITEM_RUNS, [])
 
@@ -393,7 +393,7 @@ class ScenarioFile(pytest.File):
     """A scenario file: one :class:`CheckItem` per ``[[checks]]`` table; they share one run."""
 
     def collect(self):
-        from .scenario import load_scenario
+        from .engine.scenario import load_scenario
 
         self.scenario = load_scenario(self.path, fmu_dir=_fmu_dir_for(self.config, self.path))
         self._run = None
@@ -438,7 +438,7 @@ class CheckItem(pytest.Item):
         self.spec = spec
 
     def runtest(self):
-        from .checks import evaluate
+        from .outputs.checks import evaluate
 
         done = self.parent.scenario_run()
         outcome = evaluate(self.spec, done.result)

@@ -289,7 +289,7 @@ def _close(a, b):
 def unit_definitions(units, element_factory):
     """The ``<UnitDefinitions>`` element of ``units`` (unit strings), each ``<Unit>`` with
     its ``<BaseUnit>`` from :func:`parse`; ``element_factory`` is
-    ``xml.etree.ElementTree`` (or lxml's ``etree``). Called by :mod:`cosim.build` for
+    ``xml.etree.ElementTree`` (or lxml's ``etree``). Called by :mod:`cosim.fmubuild.build` for
     every FMU it writes, FMI 2.0 and 3.0 alike.
 
     Raises

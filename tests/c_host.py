@@ -73,7 +73,7 @@ STATE_SOURCES = {"2.0": SOURCE.parent / "state_host2.c", "3.0": SOURCE.parent / 
 def compile_state_host(fmi, dest, cc=None):
     """Compile the FMU-state host of FMI version ``fmi`` ("2.0" or "3.0") into ``dest``, against
     the FMI headers vendored with its export layer; returns it."""
-    from cosim import export_layer
+    from cosim.fmubuild import export_layer
 
     cc = cc or shutil.which("cc") or shutil.which("gcc")
     if cc is None:

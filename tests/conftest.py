@@ -65,7 +65,7 @@ def pytest_runtest_makereport(item, call):
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """Every project FMU, built from the current sources."""
-    from cosim.build import build_all
+    from cosim.fmubuild.build import build_all
 
     d = tmp_path_factory.mktemp("fmus")
     build_all(d)
@@ -109,9 +109,9 @@ def stepping(request, monkeypatch):
     """Run the test with the master's compiled per-step helper and with its Python loop (the
     switch of :meth:`cosim.engine.options.RunOptions.from_environment`, which the CLI's
     subprocesses see too)."""
-    import cosim.native
+    import cosim.engine.native
 
-    if request.param == "native" and cosim.native.step_function() is None:
+    if request.param == "native" and cosim.engine.native.step_function() is None:
         pytest.skip("no C compiler: the master steps in Python only")
     monkeypatch.setenv("COSIM_NATIVE", "1" if request.param == "native" else "0")
     return request.param

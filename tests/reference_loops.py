@@ -71,7 +71,7 @@ def auv_loop(scenario, coupling="gauss-seidel"):
     rp = scenario.component("plant").ratio
     # the signals the AUV scenarios record: time, xi_true, xi, omega_true, d, tau, d_e
     rows = np.empty((n + 1, 19))
-    # multi-rate semantics (cosim.master.run): "latest" outputs are those of a component's
+    # multi-rate semantics (cosim.engine.run.run): "latest" outputs are those of a component's
     # last step; "published" ones are its outputs at its last communication point <= t_j.
     # Rows record published outputs; Gauss-Seidel inputs read the latest, Jacobi inputs the
     # published ones.

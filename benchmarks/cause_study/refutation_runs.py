@@ -2,7 +2,7 @@ r"""The refutation runs of every cause and every ``differs`` reason (issue 23).
 
 Each entry names a row, the hypothesis its reason rests on, the knob that would flip the
 row if the hypothesis were wrong, the run (a shipped scenario with parameters changed via
-:func:`cosim.scenario.with_values`; the shipped files are not touched) and the metric read.
+:func:`cosim.engine.scenario.with_values`; the shipped files are not touched) and the metric read.
 The script runs them all and writes ``benchmarks/cause_study/refutations.json`` (the
 numbers) and ``refutations.md`` (the table the report links)::
 
@@ -157,8 +157,8 @@ def _manipulator_refutations():
 
 
 def _run_one(key, values, names, fmu_dir):
-    from cosim.master import run
-    from cosim.scenario import load_scenario, with_values
+    from cosim.engine.run import run
+    from cosim.engine.scenario import load_scenario, with_values
 
     scn = load_scenario(ROOT / "scenarios" / f"{key}.toml", fmu_dir=fmu_dir)
     if values:

@@ -21,7 +21,7 @@ module                     concept
 ``run``                    :func:`run`: a scenario from start to results
 =========================  ==============================================================
 
-This package imports nothing at import time, so :mod:`cosim.scenario` can use
-:mod:`cosim.engine.modeldesc` while :mod:`cosim.engine.run` uses :mod:`cosim.scenario`
+This package imports nothing at import time, so :mod:`cosim.engine.scenario` can use
+:mod:`cosim.engine.modeldesc` while :mod:`cosim.engine.run` uses :mod:`cosim.engine.scenario`
 (no import cycle).
 """

@@ -94,7 +94,7 @@ class Component:
 
     def native_step_record(self):
         """The record the compiled helper writes a step's out-arguments into (FMI 3.0's
-        :class:`~cosim.native.Fmi3Step`), or None."""
+        :class:`~cosim.engine.native.Fmi3Step`), or None."""
         return None
 
     def ended_simulation(self):

@@ -6,7 +6,7 @@ integer of at most 32 bits and a Boolean exactly (0/1), a 64-bit integer as its 
 in the double's place (:func:`integer_bits`: a double holds integers exactly up to 2^53
 only; never computed with, only copied), a String or a Binary as its index in the run's
 :class:`StringTable`. So recording, holding and both couplings move every type alike, and
-:mod:`cosim.results` decodes each column by its type.
+:mod:`cosim.outputs.results` decodes each column by its type.
 """
 from __future__ import annotations
 

@@ -101,7 +101,7 @@ def typed_status(inst, result, t, j, logger):
 def native_fault(code, status, instances, t, j, logger, fmi3_steps=()):
     """Raise the RunFault (or :class:`SimulationEnded`) for a nonzero ``cosim_step`` code
     (``4 * (component + 1) + kind``), as the Python loop would; ``fmi3_steps``: per component
-    its :class:`~cosim.native.Fmi3Step` or None."""
+    its :class:`~cosim.engine.native.Fmi3Step` or None."""
     inst = instances[code // 4 - 1]
     kind = code % 4
     if kind == 0:

@@ -1,6 +1,6 @@
 r"""The FMI 3.0 adapter of :class:`~cosim.engine.component.Component`, on fmpy's ``FMU3Slave``.
 
-A scenario picks the edition per component (``fmi = "3.0"``, :mod:`cosim.scenario`); its
+A scenario picks the edition per component (``fmi = "3.0"``, :mod:`cosim.engine.scenario`); its
 variables come from :mod:`cosim.engine.modeldesc` (:func:`~cosim.engine.modeldesc.elements`:
 an array of fixed shape as its elements, ``element = (index, size)``).
 
@@ -23,7 +23,7 @@ an array of fixed shape as its elements, ``element = (index, size)``).
   :func:`array_writer`). A set whose arrays are not all wholly exchanged reads them first,
   so the other elements keep their values (Strings copied at once: the FMU's memory is not
   handed back to it).
-* The compiled step helper of :mod:`cosim.native` calls its ``fmi3DoStep``,
+* The compiled step helper of :mod:`cosim.engine.native` calls its ``fmi3DoStep``,
   ``fmi3GetFloat64`` and ``fmi3SetFloat64`` itself when it exchanges scalar Float64
   variables only (:attr:`Fmi3Component.native_step`).
 """
@@ -32,7 +32,7 @@ from __future__ import annotations
 import ctypes
 from typing import NamedTuple
 
-from .. import native
+from . import native
 from .component import Component
 from .exchange import TypedExchange, bound_function, gil_holding_library
 from .faults import ENDED
@@ -230,7 +230,7 @@ class Fmi3Component(Component):
 
     @property
     def native_step(self):
-        """The compiled step helper may step it: :func:`cosim.native.scalar_float64_exchange`."""
+        """The compiled step helper may step it: :func:`cosim.engine.native.scalar_float64_exchange`."""
         return native.scalar_float64_exchange(self)
 
     def native_functions(self, function_address):
@@ -238,7 +238,7 @@ class Fmi3Component(Component):
         return native.fmi3_functions(self.dll)
 
     def native_step_record(self):
-        """A new :class:`~cosim.native.Fmi3Step` for ``fmi3DoStep``'s out-arguments."""
+        """A new :class:`~cosim.engine.native.Fmi3Step` for ``fmi3DoStep``'s out-arguments."""
         return native.Fmi3Step()
 
     def bind(self, comp):

@@ -15,7 +15,7 @@ class RunOptions:
     Attributes
     ----------
     native : bool
-        Step with the compiled helper of :mod:`cosim.native` when it is available (else the
+        Step with the compiled helper of :mod:`cosim.engine.native` when it is available (else the
         Python loop). ``COSIM_NATIVE=0`` in the environment turns it off as well.
     reuse_instances : bool
         Take instances from the :class:`~cosim.engine.pool.InstancePool` (``fmi2Reset`` /

@@ -52,7 +52,7 @@ it); such runs step in the Python loop.
 
 Phases: :func:`run` opens the outputs, instantiates (:class:`~cosim.engine.pool.InstancePool`)
 and wires the components (:mod:`cosim.engine.wiring`: the buffer, the
-:class:`~cosim.results.Recorder`, the stepper chosen once), initialises them
+:class:`~cosim.outputs.results.Recorder`, the stepper chosen once), initialises them
 (:mod:`cosim.engine.initialise`) and runs :func:`cosim.engine.loop.step_loop`, whose body
 is ``events.apply``, ``recorder.sample`` and ``stepper.step``
 (:mod:`cosim.engine.steppers`). How it steps (compiled helper or Python loop, reused
@@ -65,7 +65,7 @@ All outputs live in one exchange buffer that ``fmi2GetReal`` writes in place and
 inputs are set from (without a copy when they are one contiguous run); a recorded row is
 one ``memmove`` of the buffer into a preallocated numpy block that is flushed to
 ``signals.csv``. The calls of one base step are made by a small compiled helper
-(:mod:`cosim.native`) when a C compiler is available, else by the Python loop; both give
+(:mod:`cosim.engine.native`) when a C compiler is available, else by the Python loop; both give
 the same bits.
 
 Faults: a status worse than ``fmi2Warning`` or a non-finite output stops the run with a
@@ -80,13 +80,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import metrics
+from ..outputs import metrics
 from ..errors import CosimError, OutputError, RunFault, SimulationEnded, describe_os_error
-from ..outdir import OutputFolder
+from ..outputs.outdir import OutputFolder
 from ..progress import percent_bar
-from ..realtime import WallClockPacer
-from ..results import RESULT_FILES, Recorder, RunResult, SignalWriter, clean_json, structured, versions, write_json
-from ..scenario import COUPLINGS, load_scenario
+from .realtime import WallClockPacer
+from ..outputs.results import (
+    RESULT_FILES,
+    Recorder,
+    RunResult,
+    SignalWriter,
+    clean_json,
+    structured,
+    versions,
+    write_json,
+)
+from .scenario import COUPLINGS, load_scenario
 from .exchange import StringTable
 from .faults import load_failed
 from .initialise import initialisation_order, initialise, read_outputs
@@ -117,7 +126,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         is written when omitted. The folder is the user's: it is locked for the run, the
         files are written into a staging folder inside it and moved into place when the
         run ends (also after a fault), and only files an earlier cosim run wrote there are
-        ever replaced (see :mod:`cosim.outdir`).
+        ever replaced (see :mod:`cosim.outputs.outdir`).
     coupling : {"gauss-seidel", "jacobi"}, optional
         Overrides the scenario's coupling.
     progress : bool
@@ -132,9 +141,9 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     size_check : bool
         Refuse a run whose recording would not fit in the free memory or, with
         ``out_dir``, on the free disk (:func:`~cosim.engine.sizing.check_size`).
-    real_time : cosim.realtime.RealTimeSettings, optional
+    real_time : cosim.engine.realtime.RealTimeSettings, optional
         Pace each base step to the wall clock (hardware in the loop,
-        :class:`~cosim.realtime.WallClockPacer`); ``run.json`` then records the jitter, the
+        :class:`~cosim.engine.realtime.WallClockPacer`); ``run.json`` then records the jitter, the
         overruns and the worst lateness under ``real_time``. With ``strict`` the first
         overrun stops the run as a fault.
     options : RunOptions, optional
@@ -145,7 +154,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
         :func:`~cosim.engine.pool.shared_pool`).
     set : dict, optional
         Overrides ``{"component.variable": value}`` of parameters and unconnected input
-        starts, checked as the scenario's values (:func:`cosim.scenario.with_values`);
+        starts, checked as the scenario's values (:func:`cosim.engine.scenario.with_values`);
         ``run.json`` records them under ``overrides``.
 
     Returns
@@ -162,7 +171,7 @@ def run(scenario, *, out_dir=None, coupling=None, progress=False, figures=True, 
     if not hasattr(scenario, "components"):
         scenario = load_scenario(scenario, fmu_dir=fmu_dir, set=set)
     elif set:
-        from ..scenario import with_values
+        from .scenario import with_values
 
         scenario = with_values(scenario, set, key="set")
     coupling = coupling or scenario.coupling
@@ -197,7 +206,7 @@ class _RunPlan:
 
 
 def _run_into(plan, out_dir, size_check):
-    """:func:`_run` through an :class:`~cosim.outdir.OutputFolder` at ``out_dir``."""
+    """:func:`_run` through an :class:`~cosim.outputs.outdir.OutputFolder` at ``out_dir``."""
     scenario = plan.scenario
     expected = list(RESULT_FILES) + ([f"{f['name']}.png" for f in scenario.figures] if plan.figures else [])
     with OutputFolder(out_dir, expected=expected, kind="run") as folder:
@@ -238,8 +247,8 @@ def _columns(scenario):
 
 def _export_layers(scenario):
     """Per component, the FMI export layer of its FMU's Linux binary (``adrc-cosim <version>``,
-    ``pythonfmu stock``, or None for an FMU that is not pythonfmu's): see :mod:`cosim.export_layer`."""
-    from ..export_layer import layer_of_fmu
+    ``pythonfmu stock``, or None for an FMU that is not pythonfmu's): see :mod:`cosim.fmubuild.export_layer`."""
+    from ..fmubuild.export_layer import layer_of_fmu
 
     return {c.name: layer_of_fmu(c.fmu_path) for c in scenario.components}
 
@@ -247,7 +256,7 @@ def _export_layers(scenario):
 def _run_info(scenario, coupling, types):
     """``run.json`` as written when the run begins (it says the run did not end);
     ``types``: the recorded columns' FMI types (``signal_types``, read by
-    :func:`cosim.results.read_signals`); ``fmu_sha256`` and ``cosim`` say what ran."""
+    :func:`cosim.outputs.results.read_signals`); ``fmu_sha256`` and ``cosim`` say what ran."""
     from ..digests import engine_fingerprint, file_sha256
 
     return {
@@ -445,7 +454,7 @@ def _write_results(result, run_info, out_dir, figures, fault):
         if fault is None:
             write_json(out_dir / "metrics.json", clean_json(result.metrics))
             if figures and result.scenario.figures:
-                from ..plots import scenario_figures
+                from ..outputs.plots import scenario_figures
 
                 scenario_figures(result, out_dir)
         write_json(out_dir / "run.json", run_info)

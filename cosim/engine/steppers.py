@@ -1,7 +1,7 @@
 """One base step of a run: the due components' set, step and get.
 
 Three steppers with one verb, ``step(j, t)``: :class:`NativeStepper` (the compiled helper
-of :mod:`cosim.native`, every due component in one C call), :class:`GaussSeidel` and
+of :mod:`cosim.engine.native`, every due component in one C call), :class:`GaussSeidel` and
 :class:`Jacobi` (the Python loop); :class:`Paced` wraps any of them for real-time runs. The
 compiled helper and the Python loop give the same bits.
 
@@ -19,9 +19,9 @@ import ctypes
 import functools
 from typing import NamedTuple
 
-from .. import native
+from . import native
 from ..errors import RunFault
-from ..realtime import RealTimeOverrun, SlackWriter
+from .realtime import RealTimeOverrun, SlackWriter
 from .exchange import doubles
 from .faults import call_failed, check_finite, native_fault, step_failed, typed_status
 
@@ -66,9 +66,9 @@ def python_plan(instances):
 
 
 def native_plan(instances):
-    """The components as :class:`~cosim.native.NativeComp` records for ``cosim_step``, the
+    """The components as :class:`~cosim.engine.native.NativeComp` records for ``cosim_step``, the
     arrays they point into (which must live as long as the records) and per component its
-    :class:`~cosim.native.Fmi3Step` (None for an FMI 2.0 one)."""
+    :class:`~cosim.engine.native.Fmi3Step` (None for an FMI 2.0 one)."""
     comps = (native.NativeComp * len(instances))()
     keep = []
     fmi3_steps = [None] * len(instances)
@@ -100,7 +100,7 @@ def native_plan(instances):
 
 
 class NativeStepper:
-    """One base step by the compiled helper (:mod:`cosim.native`): every due component's
+    """One base step by the compiled helper (:mod:`cosim.engine.native`): every due component's
     set, step and get in one C call."""
 
     def __init__(self, step_function, instances, jacobi, buf, t_arg, logger):
@@ -194,7 +194,7 @@ class Jacobi:
 class Paced:
     """A stepper whose every step is released at its wall-clock deadline (real-time runs);
     the other runs never see it. The recorder's blocks are written to ``signals.csv`` in the
-    slack before a deadline (:class:`~cosim.realtime.SlackWriter`), not in one go between two
+    slack before a deadline (:class:`~cosim.engine.realtime.SlackWriter`), not in one go between two
     steps. A strict pacer's overrun stops the run as a fault."""
 
     def __init__(self, stepper, pacer, recorder):

@@ -246,7 +246,7 @@ def _data(t, **cols):
 
 
 def test_metric_kinds():
-    from cosim.metrics import compute
+    from cosim.outputs.metrics import compute
 
     t = np.arange(0, 1.001, 0.01)
     e = np.exp(-t / 0.05)
@@ -281,7 +281,7 @@ def test_metric_kind_keys_are_checked(fmu_dir, write_scenario):
 # --------------------------------------------------------------------------- claims
 
 def test_claims_are_written_in_the_contract():
-    from cosim.papers.agv import CLAIMS, MEASURED, TOLERANCE
+    from cosim.reproduction.papers.agv import CLAIMS, MEASURED, TOLERANCE
 
     ids = [c.id for c in CLAIMS]
     assert ids == ["agv.lq_gain", "agv.speed.k160_unsaturated", "agv.speed.faster_with_k",
@@ -313,7 +313,7 @@ def test_claims_are_written_in_the_contract():
 def test_claim_rules():
     from types import SimpleNamespace
 
-    from cosim.papers.agv import CLAIMS
+    from cosim.reproduction.papers.agv import CLAIMS
 
     by = {c.id: c for c in CLAIMS}
     ctx = SimpleNamespace(claims={}, metrics={"agv/eso_table2": {"rms_vgeso": [0.002, 0.07, 1.0],

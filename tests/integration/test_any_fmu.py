@@ -22,7 +22,7 @@ What the comparisons show (the numbers are asserted below):
 * Multi-rate runs are compared with fmpy here and with libcosim on the exported SSP in
   ``test_multirate_ssp.py``.
 * Types: Integer and Boolean connections agree with libcosim exactly (read with its
-  integer and boolean observers: ``cosim.crossrun``'s runners read Reals only); libcosim
+  integer and boolean observers: ``cosim.interop.crossrun``'s runners read Reals only); libcosim
   ignores FMI 2.0 Enumeration variables, so Enumeration connections are compared with
   fmpy (``input=``) only. A Real input that fmpy gets as ``input=`` is interpolated
   (1.7 between two rows of 1.7 is 1.6999999999999997), so the Real input stays constant.
@@ -101,8 +101,8 @@ def times(start, base, n):
 
 def libcosim_rows(scn, tmp_path, signals, fmu_dir):
     """libcosim's run of ``scn`` exported as SSP: one row per step, stamped t_1..t_n."""
-    from cosim.crossrun import run_libcosim
-    from cosim.ssp import export_ssp
+    from cosim.interop.crossrun import run_libcosim
+    from cosim.interop.ssp import export_ssp
 
     ssp = export_ssp(scn, tmp_path / "x.ssp", fmu_dir=fmu_dir)
     return run_libcosim(ssp, scn, signals)
@@ -573,7 +573,7 @@ sys.stdout.flush()
 
 def libcosim_typed(ssp, n, signals):
     """libcosim's values of Real, Integer, Boolean and String signals after each of ``n``
-    steps (a child process, as cosim.crossrun does; its runners read Real values only)."""
+    steps (a child process, as cosim.interop.crossrun does; its runners read Real values only)."""
     import subprocess
     import sys
 
@@ -584,7 +584,7 @@ def libcosim_typed(ssp, n, signals):
 
 
 def test_integer_and_boolean_connections_agree_with_libcosim(c_fmus, tmp_path, fmu_dir):
-    from cosim.ssp import export_ssp
+    from cosim.interop.ssp import export_ssp
 
     path = scenario(tmp_path, {"cnt": (c_fmus["Counter"], 0.125, {"parameters": {"start_n": 3}}),
                                "a": (c_fmus["Types"], 0.125, None), "b": (c_fmus["Types"], 0.125, None)},
@@ -761,7 +761,7 @@ def test_mean_and_rms_of_small_integers_and_booleans(c_fmus, tmp_path):
 def test_integer_events_export_through_the_schedule_and_agree_with_libcosim(c_fmus, tmp_path, fmu_dir):
     """An event on an Integer input becomes a Schedule Integer channel in the SSP; libcosim then
     runs the same rows as cosim (Jacobi)."""
-    from cosim.ssp import export_ssp
+    from cosim.interop.ssp import export_ssp
 
     path = scenario(tmp_path, {"a": (c_fmus["Types"], 0.125, {"inputs": {"k": 2}})}, (),
                     ["a.k_out", "a.y"], base=0.125, coupling="jacobi", events=[(0.5, {"a.k": 7}), (0.75, {"a.k": -3})])

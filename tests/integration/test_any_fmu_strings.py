@@ -98,7 +98,7 @@ def test_types_alone_string_output_equals_fmpys(c_fmus, tmp_path):
 
 
 def test_a_string_connection_agrees_with_libcosim(c_fmus, tmp_path):
-    from cosim.ssp import export_ssp
+    from cosim.interop.ssp import export_ssp
 
     path = scenario(tmp_path, {"a": (c_fmus["Types"], 0.125, {"inputs": {"s": "x,y"}}),
                                "b": (c_fmus["Types"], 0.125, None)},

@@ -23,8 +23,8 @@ from pathlib import Path
 import pytest
 from conftest import default_sigint
 
-from cosim import build as cbuild
-from cosim.build import BuildError, build_all, fmu_problem, stale_slaves, validate_all
+from cosim.fmubuild import build as cbuild
+from cosim.fmubuild.build import BuildError, build_all, fmu_problem, stale_slaves, validate_all
 from cosim.cli import main
 
 EXPECTED = {"AuvAttitudeController", "AuvPlant", "Schedule", "AgvGuidance", "AgvPlant", "AgvSpeedController",

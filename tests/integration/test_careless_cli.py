@@ -15,7 +15,7 @@ from conftest import default_sigint
 
 from cosim.cli import main
 from c_fmus import c_fmus  # noqa: F401 - the fixture
-from cosim.outdir import OWNED
+from cosim.outputs.outdir import OWNED
 
 ONE = """
 [experiment]
@@ -269,7 +269,8 @@ def test_the_cli_process_removes_its_extracted_fmus(one, fmu_dir, tmp_path):
 
 def test_interrupt_message_says_only_what_is_on_disk():
     """B13: a Ctrl-C before anything was written said 'the results so far are on disk'."""
-    from cosim import cli, outdir
+    from cosim import cli
+    from cosim.outputs import outdir
 
     saved = list(outdir.PUBLISHED)
     outdir.PUBLISHED.clear()
@@ -305,7 +306,7 @@ def test_a_full_disk_while_writing_signals_names_the_file(tmp_path):
     """A write error of signals.csv (which Python reports without a file name) names it."""
     import errno
 
-    from cosim.results import SignalWriter
+    from cosim.outputs.results import SignalWriter
 
     w = SignalWriter(tmp_path / "signals.csv", ["time"], {"time": "s"})
 
@@ -347,7 +348,7 @@ def test_a_metric_the_data_do_not_allow_is_null_with_its_reason(one, fmu_dir, tm
     """A metric whose computation fails on the data is recorded as null with its reason in
     run.json, not a traceback that loses the run."""
     import cosim
-    from cosim import metrics
+    from cosim.outputs import metrics
 
     def broken(spec, data):
         raise ValueError("values outside 1-4")

@@ -15,7 +15,7 @@ import pytest
 import cosim
 from cosim.cli import main
 from cosim.errors import ScenarioError
-from cosim.scenario import MAX_TOML_DEPTH, InputChecker, _is_path_name, parse_toml, read_input_file
+from cosim.engine.scenario import MAX_TOML_DEPTH, InputChecker, _is_path_name, parse_toml, read_input_file
 from conftest import AUV_CONNECTIONS
 
 BASE = """
@@ -106,7 +106,7 @@ def test_a_scenario_with_a_byte_order_mark_runs(fmu_dir, tmp_path, capsys):
 
 
 def test_a_sweep_file_with_a_byte_order_mark_loads(fmu_dir, tmp_path):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweeps import load_sweep
 
     scenario = tmp_path / "scn.toml"
     scenario.write_bytes(b"\xef\xbb\xbf" + (BASE + PEAK).encode())
@@ -311,14 +311,14 @@ def test_a_file_name_with_a_line_break_is_refused(name, tmp_path):
 
 
 def test_name_patterns_match_the_whole_text():
-    from cosim import scenario
+    from cosim.engine import scenario
 
     assert scenario._NAME_RE.fullmatch("plant") and not scenario._NAME_RE.fullmatch("plant\n")
     assert _is_path_name("sw") and _is_path_name("a" * 100) and not _is_path_name("a" * 100 + "\n")
 
 
 def test_a_sweep_name_with_a_trailing_newline_is_refused(fmu_dir, tmp_path):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweeps import load_sweep
 
     scenario = tmp_path / "scn.toml"
     scenario.write_text(BASE + PEAK)
@@ -330,7 +330,7 @@ def test_a_sweep_name_with_a_trailing_newline_is_refused(fmu_dir, tmp_path):
 
 
 def test_an_fmu_class_with_a_trailing_newline_is_refused(fmu_dir, tmp_path):
-    from cosim.scenario import _locate_fmu
+    from cosim.engine.scenario import _locate_fmu
 
     chk = InputChecker(tmp_path / "f.toml")
     with pytest.raises(ScenarioError) as info:
@@ -346,7 +346,7 @@ def export(path, out, fmu_dir, capsys):
 
 def test_export_without_connections_omits_the_element_and_is_schema_valid(fmu_dir, write_scenario, tmp_path,
                                                                           capsys):
-    from cosim.ssp import validate_ssd
+    from cosim.interop.ssp import validate_ssd
 
     path = write_scenario(LONE)
     out = tmp_path / "lone.ssp"
@@ -445,7 +445,7 @@ def careless_figure():
 
 
 def test_drawing_prints_no_matplotlib_warnings_and_draws_the_same(tmp_path):
-    from cosim import plots
+    from cosim.outputs import plots
 
     data, spec = careless_figure()
     with warnings.catch_warnings(record=True) as loud:

@@ -106,7 +106,7 @@ def test_a_compiler_wrapper_in_cc_is_used(monkeypatch):
 
 
 def test_a_compiler_wrapper_builds_our_layer(tmp_path, monkeypatch):
-    from cosim import export_layer
+    from cosim.fmubuild import export_layer
 
     monkeypatch.setenv("CC", "gcc -pipe")
     monkeypatch.setattr(export_layer, "_cache_dir", lambda: tmp_path)

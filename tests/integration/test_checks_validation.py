@@ -1,5 +1,5 @@
 """``[[checks]]`` tables are validated at load like every other table: a bad one is one
-line naming the file and the key (cosim.scenario._read_checks, cosim.checks.check_spec)."""
+line naming the file and the key (cosim.engine.scenario._read_checks, cosim.outputs.checks.check_spec)."""
 from __future__ import annotations
 
 import pytest

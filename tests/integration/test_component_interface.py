@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.build import build_all
+from cosim.fmubuild.build import build_all
 from cosim.engine.exchange import StringTable, doubles
 from cosim.engine.initialise import initialisation_order, initialise
 from cosim.engine.logger import shared_logger

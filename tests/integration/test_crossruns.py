@@ -37,8 +37,8 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.crossrun import run_ecos, run_fmpy_ssp, run_libcosim
-from cosim.ssp import export_ssp, validate_ssd
+from cosim.interop.crossrun import run_ecos, run_fmpy_ssp, run_libcosim
+from cosim.interop.ssp import export_ssp, validate_ssd
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 SHIPPED_SCENARIOS = sorted(p for p in SCENARIOS.glob("*/*.toml")
@@ -126,7 +126,7 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "ssp_handoff.md"
 
 
 def _run_in_child(code, tmp_path, fmu_dir):
-    """Run ``code`` in its own process (fmpy unloads the FMUs it ran: see cosim/crossrun.py)."""
+    """Run ``code`` in its own process (fmpy unloads the FMUs it ran: see cosim/interop/crossrun.py)."""
     import os
     import subprocess
     import sys
@@ -177,7 +177,7 @@ def test_export_ssp_says_when_fmpy_would_ignore_its_bindings(fmu_dir, tmp_path, 
                  "--fmu-dir", str(fmu_dir)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines == [str(out), "note: fmpy's simulate_ssp ignores the 15 parameter bindings of this archive, 2 of "
-                     "them the Schedule's events; pass parameter_set=cosim.ssp.fmpy_parameter_set(scenario) "
+                     "them the Schedule's events; pass parameter_set=cosim.interop.ssp.fmpy_parameter_set(scenario) "
                      "(see docs/ssp_handoff.md)"]
     assert lines[1] in DOC.read_text()
 
@@ -187,7 +187,7 @@ def test_connectors_carry_units_defined_by_the_fmus_base_units(exported):
 
     from fmpy import read_model_description
 
-    from cosim.ssp import NS
+    from cosim.interop.ssp import NS
 
     scn, ssp, _, _ = exported
     root = ET.fromstring(zipfile.ZipFile(ssp).read("SystemStructure.ssd"))
@@ -235,7 +235,7 @@ def test_export_names_the_components_fmpy_confuses(fmu_dir):
     """fmpy 0.3's simulate_ssp gives a parameter of ``ctrl_vg_rate2`` to ``ctrl_vg`` too (it
     matches component names by prefix) and fails with a KeyError; the note says so, and the
     cross-run above runs such a system with fmpy's matcher corrected."""
-    from cosim.ssp import fmpy_note, fmpy_prefix_clashes
+    from cosim.interop.ssp import fmpy_note, fmpy_prefix_clashes
 
     scn = cosim.load_scenario(SCENARIOS / "agv" / "step.toml", fmu_dir=fmu_dir)
     clashes = fmpy_prefix_clashes(scn)

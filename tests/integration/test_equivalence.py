@@ -67,10 +67,10 @@ def test_couplings_differ(fmu_dir):
 def test_native_and_python_stepping_are_bit_identical(coupling, fmu_dir, write_scenario, monkeypatch):
     """The compiled per-step helper and the Python loop give the same bits, also multi-rate
     and with inputs gathered from several sources (the manipulator's joints)."""
-    import cosim.native
+    import cosim.engine.native
     from cosim.engine.options import RunOptions
 
-    if cosim.native.step_function() is None:
+    if cosim.engine.native.step_function() is None:
         pytest.skip("no C compiler: the master steps in Python only")
     text = (SCENARIOS / "transition_leso_on.toml").read_text()
     text = text.replace("base_step = 0.01", "base_step = 0.005")

@@ -1,4 +1,4 @@
-"""adrc-cosim's FMI 2.0 export layer (cosim/fmi2_export): the status of every call, on the
+"""adrc-cosim's FMI 2.0 export layer (cosim/fmubuild/fmi2_export): the status of every call, on the
 call itself, through ctypes against the built FMUs.
 
 ``CASES`` is the table of invalid (and a few valid) calls and the status each must return;
@@ -23,7 +23,7 @@ from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2Ca
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 
 from conftest import AUV_CONNECTIONS
-from cosim import export_layer
+from cosim.fmubuild import export_layer
 
 HERE = Path(__file__).parent
 OK, DISCARD, ERROR = 0, 2, 3
@@ -503,7 +503,7 @@ def test_without_a_compiler_the_build_keeps_the_stock_binary_and_says_so(tmp_pat
 
     import pythonfmu
 
-    from cosim.build import build_all
+    from cosim.fmubuild.build import build_all
 
     stock_so = (Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64"
                 / "libpythonfmu-export.so").read_bytes()

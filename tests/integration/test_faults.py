@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import cosim
-from cosim.results import read_signals
+from cosim.outputs.results import read_signals
 
 HERE = Path(__file__).parent
 
@@ -48,7 +48,7 @@ signals = ["plant.xi_true", "probe.y"]
 def injector(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
 
-    from cosim import export_layer
+    from cosim.fmubuild import export_layer
 
     d = tmp_path_factory.mktemp("injector")
     stock = FmuBuilder.build_FMU(HERE / "fault_injector_slave.py", dest=d)

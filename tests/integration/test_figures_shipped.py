@@ -1,10 +1,10 @@
 """The shipped scenarios that use issue 23's ``[[figures]]`` keys load (their figure tables
-pass :func:`cosim.plots.check_figure`) and keep the keys that make them readable."""
+pass :func:`cosim.outputs.plots.check_figure`) and keep the keys that make them readable."""
 from pathlib import Path
 
 import pytest
 
-from cosim.scenario import load_scenario
+from cosim.engine.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

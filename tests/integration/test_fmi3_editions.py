@@ -29,12 +29,12 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from cosim import export_layer
-from cosim.build import FMI3_FOLDER, build_all, discover_slaves, validate_all
+from cosim.fmubuild import export_layer
+from cosim.fmubuild.build import FMI3_FOLDER, build_all, discover_slaves, validate_all
 from cosim.errors import ScenarioError
 from cosim.engine.run import run
-from cosim.private_names import PREFIX
-from cosim.scenario import load_scenario
+from cosim.fmubuild.private_names import PREFIX
+from cosim.engine.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(p for d in ("auv", "agv", "manipulator", "blocks") for p in (ROOT / "scenarios" / d).glob("*.toml"))

@@ -1,4 +1,4 @@
-"""adrc-cosim's FMI 3.0 export layer (cosim/fmi3_export): the FMI 3.0 editions in a C host and
+"""adrc-cosim's FMI 3.0 export layer (cosim/fmubuild/fmi3_export): the FMI 3.0 editions in a C host and
 the status of every call, on the call itself, through ctypes.
 
 * The C host ``c_host/fmi3_host.c`` runs every FMI 3.0 edition (three rounds of load, two
@@ -8,7 +8,7 @@ the status of every call, on the call itself, through ctypes.
   on LinearADRC's FMI 3.0 edition and on ``Probe3``, a pythonfmu3 slave written here (Int32,
   Boolean, String, a Float64 array, a tunable and a fixed parameter, a step that raises, an
   output whose getter raises, a step asking to terminate) built with pythonfmu3 and given our
-  layer by :func:`cosim.export_layer.rewrite_fmu`. A refused call logs an error through the
+  layer by :func:`cosim.fmubuild.export_layer.rewrite_fmu`. A refused call logs an error through the
   host's logMessage callback and leaves the instance in the error state.
 """
 from __future__ import annotations
@@ -26,8 +26,8 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from cosim import export_layer
-from cosim.build import FMI3_FOLDER, build_all, discover_slaves
+from cosim.fmubuild import export_layer
+from cosim.fmubuild.build import FMI3_FOLDER, build_all, discover_slaves
 
 HERE = Path(__file__).parent
 HOST_SOURCE = HERE / "c_host" / "fmi3_host.c"

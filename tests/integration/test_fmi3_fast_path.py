@@ -1,4 +1,4 @@
-"""The planned Float64 exchange of adrc-cosim's FMI 3.0 export layer (cosim/fmi3_export).
+"""The planned Float64 exchange of adrc-cosim's FMI 3.0 export layer (cosim/fmubuild/fmi3_export).
 
 The layer asks the loader (``slave_loader3.plan3``) once per set of value references how to
 reach each variable, then reads and writes the values in C (``python_runtime.h``, shared with
@@ -21,7 +21,7 @@ import math
 
 import pytest
 
-from cosim import export_layer
+from cosim.fmubuild import export_layer
 from controllers_fmu.slavekit import INPUT, OUTPUT, PARAMETER, parameter_rows, scalar, vector
 from controllers_fmu.slavekit.fmi3.model_slave import ModelSlave as ModelSlave3
 

@@ -1,4 +1,4 @@
-"""FMI 3.0 components in the compiled step helper (:mod:`cosim.native`, issue 15).
+"""FMI 3.0 components in the compiled step helper (:mod:`cosim.engine.native`, issue 15).
 
 A run whose FMI 3.0 components exchange scalar Float64 variables only steps in one C call
 per base step, FMI 2.0 and FMI 3.0 components mixed. Against the Python loop
@@ -14,7 +14,7 @@ per base step, FMI 2.0 and FMI 3.0 components mixed. Against the Python loop
 * the same with FMI 3.0 FMUs written in C (``tests/c_fmus3.py``): one that ends the run with
   ``terminateSimulation``, one whose step returns a warning (kept, the run goes on);
 * an FMI 3.0 component with a connected or recorded Float64 array element, or a Boolean
-  connection, sends the run to the Python loop (:func:`cosim.native.scalar_float64_exchange`).
+  connection, sends the run to the Python loop (:func:`cosim.engine.native.scalar_float64_exchange`).
 """
 from __future__ import annotations
 
@@ -25,12 +25,12 @@ import re
 
 import pytest
 
-import cosim.native
-from cosim.build import build_all
+import cosim.engine.native
+from cosim.fmubuild.build import build_all
 from cosim.errors import RunFault
 from cosim.engine.options import RunOptions
 from cosim.engine.run import run
-from cosim.scenario import load_scenario
+from cosim.engine.scenario import load_scenario
 
 from c_fmus3 import c_fmus3  # noqa: F401  (the session fixture)
 from conftest import SCENARIOS
@@ -44,7 +44,7 @@ _HEADER = re.compile(r"(?m)^(\[components\.[A-Za-z0-9_]+\][ \t]*)$")
 @pytest.fixture(scope="module")
 def fmi3_dir(fmu_dir):
     """The session's FMU folder with the FMI 3.0 editions built into its ``fmi3/``."""
-    if cosim.native.step_function() is None:
+    if cosim.engine.native.step_function() is None:
         pytest.skip("no C compiler (cc, or $CC): the master steps in Python only")
     build_all(fmu_dir, editions=("3.0",))
     return fmu_dir

@@ -24,7 +24,7 @@ import pytest
 
 import cosim
 from c_fmus3 import c_fmus3, scenario_text  # noqa: F401  (c_fmus3: the session fixture)
-from cosim.results import read_signals
+from cosim.outputs.results import read_signals
 
 
 
@@ -286,7 +286,7 @@ def test_an_array_sized_by_a_structural_parameter_equals_fmpy(c_fmus3, tmp_path,
 @pytest.mark.parametrize("native", [False, True])
 def test_terminate_simulation_keeps_the_outputs_at_last_successful_time(c_fmus3, tmp_path, native):
     from cosim.engine.options import RunOptions
-    from cosim.native import step_function
+    from cosim.engine.native import step_function
 
     if native and step_function() is None:
         pytest.skip("the compiled step helper needs a C compiler")

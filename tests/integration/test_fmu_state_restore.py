@@ -34,7 +34,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.build import FMI3_FOLDER, build_all
+from cosim.fmubuild.build import FMI3_FOLDER, build_all
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE.parent))  # tests/: the c_host helper

@@ -50,7 +50,7 @@ def test_every_variable_documented_with_unit(fmu_dir):
 
 
 def test_rebuild_only_when_sources_change(fmu_dir):
-    from cosim.build import build_all
+    from cosim.fmubuild.build import build_all
 
     assert all(not rebuilt for _, _, rebuilt in build_all(fmu_dir))
 

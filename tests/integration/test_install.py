@@ -43,7 +43,7 @@ def test_installed_copy_reproduces_from_another_folder(tmp_path):
     assert report.is_file() and str(report) in proc.stdout
     fmus = list((tmp_path / "cache" / "adrc-cosim").glob("*/fmus/AuvPlant.fmu"))
     assert len(fmus) == 1
-    from cosim.export_layer import LAYER_VERSION, layer_of_fmu  # built from the installed C source
+    from cosim.fmubuild.export_layer import LAYER_VERSION, layer_of_fmu  # built from the installed C source
 
     assert layer_of_fmu(fmus[0]) == LAYER_VERSION
     assert list(cwd.iterdir()) == []  # nothing written into the working folder

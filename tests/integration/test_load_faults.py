@@ -20,7 +20,7 @@ from c_fmus import c_fmus  # noqa: F401  (session fixture)
 from c_fmus3 import c_fmus3, fault_fmus2, scenario_text  # noqa: F401  (session fixtures)
 from cosim.cli import main
 from cosim.errors import RunFault
-from cosim.outdir import STAGING_PREFIX
+from cosim.outputs.outdir import STAGING_PREFIX
 
 
 

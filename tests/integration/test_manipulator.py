@@ -153,7 +153,7 @@ def _paper_like_metrics(**over):
 
 
 def test_claims_cover_both_readings_on_the_motor_angle():
-    from cosim.report import SCENARIO_ROOT, claim_rows, claims_for, measured_for
+    from cosim.reproduction.report import SCENARIO_ROOT, claim_rows, claims_for, measured_for
 
     claims = claims_for("manipulator")
     ids = [c.id for c in claims]
@@ -190,7 +190,7 @@ def test_claims_cover_both_readings_on_the_motor_angle():
     ("manipulator.literal.E2.no_link_oscillation", "e2_adrc_motor", "joint_error_crossings", 126),
 ])
 def test_a_row_differs_when_its_rule_fails(claim, stem, metric, value):
-    from cosim.report import claim_rows, claims_for
+    from cosim.reproduction.report import claim_rows, claims_for
 
     rows = {r["id"]: r for r in claim_rows(claims_for("manipulator"),
                                            _paper_like_metrics(**{stem: {metric: value}}))}
@@ -199,7 +199,7 @@ def test_a_row_differs_when_its_rule_fails(claim, stem, metric, value):
 
 
 def test_the_primary_readings_selection_rows_are_implied():
-    from cosim.report import claims_for
+    from cosim.reproduction.report import claims_for
 
     implied = {c.id for c in claims_for("manipulator") if c.implied_by}
     assert {"manipulator.E1.energy_ratio_adrc_pid", "manipulator.E1.cpe_ratio_adrc_pid",
@@ -231,7 +231,7 @@ def test_motor_angle_run_differs_from_the_joint_angle_run(fmu_dir):
 
 
 def test_report_section_draws_the_papers_figures(short_runs, tmp_path):
-    from cosim.papers.manipulator import report_section
+    from cosim.reproduction.papers.manipulator import report_section
 
     runs = {**short_runs, **{f"{k}_tuned": r for k, r in short_runs.items()}}  # the figures draw the primary reading
     metrics = {k: r.metrics for k, r in runs.items()}

@@ -27,7 +27,7 @@ import pytest
 
 import cosim
 from c_fmus import c_fmus  # noqa: F401  (the session fixture)
-from cosim.ssp import NS, export_ssp
+from cosim.interop.ssp import NS, export_ssp
 from test_any_fmu import libcosim_typed, scenario
 
 BASE, STOP = 0.125, 3.0

@@ -11,7 +11,7 @@ import pytest
 import cosim
 from cosim.cli import main, parse_overrides
 from cosim.errors import OptionError, ScenarioError
-from cosim.results import read_signals
+from cosim.outputs.results import read_signals
 
 #: a short LinearADRC loop on the DC motor (scenarios/blocks/dc_motor_speed.toml, cut)
 LOOP = """

@@ -97,7 +97,7 @@ def test_the_example_scenario_runs_with_the_plant_built_on_the_fly(example, fmu_
 
 
 def test_the_cache_builds_once_and_again_when_the_file_changes(example, fmu_dir, tmp_path):
-    from cosim.scenario import load_scenario
+    from cosim.engine.scenario import load_scenario
 
     scenario = example / "thermal.toml"
     (tmp_path / "fmus").mkdir()
@@ -260,7 +260,7 @@ def _with_line(text, after, line):
 
 @pytest.mark.parametrize("edit, expected", [
     (lambda t: _with_line(t, "import math", "import pandas"), "thermal.py: line 14: imports 'pandas'"),
-    (lambda t: _with_line(t, "import math", "from cosim.master import run"), "thermal.py: line 14: imports 'cosim.master'"),
+    (lambda t: _with_line(t, "import math", "from cosim.engine.run import run"), "thermal.py: line 14: imports 'cosim.engine.run'"),
     (lambda t: t.replace("        return True", "        import requests\n        return True"),
      "imports 'requests'"),
     (lambda t: _with_line(t, "import math", "from controllers_fmu.adrc import linear_adrc"),

@@ -197,7 +197,7 @@ def test_the_plugin_costs_nothing_unused(tmp_path):
         import sys
 
         def test_plain():
-            assert not {"cosim.build", "cosim.engine.run", "cosim.master", "cosim.scenario"} & set(sys.modules)
+            assert not {"cosim.fmubuild.build", "cosim.engine.run", "cosim.engine.run", "cosim.engine.scenario"} & set(sys.modules)
         """)
     proc = _pytest(tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr

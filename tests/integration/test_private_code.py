@@ -17,8 +17,8 @@ import zipfile
 
 import pytest
 
-from cosim.build import SlaveSource, build_one, discover_slaves
-from cosim.private_names import PREFIX
+from cosim.fmubuild.build import SlaveSource, build_one, discover_slaves
+from cosim.fmubuild.private_names import PREFIX
 
 #: every FMU of the project
 N_FMUS = len(discover_slaves())
@@ -122,7 +122,7 @@ for path in sys.argv[1:]:
 changed = sorted(k for k, m in before.items() if sys.modules.get(k) is not m)
 new = sorted(set(sys.modules) - set(before))
 import controllers_fmu, plants_fmu, pythonfmu
-from cosim.build import discover_slaves
+from cosim.fmubuild.build import discover_slaves
 added = [p for p in sys.path if p not in path_before]  # the FMUs' resources folders
 files = {k: getattr(sys.modules[k], "__file__", None) or "" for k in new}
 from_fmus = sorted(k for k, f in files.items() if any(f.startswith(p) for p in added))
@@ -176,7 +176,7 @@ def test_two_builds_with_different_code_each_run_their_own(tmp_path):
     (tmp_path / "b").mkdir()
     a = build_one(changed, tmp_path / "a" / "AgvSpeedController.fmu")
     b = build_one(original, tmp_path / "b" / "AgvSpeedController.fmu")
-    import cosim.build as cb
+    import cosim.fmubuild.build as cb
 
     version = cb._pythonfmu_version()
     assert changed.digest(version) != original.digest(version)
@@ -192,8 +192,8 @@ import json, sys
 import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-from cosim.build import build_one, discover_slaves
-from cosim.private_names import is_private
+from cosim.fmubuild.build import build_one, discover_slaves
+from cosim.fmubuild.private_names import is_private
 path, out = sys.argv[1], sys.argv[2]
 md = read_model_description(path)
 fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="JointPID", instanceName="a")

@@ -170,7 +170,7 @@ target = "controller.omega_o"
     "values = [1.0]\nlinspace = [1, 2, 3]", "values = [true]", "values = [{ a = 1 }]", "grid = 3",
 ]))
 def test_malformed_sweep_files_name_the_key(axis, fmu_dir, tmp_path):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweeps import load_sweep
 
     p = tmp_path / "sw.toml"
     p.write_text(SWEEP.format(scn=ROOT / "scenarios" / "auv" / "hover.toml", axis=axis))

@@ -15,8 +15,8 @@ import pytest
 import cosim
 from cosim.engine.options import RunOptions
 from cosim.errors import RunFault
-from cosim.realtime import IDLE_S, SLACK_ROWS, RealTimeSettings, WallClockPacer
-from cosim.results import SignalWriter
+from cosim.engine.realtime import IDLE_S, SLACK_ROWS, RealTimeSettings, WallClockPacer
+from cosim.outputs.results import SignalWriter
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "blocks" / "dc_motor_speed.toml"
 
@@ -237,7 +237,7 @@ def test_the_end_of_run_line_says_which_overruns_and_wake_ups_were_not_the_runs(
 def test_disk_full_during_a_slack_write_stops_the_paced_run_naming_signals_csv(fmu_dir, tmp_path, monkeypatch):
     import errno
 
-    from cosim.outdir import OutputError
+    from cosim.outputs.outdir import OutputError
 
     calls, write = [], SignalWriter.write
 

@@ -1,5 +1,5 @@
 """`cosim reproduce` into the folder of a previous reproduction reuses the runs whose inputs
-did not change (cosim.reuse), runs the others again, and gives the same rows either way;
+did not change (cosim.reproduction.reuse), runs the others again, and gives the same rows either way;
 1 and 2 worker processes give the same rows."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from cosim.report import reproduce
+from cosim.reproduction.report import reproduce
 
 RUNS = ("auv/hover", "auv/tracking", "auv/transition_leso_off", "auv/transition_leso_on")
 
@@ -49,7 +49,7 @@ def test_a_run_whose_digest_differs_is_run_again(first, fmu_dir):
 
 
 def test_a_file_cosim_did_not_write_is_neither_reused_nor_replaced(first, fmu_dir):
-    from cosim.outdir import OutputConflict
+    from cosim.outputs.outdir import OutputConflict
 
     owned = first / ".cosim-owned.json"
     doc = json.loads(owned.read_text())

@@ -26,10 +26,10 @@ from pathlib import Path
 
 import pytest
 
-import cosim.report as report
+import cosim.reproduction.report as report
 from cosim.cli import main
-from cosim.outdir import OWNED, PARTIAL_PREFIX, STAGING_PREFIX
-from cosim.report import ReproductionStopped, reproduce
+from cosim.outputs.outdir import OWNED, PARTIAL_PREFIX, STAGING_PREFIX
+from cosim.reproduction.report import ReproductionStopped, reproduce
 from conftest import ROOT, SCENARIOS, default_sigint
 
 HERE = Path(__file__).parent
@@ -95,7 +95,7 @@ def injector(tmp_path_factory):
     """The test FMU that outputs NaN from ``t_fault`` on (mode 0)."""
     from pythonfmu.builder import FmuBuilder
 
-    from cosim import export_layer
+    from cosim.fmubuild import export_layer
 
     d = tmp_path_factory.mktemp("injector")
     stock = FmuBuilder.build_FMU(HERE / "fault_injector_slave.py", dest=d)
@@ -220,8 +220,8 @@ def test_a_full_disk_keeps_the_finished_reproduction(name, previous, scenarios, 
 CHILD = """
 import sys
 from pathlib import Path
-import cosim.report
-cosim.report.SCENARIO_ROOT = Path(sys.argv.pop(1))
+import cosim.reproduction.report
+cosim.reproduction.report.SCENARIO_ROOT = Path(sys.argv.pop(1))
 from cosim.cli import console
 console()
 """
@@ -342,8 +342,8 @@ def test_the_figures_have_the_pixels_of_matplotlibs_plain_drawing(finished, fmu_
     import numpy as np
     from matplotlib.image import imread
 
-    from cosim import plots
-    from cosim.scenario import load_scenario
+    from cosim.outputs import plots
+    from cosim.engine.scenario import load_scenario
 
     scenario = load_scenario(SCENARIOS / "auv/tracking.toml", fmu_dir=fmu_dir)
     data = np.load(finished / "auv/tracking/signals.npy")

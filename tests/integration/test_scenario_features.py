@@ -10,7 +10,7 @@ import pytest
 
 import cosim
 from cosim.errors import ScenarioError
-from cosim.results import read_signals
+from cosim.outputs.results import read_signals
 
 HEAD = """
 [experiment]

@@ -1,6 +1,6 @@
 """Bad scenario input that used to be accepted silently or end in a traceback is refused
-at load time: one line naming file and key, exit code 2, nothing written (cosim.scenario,
-cosim.metrics.check_spec, cosim.plots.check_figure)."""
+at load time: one line naming file and key, exit code 2, nothing written (cosim.engine.scenario,
+cosim.outputs.metrics.check_spec, cosim.outputs.plots.check_figure)."""
 from __future__ import annotations
 
 import os
@@ -11,7 +11,7 @@ import pytest
 import cosim
 from cosim.cli import main
 from cosim.errors import ScenarioError
-from cosim.scenario import with_values
+from cosim.engine.scenario import with_values
 from conftest import AUV_CONNECTIONS
 
 BASE = """
@@ -417,7 +417,7 @@ def test_declared_conversion_allows_different_units_and_is_stored(fmu_dir, write
 
 
 def test_connection_keeps_its_positional_fields():
-    from cosim.scenario import Connection
+    from cosim.engine.scenario import Connection
 
     c = Connection("plant", "xi[1]", "controller", "xi[1]")
     assert (c.scale, c.offset) == (1.0, 0.0)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 import cosim
-from cosim.scenario import with_values
-from cosim.sweep import load_sweep, run_sweep
+from cosim.engine.scenario import with_values
+from cosim.sweep.sweeps import load_sweep, run_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

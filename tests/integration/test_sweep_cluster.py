@@ -26,8 +26,8 @@ import pytest
 
 import cosim
 from cosim.digests import engine_fingerprint
-from cosim.scenario import with_values
-from cosim.sweep import file_sha256, load_sweep, series_input
+from cosim.engine.scenario import with_values
+from cosim.sweep.sweeps import file_sha256, load_sweep, series_input
 
 ROOT = Path(cosim.__file__).resolve().parents[1]
 DASK = str(Path(sys.executable).parent / "dask")

@@ -20,8 +20,15 @@ from pathlib import Path
 import pytest
 
 from cosim.errors import ScenarioError
-from cosim.sweep import (MAX_RUNS, SweepOptionError, cap_workers, check_scheduler, file_sha256,
-                         load_sweep, run_sweep)
+from cosim.sweep.sweeps import (
+    MAX_RUNS,
+    SweepOptionError,
+    cap_workers,
+    check_scheduler,
+    file_sha256,
+    load_sweep,
+    run_sweep,
+)
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -143,7 +150,7 @@ def test_a_scenario_edited_after_loading_runs_as_loaded(write_sweep, scenario, f
 
 def test_a_worker_checks_the_fmu_bytes_it_caches(tmp_path):
     from cosim.errors import CosimError
-    from cosim.sweep_worker import cached_fmu
+    from cosim.sweep.worker import cached_fmu
 
     data = b"PK not an fmu"
     good = hashlib.sha256(data).hexdigest()
@@ -194,7 +201,7 @@ def test_cap_workers():
 def test_workers_1000_start_at_most_the_cores(write_sweep, fmu_dir, tmp_path, capsys, monkeypatch):
     import dask.distributed
 
-    import cosim.sweep
+    import cosim.sweep.sweeps
 
     started = []
     real = dask.distributed.LocalCluster
@@ -203,7 +210,7 @@ def test_workers_1000_start_at_most_the_cores(write_sweep, fmu_dir, tmp_path, ca
         started.append(kwargs["n_workers"])
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(cosim.sweep, "core_count", lambda: 1)
+    monkeypatch.setattr(cosim.sweep.sweeps, "core_count", lambda: 1)
     monkeypatch.setattr(dask.distributed, "LocalCluster", recording)
     out = tmp_path / "out"
     code, stdout, err = cli(["sweep", write_sweep(), "--workers", 1000, "--out", out, "--fmu-dir", fmu_dir],

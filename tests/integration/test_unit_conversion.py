@@ -55,10 +55,10 @@ def test_declared_conversion_reaches_the_input(coupling, stepping, write_scenari
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
 def test_native_and_python_loops_convert_alike(coupling, write_scenario, fmu_dir):
-    import cosim.native
+    import cosim.engine.native
     from cosim.engine.options import RunOptions
 
-    assert cosim.native.step_function() is not None
+    assert cosim.engine.native.step_function() is not None
     runs = []
     for native in (True, False):
         runs.append(_run(write_scenario, fmu_dir, coupling, "scale = 0.7\noffset = -0.02", RunOptions(native=native)))

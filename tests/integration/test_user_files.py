@@ -1,5 +1,5 @@
 """A careless user's files: a run never deletes, overwrites or mixes what it did not write,
-and file-system errors are one line with exit code 1 (cosim.outdir, cosim.cli)."""
+and file-system errors are one line with exit code 1 (cosim.outputs.outdir, cosim.cli)."""
 from __future__ import annotations
 
 import errno
@@ -12,7 +12,7 @@ import pytest
 
 import cosim
 from cosim.cli import main
-from cosim.outdir import OWNED, OutputBusy, OutputFolder
+from cosim.outputs.outdir import OWNED, OutputBusy, OutputFolder
 from conftest import AUV_CONNECTIONS
 
 SCENARIO = """
@@ -169,7 +169,7 @@ def test_read_only_out_folder(scenario, fmu_dir, unwritable_folder, capsys):
 
 
 def test_disk_full_during_the_run_is_one_line_and_recorded(scenario, fmu_dir, tmp_path, capsys, monkeypatch):
-    from cosim import results
+    from cosim.outputs import results
 
     calls = []
     real_write = results.SignalWriter.write

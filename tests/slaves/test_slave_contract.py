@@ -1,4 +1,4 @@
-"""The contract of every slave of ``cosim.build.discover_slaves()``, in process (no FMU built).
+"""The contract of every slave of ``cosim.fmubuild.build.discover_slaves()``, in process (no FMU built).
 
 Each slave documents every variable (a Real with its unit), refuses a bad parameter at
 the first step (logged as ``bad parameter: ...`` when initialisation ends), refuses a
@@ -15,7 +15,7 @@ from pythonfmu import Integer, Real
 from pythonfmu.enums import Fmi2Causality, Fmi2Status
 
 from controllers_fmu.slavekit import ModelSlave
-from cosim.build import _slave_class_name, _unit_of, discover_slaves
+from cosim.fmubuild.build import _slave_class_name, _unit_of, discover_slaves
 
 SOURCES = discover_slaves()
 

@@ -1,12 +1,12 @@
-"""cosim.checks.evaluate on hand-made runs: each kind passes inside its bound, fails outside
+"""cosim.outputs.checks.evaluate on hand-made runs: each kind passes inside its bound, fails outside
 it (and on NaN, a missing metric value or an incomplete run), and says what it measured."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from cosim.checks import evaluate
-from cosim.results import RunResult
+from cosim.outputs.checks import evaluate
+from cosim.outputs.results import RunResult
 
 
 def _result(metrics=None, completed=True, **signals):

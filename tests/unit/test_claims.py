@@ -1,4 +1,4 @@
-"""The claims contract (cosim.claims), the report's rows and tables, paper discovery, and the
+"""The claims contract (cosim.reproduction.claims), the report's rows and tables, paper discovery, and the
 new metric kinds of papers B and C on constructed signals."""
 from __future__ import annotations
 
@@ -8,12 +8,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import metrics
-from cosim.claims import STATUSES, Claim, Measured, bound_rule, count_line, metric, numeric_rule
-from cosim.papers._manipulator_metrics import control_energy, corner_mask
-from cosim.report import (PAPERS, _scenario_keys, _write_report, claim_rows, claims_for, measured_rows_of,
-                          paper_module, paper_names, rows_of, run_metadata)
-from cosim.results import structured
+from cosim.outputs import metrics
+from cosim.reproduction.claims import STATUSES, Claim, Measured, bound_rule, count_line, metric, numeric_rule
+from cosim.reproduction.papers._manipulator_metrics import control_energy, corner_mask
+from cosim.reproduction.report import (
+    PAPERS,
+    _scenario_keys,
+    _write_report,
+    claim_rows,
+    claims_for,
+    measured_rows_of,
+    paper_module,
+    paper_names,
+    rows_of,
+    run_metadata,
+)
+from cosim.outputs.results import structured
 
 
 def _claim(**kw):
@@ -120,15 +130,15 @@ def test_report_opens_with_the_counts_and_keeps_measured_apart(tmp_path):
 
 def test_papers_are_found_where_they_live():
     assert {"agv", "auv", "manipulator"} <= set(paper_names()) and PAPERS == paper_names()
-    assert paper_module("manipulator").__name__ == "cosim.papers.manipulator"
-    assert paper_module("auv").__name__ == "cosim.papers.auv"
-    assert paper_module("agv").__name__ == "cosim.papers.agv"
+    assert paper_module("manipulator").__name__ == "cosim.reproduction.papers.manipulator"
+    assert paper_module("auv").__name__ == "cosim.reproduction.papers.auv"
+    assert paper_module("agv").__name__ == "cosim.reproduction.papers.agv"
     assert paper_module("no_such_paper") is None and claims_for("no_such_paper") == []
     assert not any(n.startswith("_") for n in paper_names())  # helpers are not papers
 
 
 def test_the_old_layout_is_gone():
-    from cosim import report
+    from cosim.reproduction import report
 
     root = Path(report.__file__).parent
     assert not list(root.glob("claims_*.py")) and not list(root.glob("metrics_*.py"))

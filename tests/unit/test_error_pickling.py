@@ -9,8 +9,8 @@ import pytest
 
 from cosim.errors import BuildError, CosimError, OptionError, RunFault, ScenarioError
 from cosim.errors import SizeError
-from cosim.outdir import OutputError
-from cosim.realtime import RealTimeOverrun
+from cosim.outputs.outdir import OutputError
+from cosim.engine.realtime import RealTimeOverrun
 
 ERRORS = [
     RunFault("plant", "y", 0.51, 50, "non-finite value nan"),

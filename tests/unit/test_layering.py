@@ -128,7 +128,7 @@ def import_cycles(graph):
 
 def test_cosim_has_no_import_cycle():
     graph = cosim_import_graph()
-    assert "cosim.engine.run" in graph and "cosim.scenario" in graph["cosim.engine.run"]
+    assert "cosim.engine.run" in graph and "cosim.engine.scenario" in graph["cosim.engine.run"]
     assert import_cycles(graph) == []
 
 
@@ -137,7 +137,7 @@ def test_the_cycle_check_sees_a_cycle():
 
 
 #: exception classes that stay in their module: private control flow that never leaves it
-PRIVATE_EXCEPTIONS = {"cosim.sweep._LostScheduler", "cosim.sweep._NoWorkers"}
+PRIVATE_EXCEPTIONS = {"cosim.sweep.sweeps._LostScheduler", "cosim.sweep.sweeps._NoWorkers"}
 
 
 def test_every_cosim_exception_class_is_in_cosim_errors():

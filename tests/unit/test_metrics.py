@@ -1,4 +1,4 @@
-"""cosim.metrics on constructed structured arrays."""
+"""cosim.outputs.metrics on constructed structured arrays."""
 from __future__ import annotations
 
 import math
@@ -8,9 +8,9 @@ import pytest
 from scipy.optimize import brentq
 
 from cosim.errors import ScenarioError
-from cosim.metrics import check_spec, compute, cross_correlation_lag, settling_time
-from cosim.results import structured
-from cosim.scenario import InputChecker
+from cosim.outputs.metrics import check_spec, compute, cross_correlation_lag, settling_time
+from cosim.outputs.results import structured
+from cosim.engine.scenario import InputChecker
 
 DT = 0.01
 
@@ -340,7 +340,7 @@ def test_check_spec_kind_must_be_a_string(chk):
 
 
 # --------------------------------------------------------------------------- regressions
-# Regressions of defects found while writing these tests (fixed in cosim.metrics).
+# Regressions of defects found while writing these tests (fixed in cosim.outputs.metrics).
 
 def test_settling_time_since_after_the_window_is_refused_or_none(step_response, chk):
     spec = {"name": "x", **settle_spec(since=12.0, window=[0.0, 5.0])}

@@ -5,7 +5,7 @@ import shutil
 
 import pytest
 
-import cosim.native as native
+import cosim.engine.native as native
 
 
 @pytest.fixture

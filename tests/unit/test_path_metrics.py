@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from cosim import metrics
+from cosim.outputs import metrics
 from cosim.errors import ScenarioError
-from cosim.papers._manipulator_metrics import (
+from cosim.reproduction.papers._manipulator_metrics import (
     cpe_rms_mm,
     curvature_projection_error,
     nearest_side,
@@ -17,8 +17,8 @@ from cosim.papers._manipulator_metrics import (
     rectangle_sides,
     saturation_fraction,
 )
-from cosim.results import structured
-from cosim.scenario import InputChecker
+from cosim.outputs.results import structured
+from cosim.engine.scenario import InputChecker
 
 C, S = (0.25, 0.0), (0.15, 0.5)
 

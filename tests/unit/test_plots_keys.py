@@ -4,9 +4,9 @@ drawing uses it (read back from matplotlib's objects, not from pixels)."""
 import numpy as np
 import pytest
 
-from cosim import plots
+from cosim.outputs import plots
 from cosim.errors import ScenarioError
-from cosim.scenario import InputChecker
+from cosim.engine.scenario import InputChecker
 
 RECORDED = {"plant.x", "plant.y", "plant.v[1]", "plant.v[2]"}
 

@@ -6,7 +6,7 @@ import ast
 import pytest
 
 from cosim.errors import BuildError
-from cosim.private_names import is_private, package_mapping, private_name, rewrite_imports
+from cosim.fmubuild.private_names import is_private, package_mapping, private_name, rewrite_imports
 
 P = "_adrc_JointADRC_3f9c1a2b"
 MAPPING = package_mapping(P, ["controllers_fmu", "pythonfmu"])

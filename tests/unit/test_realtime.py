@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from cosim.errors import CosimError
-from cosim.realtime import SPIN_S, RealTimeOverrun, RealTimeSettings, WallClockPacer
+from cosim.engine.realtime import SPIN_S, RealTimeOverrun, RealTimeSettings, WallClockPacer
 
 
 class FakeClock:

@@ -65,7 +65,7 @@ def test_a_unit_that_cannot_be_read_is_one_line(text):
 
 
 def test_every_unit_the_slaves_declare_parses_to_the_table_the_build_had():
-    """The per-unit table cosim/build.py held before this module (copied here), parsed."""
+    """The per-unit table cosim/fmubuild/build.py held before this module (copied here), parsed."""
     table = {
         "m/s2": {"m": 1, "s": -2}, "kg/m3": {"kg": 1, "m": -3}, "N.m": {"kg": 1, "m": 2, "s": -2},
         "rad/s2": {"rad": 1, "s": -2}, "1/s2": {"s": -2}, "kg.m2": {"kg": 1, "m": 2},
@@ -165,7 +165,7 @@ def test_a_unit_from_the_declared_type(text, tmp_path):
     FMI 3.0 Float64Type); its own wins; the UnitDefinitions give the BaseUnit."""
     from fmpy import read_model_description
 
-    from cosim.scenario import _unit
+    from cosim.engine.scenario import _unit
 
     path = tmp_path / "modelDescription.xml"
     path.write_text(text)

@@ -1,0 +1,1 @@
+"""What a run leaves: output folders, results and signals.csv, metrics, checks, figures."""
