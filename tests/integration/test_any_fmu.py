@@ -167,7 +167,7 @@ def test_real_chain_through_the_cli_writes_the_exact_values(c_fmus, tmp_path, fm
     code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
     assert (code, err) == (0, "")
     header, rows = csv_rows(tmp_path / "out" / "signals.csv")
-    assert header == ["time [s]", "cnt.t [s]", "ft1.y [1]", "ft2.y [1]"]
+    assert header == ["time [s]", "cnt.t [s]", "ft1.y", "ft2.y"]  # no unit: none (issue 21)
     ref = cosim.run(cosim.load_scenario(path)).signals
     assert [[float(v) for v in r] for r in rows] == [list(r) for r in ref.tolist()]
     info = json.loads((tmp_path / "out" / "run.json").read_text())
@@ -334,7 +334,7 @@ def test_faulty_is_a_fault_for_the_cli(c_fmus, tmp_path, fmu_dir, capsys, kind, 
     assert info["completed"] is False and info["steps_done"] == 5 and "ended_by" not in info
     assert info["error"] == err[len("cosim: error: "):].rstrip("\n")
     header, rows = csv_rows(tmp_path / "out" / "signals.csv")
-    assert header == ["time [s]", "src.t [s]", "f.y [1]"]
+    assert header == ["time [s]", "src.t [s]", "f.y"]
     want = times(0.0, 0.1, 6)  # the rows before the fault: 0 .. 0.5 s
     assert [float(r[0]) for r in rows] == want
     assert [float(r[2]) for r in rows] == [float(r[1]) for r in rows]  # y = u = Counter.t
@@ -488,7 +488,7 @@ def test_types_parameters_strings_and_events_through_the_cli(c_fmus, tmp_path, f
     code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
     assert (code, err) == (0, "")
     header, rows = csv_rows(tmp_path / "out" / "signals.csv")
-    assert header == ["time [s]", "ty.y [m/s]"] + [f"ty.{v} [1]" for v in TYPES_OUT[1:]]
+    assert header == ["time [s]", "ty.y [m/s]"] + [f"ty.{v}" for v in TYPES_OUT[1:]]
     assert len(rows) == 11
     for j, r in enumerate(rows):
         after = j >= 6

@@ -73,7 +73,7 @@ def test_strings_through_the_cli_in_parameters_inputs_and_events(c_fmus, tmp_pat
     code, out, err = run_cli(capsys, path, tmp_path / "out", fmu_dir)
     assert (code, err) == (0, "")
     rows = list(csv.reader((tmp_path / "out" / "signals.csv").read_text().splitlines()))
-    assert rows[0][1:3] == ["a.s_out [1]", "b.s_out [1]"]
+    assert rows[0][1:3] == ["a.s_out", "b.s_out"]
     assert [r[1] for r in rows[1:]] == _expected("gauss-seidel")[0]
 
 

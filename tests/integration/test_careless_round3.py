@@ -343,8 +343,9 @@ def test_an_odd_environment_still_runs(case, tmp_path, fmu_dir):
         env["TMPDIR"] = str(tmp_path / "no-such-folder")
     proc = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, env=env, timeout=240)
     assert "Traceback" not in proc.stderr, proc.stderr[-2000:]
-    if case == "broken pipe":  # the summary could not be written: said, and the results are whole
-        assert proc.returncode == 1 and "cannot write to standard output" in proc.stderr, proc.stderr
+    if case == "broken pipe":  # the summary could not be written (if head left before it was): said
+        assert proc.returncode == 0 or (proc.returncode == 1 and "cannot write to standard output" in proc.stderr), \
+            proc.stderr
     else:
         assert proc.returncode == 0, proc.stderr[-2000:]
     assert json.loads((tmp_path / "r" / "run.json").read_text())["completed"]

@@ -367,9 +367,9 @@ def _(h):
 
 
 @case("SetFloat64 on a fixed parameter after initialisation", "LinearADRC", ERROR)
-def _(h):
+def _(h):  # Ts: b0 and the other gains are tunable (retuned by events, issue 21)
     h.init()
-    return h.set("Float64", h.vr("b0"), 2.0)
+    return h.set("Float64", h.vr("Ts"), 0.002)
 
 
 @case("SetInt32 on a fixed parameter after initialisation", "LinearADRC", ERROR)
@@ -380,7 +380,7 @@ def _(h):
 
 @case("SetFloat64 on a fixed parameter before initialisation", "LinearADRC", OK)
 def _(h):
-    return h.set("Float64", h.vr("b0"), 2.0)
+    return h.set("Float64", h.vr("Ts"), 0.002)
 
 
 @case("SetFloat64 on a fixed parameter in initialisation mode", "Probe3", OK)

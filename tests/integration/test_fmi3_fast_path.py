@@ -159,12 +159,12 @@ def test_a_planned_access_reads_and_writes_what_the_generic_path_does(cls):
 
 def test_a_set_planned_before_initialisation_does_not_open_a_fixed_parameter(fmi3_dir, tmp_path):
     h = Host3(fmi3_dir / "LinearADRC.fmu", tmp_path)
-    b0 = h.vr("b0")
-    assert h.set("Float64", b0, 2.0) == OK
-    assert h.set("Float64", b0, 2.5) == OK  # the planned set, again before initialisation
+    ts = h.vr("Ts")  # fixed (b0 and the other gains are tunable: issue 21)
+    assert h.set("Float64", ts, 0.002) == OK
+    assert h.set("Float64", ts, 0.0025) == OK  # the planned set, again before initialisation
     h.init()
-    assert h.set("Float64", b0, 3.0) == ERROR
-    assert any("b0" in m and "fixed parameter" in m for m in h.errors()), h.errors()
+    assert h.set("Float64", ts, 0.003) == ERROR
+    assert any("Ts" in m and "fixed parameter" in m for m in h.errors()), h.errors()
     h.free()
 
 

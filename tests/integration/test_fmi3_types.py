@@ -185,7 +185,7 @@ def test_binary_is_bytes_in_the_array_and_hex_in_the_csv(types3_run):
     assert y[0] == bytes.fromhex("0102ff00ee00") and y[4] == bytes.fromhex("abcdefff00ee04")
     with open(out / "signals.csv", newline="") as f:
         rows = list(csv.reader(f))
-    column = rows[0].index("t.y_bin [1]")
+    column = rows[0].index("t.y_bin")
     assert [r[column] for r in rows[1:]] == [v.hex() for v in y]
 
 

@@ -148,4 +148,4 @@ def test_a_value_for_an_output_vector_names_its_causality(fmu_dir, write_scenari
     with pytest.raises(ScenarioError) as info:
         cosim.load_scenario(path, fmu_dir=fmu_dir)
     assert str(info.value).endswith("components.controller.parameters.tau: expected a variable with "
-                                    "causality parameter, 'tau' is a vector of output")
+                                    "causality parameter or structuralParameter, 'tau' is a vector of output")

@@ -411,7 +411,8 @@ CARELESS = {
         "'controller.xi[1]' is driven by plant.xi[1] (sweeping it has no effect)"),
     "unknown target": (
         lambda sc, tmp: SWEEP.format(scenario=sc, axis="values = [1.0]").replace("omega_o", "omega_x"),
-        "parameters[0].target: unknown variable 'omega_x' of component 'controller'"),
+        "parameters[0].target: unknown variable 'omega_x' of component 'controller'; did you mean "
+        "'omega_o', 'omega' or 'omega_err'?"),
     "empty values": (
         lambda sc, tmp: SWEEP.format(scenario=sc, axis="values = []"),
         "parameters[0].values: expected a non-empty list"),
