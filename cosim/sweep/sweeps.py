@@ -979,18 +979,35 @@ class _Collector:
                     fut.cancel()
                     self.retry.append((r, attempt + 1))
 
+    def _inputs_lost(self, settle_s=2.0):
+        """True when dask lost a scattered input of the runs. The cancelled run can reach the
+        client before the input's own status does (all workers killed at once: measured
+        both orders), so it is looked at again for up to ``settle_s``."""
+        deadline = time.monotonic() + settle_s
+        while not self.shipped.lost():
+            if time.monotonic() > deadline or self.client.status != "running":
+                return False
+            time.sleep(0.05)
+        return True
+
+    def _cancelled(self, fut, r, attempt):
+        """A run dask cancelled: run again when a worker holding its inputs died (they are
+        shipped again), else the scheduler is gone (:class:`_LostScheduler`)."""
+        if self.client.status == "running" and attempt < self.MAX_RESUBMITS and self._inputs_lost():
+            self.retry.append((r, attempt + 1))
+            return
+        raise _LostScheduler(f"lost the scheduler (dask cancelled run {fut.key})")
+
     def _collect(self, fut):
         r, _, attempt = self.in_flight.pop(fut)
         if fut.status == "cancelled" or fut.status == "lost":
-            if self.client.status == "running" and self.shipped.lost() and attempt < self.MAX_RESUBMITS:
-                self.retry.append((r, attempt + 1))  # a worker holding its inputs died: ship them again
-                return
-            raise _LostScheduler(f"lost the scheduler (dask cancelled run {fut.key})")
+            self._cancelled(fut, r, attempt)
+            return
         try:
             record = fut.result()
-        except CancelledError:
-            raise _LostScheduler(f"lost the scheduler (dask cancelled run {fut.key})") \
-                from None
+        except CancelledError:  # cancelled after the status above was read
+            self._cancelled(fut, r, attempt)
+            return
         except Exception as exc:  # a worker died with it too often, or the task could not run
             if self.client.status != "running" or type(exc).__name__ in ("CommClosedError", "FutureCancelledError"):
                 # not the run's fault: the scheduler went away with it (the run is not run)
