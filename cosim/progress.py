@@ -112,6 +112,11 @@ class Bar:
             self.next = done + self.every
             self._bar.update(done - self._bar.n)
 
+    def describe(self, text):
+        """Replace the text before the bar (a sweep's counts of reused, failed and lost work)."""
+        if self._bar is not None:
+            self._bar.set_description_str(text, refresh=False)
+
     def close(self):
         """Remove a run's bar (the run's summary line follows); a count bar stays, at its end."""
         if self._bar is not None:

@@ -516,27 +516,26 @@ class SweepTally:
 
 
 class _Progress:
-    """A plain progress line on a terminal: runs done, reused, failed, workers lost."""
+    """The sweep's bar on a terminal or in a notebook (:func:`cosim.progress.count_bar`):
+    runs done out of all, elapsed and ETA, after the counts of reused and failed runs and
+    lost workers; silent otherwise."""
 
     def __init__(self, tally, enabled):
+        from ..progress import count_bar
+
         self.tally = tally
-        self.enabled = enabled and sys.stderr.isatty()
-        self._last = 0.0
+        self.bar = count_bar(tally.runs, "sweep", enabled=enabled)
 
     def tick(self, force=False):
-        if not self.enabled or (not force and time.monotonic() - self._last < 0.2):
-            return
         t = self.tally
-        done = t.reused + t.completed + t.failed
-        sys.stderr.write(f"\r{done}/{t.runs} runs: {t.reused} reused, {t.failed} failed, "
-                         f"{len(t.lost_workers)} workers lost ")
-        sys.stderr.flush()
-        self._last = time.monotonic()
+        counts = [f"{n} {what}" for n, what in ((t.reused, "reused"), (t.failed, "failed"),
+                                                 (len(t.lost_workers), "workers lost")) if n]
+        self.bar.describe("sweep" + (f" ({', '.join(counts)})" if counts else ""))
+        self.bar.update(t.reused + t.completed + t.failed)
 
     def close(self):
-        if self.enabled:
-            self.tick(force=True)
-            sys.stderr.write("\n")
+        self.tick(force=True)
+        self.bar.close()
 
 
 # --- options --------------------------------------------------------------------------

@@ -137,3 +137,20 @@ def test_a_terminal_ipython_is_not_a_notebook(monkeypatch):
     monkeypatch.setitem(sys.modules, "IPython", fake)
     monkeypatch.setattr(sys, "stderr", io.StringIO())
     assert not progress.in_notebook() and not progress.interactive()
+
+
+def test_a_sweep_on_a_terminal_shows_its_counts_with_elapsed_and_eta(monkeypatch):
+    """The sweep's bar is the shared count bar, with the reused, failed and lost counts."""
+    from cosim.sweep.sweeps import SweepTally, _Progress
+
+    stream = _Terminal()
+    monkeypatch.setattr(sys, "stderr", stream)
+    tally = SweepTally(runs=4)
+    bar = _Progress(tally, True)
+    tally.reused, tally.completed, tally.failed = 1, 1, 1
+    bar.tick()
+    bar.bar._bar.refresh()
+    bar.close()
+    frames = [f.strip() for f in stream.getvalue().split("\r") if f.strip()]
+    assert any(f.startswith("sweep (1 reused, 1 failed): 3/4 runs |") and "elapsed " in f
+               and ", ETA " in f for f in frames), frames
